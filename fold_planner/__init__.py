@@ -1,0 +1,22 @@
+"""fold_planner: simplex-tree kinematics of single-vertex folds.
+
+The solver is pure numpy/scipy: import it without ROS::
+
+    import numpy as np
+    from fold_planner import SingleVertexFold
+
+    fold = SingleVertexFold(np.radians([45, 30, 65, 50, 70, 100]))
+    batch = fold.sample(100, rng=np.random.default_rng(0))
+    batch.fold_angles          # (100, 6), rad
+"""
+
+from fold_planner.construction_tree import ConstructionTree, make_tree
+from fold_planner.errors import EmptyStretchError, FoldInputError
+from fold_planner.stretch import DStretch
+from fold_planner.vertex_fold import Deformations, SingleVertexFold
+
+#: The paper's 6-crease flat origami vertex, degrees: the default fold of the CLI and node.
+DEFAULT_SECTOR_ANGLES_DEG = (45.0, 30.0, 65.0, 50.0, 70.0, 100.0)
+
+__all__ = ['ConstructionTree', 'DEFAULT_SECTOR_ANGLES_DEG', 'Deformations', 'DStretch',
+           'EmptyStretchError', 'FoldInputError', 'make_tree', 'SingleVertexFold']

@@ -1,0 +1,9 @@
+"""Errors of fold_planner: every one is a :class:`ValueError` naming the offending field."""
+
+
+class FoldInputError(ValueError):
+    """Bad input: the message names the field and the value."""
+
+
+class EmptyStretchError(FoldInputError):
+    """The fold's DStretch is empty: it has no deformation at all."""

@@ -1,0 +1,151 @@
+"""Samplers of DStretch.
+
+``fast``
+    Exact structured sampler (the paper's "own solving method").  The tree is
+    rooted at a central diagonal; :class:`~fold_planner.stretch.DStretch`
+    already holds, for every diagonal, the exact interval allowed by the
+    triangles below it.  Drawing goes root to leaves, one tree level at a
+    time: the root diagonal uniformly in its range, then in each triangle,
+    given its parent edge ``x``, one child edge uniformly in the interval that
+    still leaves room for the other, then the other uniformly in what remains.
+    Every draw is feasible by construction and none is rejected.  Drawn
+    uniformly, conditionals of a long chain pinch towards a face (the gap to
+    it shrinks by a uniform factor per level), so the draw ``t`` is pulled
+    towards the Chebyshev centre ``c``: the sample is ``c + u (t - c)``, ``u``
+    uniform in ``[0, 1)``, feasible by convexity and with every slack at least
+    ``(1 - u)`` times the centre's.  The law is not uniform, but has a positive
+    density on all of DStretch, so samples are interior (no singular
+    triangle) with probability 1.  The work is O(n) per sample, vectorised
+    over the batch and over the triangles of a tree level.  A deep tree (the
+    fan has ``n / 2`` levels) and a small batch would spend the time in
+    per-level overhead, so such draws go over a balanced tree of the same
+    polygon (``log2 n`` levels), are placed and measured in the user's tree.
+``uniform``
+    Coordinate hit-and-run (the Gibbs sampler of the uniform law on DStretch).
+    Chains start at ``fast`` samples and run ``sweeps`` full sweeps; each
+    sweep redraws every diagonal uniformly on its chord given the others.
+    Diagonals that share no triangle are redrawn together.  The uniform law
+    is stationary and each step keeps the chain inside DStretch; with the
+    default 20 sweeps the coordinate means and variances agree with long
+    runs (see ``test/test_sampling.py``), but mixing of Gibbs samplers slows
+    on long thin polytopes, so raise ``sweeps`` there.
+``lp``
+    Reference baseline: per sample one HiGHS LP with a random objective gives
+    a vertex ``v`` of DStretch; the sample is ``c + u (v - c)`` with ``c`` the
+    Chebyshev centre and ``u`` uniform in ``[0, 1)``.
+"""
+
+from typing import List
+
+import numpy as np
+import scipy.optimize
+
+from fold_planner.kinematics import edge_lengths, place_tree
+from fold_planner.spherical import TWO_PI
+from fold_planner.stretch import DStretch
+
+METHODS = ('fast', 'uniform', 'lp')
+
+#: Largest ``count * n`` that routes fast draws of a deep tree over a balanced tree.
+BALANCED_ROUTE_SIZE = 20_000
+
+#: Default number of hit-and-run sweeps of the ``uniform`` sampler.
+UNIFORM_SWEEPS = 20
+
+
+def _uniform_in(rng: np.random.Generator, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Uniform draws in ``[lo, hi]`` (``lo`` where the interval is empty by rounding)."""
+    return lo + rng.random(lo.shape) * np.maximum(hi - lo, 0.0)
+
+
+def _tree_draw(stretch: DStretch, count: int, rng: np.random.Generator) -> np.ndarray:
+    """Root-to-leaves draws over ``stretch.tree``, shape (count, n - 3), rad."""
+    tree = stretch.tree
+    n = tree.n
+    below = stretch.below
+    edges = np.empty((len(below), count))           # edge-major: rows gather contiguously
+    edges[:n] = stretch.sector_angles[:, None]
+    root = tree.root_edge
+    edges[root] = _uniform_in(rng, np.full(count, below[root, 0]), below[root, 1])
+    for parent, c1, c2, lo1, hi1, lo2, hi2 in stretch.level_data:
+        x = edges[parent]
+        y_lo = np.maximum(np.maximum(x - hi2, lo2 - x), lo1)
+        y_hi = np.minimum(np.minimum(x + hi2, TWO_PI - lo2 - x), hi1)
+        y = np.clip(_uniform_in(rng, y_lo, y_hi), lo1, hi1)
+        z_lo = np.maximum(np.abs(x - y), lo2)
+        z_hi = np.minimum(np.pi - np.abs(np.pi - x - y), hi2)
+        edges[c1] = y
+        edges[c2] = np.clip(_uniform_in(rng, z_lo, z_hi), lo2, hi2)
+    return edges[n:].T
+
+
+def _balanced_draw(stretch: DStretch, count: int, rng: np.random.Generator) -> np.ndarray:
+    """Draws over a balanced tree of the same polygon, measured in ``stretch.tree``."""
+    balanced = stretch.balanced
+    lengths = balanced.lengths(_tree_draw(balanced, count, rng))
+    signs = rng.choice(np.array([-1, 1]), size=(count, len(balanced.tree.triangles)))
+    points = place_tree(balanced.tree, lengths, signs)
+    return edge_lengths(stretch.tree, points)[:, stretch.tree.n:]
+
+
+def sample_fast(stretch: DStretch, count: int, rng: np.random.Generator) -> np.ndarray:
+    """Exact structured samples of DStretch, shape (count, n - 3), rad."""
+    if stretch.dimension == 0:
+        return np.empty((count, 0))
+    deep = len(stretch.tree.levels) > 2 * len(stretch.balanced.tree.levels)
+    draw = (_balanced_draw if deep and count * stretch.tree.n <= BALANCED_ROUTE_SIZE
+            else _tree_draw)(stretch, count, rng)
+    centre, _ = stretch.chebyshev_center
+    return centre + rng.random((count, 1)) * (draw - centre)
+
+
+def _colour_classes(stretch: DStretch) -> List[np.ndarray]:
+    """Groups of diagonals no two of which share a triangle (greedy colouring)."""
+    tree = stretch.tree
+    n = tree.n
+    colour = np.full(stretch.dimension, -1)
+    for d in range(stretch.dimension):
+        used = {colour[e - n] for t in tree.diagonal_triangles[d] for e in tree.triangle_edges[t]
+                if e >= n}
+        colour[d] = min(set(range(len(used) + 1)) - used)
+    return [np.flatnonzero(colour == c) for c in range(colour.max() + 1)]
+
+
+def sample_uniform(stretch: DStretch, count: int, rng: np.random.Generator,
+                   sweeps: int = UNIFORM_SWEEPS) -> np.ndarray:
+    """Approximately uniform samples of DStretch by hit-and-run, shape (count, n - 3), rad."""
+    tree = stretch.tree
+    n = tree.n
+    edges = np.empty((count, n + stretch.dimension))
+    edges[:, :n] = stretch.sector_angles
+    edges[:, n:] = sample_fast(stretch, count, rng)
+    tri_edges = tree.triangle_edges[tree.diagonal_triangles]          # (d, 2, 3)
+    others = np.sort(np.where(tri_edges == (n + np.arange(stretch.dimension))[:, None, None],
+                              -1, tri_edges), axis=-1)[..., 1:]       # (d, 2, 2)
+    classes = _colour_classes(stretch)
+    for _ in range(sweeps):
+        for diag in classes:
+            side = edges[:, others[diag]]                             # (count, k, 2, 2)
+            lo = np.abs(side[..., 0] - side[..., 1]).max(axis=-1)
+            total = side[..., 0] + side[..., 1]
+            hi = np.minimum(total, TWO_PI - total).min(axis=-1)
+            edges[:, n + diag] = np.clip(_uniform_in(rng, lo, hi), 0.0, np.pi)
+    return edges[:, n:]
+
+
+def sample_lp(stretch: DStretch, count: int, rng: np.random.Generator) -> np.ndarray:
+    """Baseline samples from one HiGHS LP each, shape (count, n - 3), rad."""
+    a, b = stretch.matrix
+    centre, _ = stretch.chebyshev_center
+    out = np.empty((count, stretch.dimension))
+    for s in range(count):
+        res = scipy.optimize.linprog(rng.standard_normal(stretch.dimension), A_ub=a, b_ub=b,
+                                     bounds=(None, None), method='highs')
+        out[s] = centre + rng.random() * (res.x - centre)
+    return out
+
+
+def sample(stretch: DStretch, count: int, method: str, rng: np.random.Generator) -> np.ndarray:
+    """Dispatch to a sampler by name (one of ``METHODS``)."""
+    samplers = {'fast': sample_fast, 'uniform': sample_uniform, 'lp': sample_lp}
+    return samplers[method](stretch, count, rng)
