@@ -162,7 +162,8 @@ def from_triangles(n: int, triangles: Sequence[Sequence[int]]) -> ConstructionTr
         vals = [int(v) for v in tri]
         if len(vals) != 3 or len(set(vals)) != 3 or not all(0 <= v < n for v in vals):
             raise FoldInputError(
-                f'tree: triangle {t} {tuple(vals)} must be 3 distinct crease indices in [0, {n - 1}]')
+                f'tree: triangle {t} {tuple(vals)} must be 3 distinct crease indices '
+                f'in [0, {n - 1}]')
         tris.append(sorted(vals))
     if len(tris) != n - 2:
         raise FoldInputError(f'tree: a triangulation of {n} creases has {n - 2} triangles, '

@@ -90,8 +90,6 @@ def _balanced_draw(stretch: DStretch, count: int, rng: np.random.Generator) -> n
 
 def sample_fast(stretch: DStretch, count: int, rng: np.random.Generator) -> np.ndarray:
     """Exact structured samples of DStretch, shape (count, n - 3), rad."""
-    if stretch.dimension == 0:
-        return np.empty((count, 0))
     deep = len(stretch.tree.levels) > 2 * len(stretch.balanced.tree.levels)
     draw = (_balanced_draw if deep and count * stretch.tree.n <= BALANCED_ROUTE_SIZE
             else _tree_draw)(stretch, count, rng)
@@ -147,5 +145,7 @@ def sample_lp(stretch: DStretch, count: int, rng: np.random.Generator) -> np.nda
 
 def sample(stretch: DStretch, count: int, method: str, rng: np.random.Generator) -> np.ndarray:
     """Dispatch to a sampler by name (one of ``METHODS``)."""
+    if stretch.dimension == 0:
+        return np.empty((count, 0))
     samplers = {'fast': sample_fast, 'uniform': sample_uniform, 'lp': sample_lp}
     return samplers[method](stretch, count, rng)

@@ -7,7 +7,7 @@ array dimensions; vectors live in the last axis (size 3).
 import numpy as np
 
 TWO_PI = 2.0 * np.pi
-_SNAP = 1e-24   # products of two sines below this are rounding of 0 (angles below 1e-12 rad)
+_SNAP = 1e-12   # rad: a triangle this close to singular is taken as exactly singular
 
 
 def spherical_sum(b1: np.ndarray, b2: np.ndarray) -> np.ndarray:
@@ -92,12 +92,13 @@ def apex_angle(opposite: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray
         with ``b`` or ``c`` equal to 0 or pi has no defined angle; 0 is
         returned there, which any placement accepts.
     """
-    s = 0.5 * (np.add(np.add(opposite, b), c))
-    num = np.sin(s - b) * np.sin(s - c)
-    den = np.sin(s) * np.sin(s - opposite)
-    # within rounding of singular: snap to exactly 0 or pi (vertices on one great circle)
-    return 2.0 * np.arctan2(np.sqrt(np.where(num < _SNAP, 0.0, num)),
-                            np.sqrt(np.where(den < _SNAP, 0.0, den)))
+    opposite, b, c = np.broadcast_arrays(opposite, b, c)
+    # half slacks of the triangle inequalities (s - b, s - c, s - opposite, pi - s)
+    half = 0.5 * triangle_slacks(opposite, b, c)
+    half = np.where(half < _SNAP, 0.0, half)        # singular up to rounding: exactly 0 or pi
+    num = np.sin(half[..., 1]) * np.sin(half[..., 2])
+    den = np.sin(half[..., 3]) * np.sin(half[..., 0])
+    return 2.0 * np.arctan2(np.sqrt(np.maximum(num, 0.0)), np.sqrt(np.maximum(den, 0.0)))
 
 
 def central_angle(u: np.ndarray, v: np.ndarray) -> np.ndarray:

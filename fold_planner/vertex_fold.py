@@ -27,22 +27,23 @@ def validate_sector_angles(sector_angles) -> np.ndarray:
     try:
         alpha = np.asarray(sector_angles, dtype=float)
     except (TypeError, ValueError):
-        raise FoldInputError(f'sector_angles: {sector_angles!r} is not a list of numbers') from None
+        raise FoldInputError(f'sector_angles: {sector_angles!r} is not a list of numbers') \
+            from None
     if alpha.ndim != 1 or alpha.size < 3:
         raise FoldInputError(f'sector_angles: need n >= 3 angles in a flat list, got shape '
                              f'{alpha.shape}')
     bad = np.flatnonzero(~np.isfinite(alpha))
     if bad.size:
-        raise FoldInputError(f'sector_angles[{bad[0]}] = {alpha[bad[0]]} is not finite')
+        raise FoldInputError(f'sector_angles[{bad[0]}] = {float(alpha[bad[0]])} is not finite')
     bad = np.flatnonzero(alpha <= 0.0)
     if bad.size:
-        raise FoldInputError(f'sector_angles[{bad[0]}] = {alpha[bad[0]]!r} rad must be > 0')
+        raise FoldInputError(f'sector_angles[{bad[0]}] = {float(alpha[bad[0]])} rad must be > 0')
     bad = np.flatnonzero(alpha >= np.pi - TOLERANCE)
     if bad.size:
         i = bad[0]
         reason = ('is pi: its two creases are antipodal and do not fix the plane of panel '
                   f'{i}' if alpha[i] <= np.pi + TOLERANCE else 'exceeds pi (a major panel)')
-        raise FoldInputError(f'sector_angles[{i}] = {alpha[i]!r} rad {reason}; sector angles '
+        raise FoldInputError(f'sector_angles[{i}] = {float(alpha[i])} rad {reason}; sector angles '
                              'must lie in (0, pi)')
     return alpha
 
@@ -171,7 +172,7 @@ class SingleVertexFold:
     def flat_foldable(self) -> bool:
         """Kawasaki: developable, even n and alternating sum of sector angles 0."""
         alternating = self.sector_angles[0::2].sum() - self.sector_angles[1::2].sum()
-        return self.developable and self.n % 2 == 0 and abs(alternating) <= TOLERANCE
+        return bool(self.developable and self.n % 2 == 0 and abs(alternating) <= TOLERANCE)
 
     def validate_signs(self, signs, count: Optional[int] = None) -> np.ndarray:
         """Signs as an int8 array of shape (..., n - 2) with values in {-1, 0, +1}."""
@@ -236,9 +237,10 @@ class SingleVertexFold:
             With ``crease_directions`` (..., n, 3), ``fold_angles`` (..., n)
             and ``singular_triangles``.
         """
-        beta = _as_batch(np.reshape(diagonals, (-1,)) if self.n == 3 else diagonals,
-                         self.n - 3, 'diagonals')
         sign_arr = self.validate_signs(signs)
+        if self.n == 3 and np.size(diagonals) == 0:     # no diagonals: one per sign vector
+            diagonals = np.empty(sign_arr.shape[:-1] + (0,))
+        beta = _as_batch(diagonals, self.n - 3, 'diagonals')
         if beta.shape[:-1] != sign_arr.shape[:-1]:
             raise FoldInputError(f'signs: batch shape {sign_arr.shape[:-1]} does not match '
                                  f'diagonals {beta.shape[:-1]}')
@@ -247,8 +249,9 @@ class SingleVertexFold:
         loose = (sign_arr == 0) & ~result.singular
         if np.any(loose):
             t = int(np.argwhere(loose)[0][-1])
-            raise FoldInputError(f'signs[{t}] = 0 but triangle {t} {tuple(self.tree.triangles[t])}'
-                                 ' is not singular at these diagonals: give +1 or -1')
+            raise FoldInputError(f'signs[{t}] = 0 but triangle {t} '
+                                 f'{self.tree.triangles[t].tolist()} is not singular at these '
+                                 'diagonals: give +1 or -1')
         return result
 
     def _check_inside(self, beta: np.ndarray) -> None:
@@ -259,7 +262,7 @@ class SingleVertexFold:
         row = beta[tuple(worst)] if beta.ndim > 1 else beta
         slack = self.stretch.slacks(row)
         t = int(np.argmin(slack.min(axis=-1)))
-        where = (f'triangle {t} {tuple(self.tree.triangles[t])} misses a spherical triangle '
+        where = (f'triangle {t} {self.tree.triangles[t].tolist()} misses a spherical triangle '
                  f'inequality by {-slack[t].min():.3g} rad' if slack.min() < -TOLERANCE
                  else 'a diagonal is outside [0, pi]')
         raise FoldInputError(f'diagonals {np.round(np.degrees(row), 6).tolist()} deg are outside '

@@ -1,0 +1,82 @@
+# fold_planner: ROS 2 Jazzy (ros-jazzy-* PyPI wheels) in a repo-local venv.
+#   make setup  - create/refresh .venv (fast no-op when nothing changed)
+#   make test   - pytest + flake8
+#   make run    - sample deformations of the built-in default fold
+#   make bench  - benchmarks
+#   make clean  - remove .venv and build output
+SHELL := /bin/bash
+.DEFAULT_GOAL := setup
+
+PYTHON ?= python3
+VENV   := $(CURDIR)/.venv
+PY     := $(VENV)/bin/python
+PKG    := fold_planner
+IFACE  := fold_planner_interfaces
+
+# --- ROS environment for every recipe -----------------------------------------
+# Keep DDS traffic on this host, and use a domain id unique per make run so
+# concurrent runs (CI, other checkouts) do not see each other's nodes.
+# 1..100 lies in the range that is safe on Linux (0..101, 215..232).
+# An ROS_DOMAIN_ID from the environment or command line wins.
+ifeq ($(origin ROS_DOMAIN_ID),undefined)
+ROS_DOMAIN_ID := $(shell echo $$(( $$$$ % 100 + 1 )))
+endif
+export ROS_DOMAIN_ID
+export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
+export ROS_PYTHON_CHECK_FIELDS ?= 1
+# Always the venv (ignore a sourced /opt/ros setup).
+export AMENT_PREFIX_PATH := $(VENV)
+
+# --- stamps ------------------------------------------------------------------
+REQ_STAMP := $(VENV)/.requirements.stamp
+PKG_STAMP := $(VENV)/.package.stamp
+PKG_LIST  := $(VENV)/.package.files
+PKG_SRCS  := $(shell find $(PKG) -name '*.py' -not -path '*/__pycache__/*' 2>/dev/null | LC_ALL=C sort)
+
+# The interface package is built only once it exists in the repo.
+ifneq ($(wildcard $(IFACE)/package.xml),)
+IFACE_STAMP := $(VENV)/.interfaces.stamp
+IFACE_SRCS  := $(shell find $(IFACE) -type f 2>/dev/null)
+endif
+
+.PHONY: setup test run bench clean FORCE
+
+setup: $(PKG_STAMP)
+
+$(PY):
+	$(PYTHON) -m venv $(VENV)
+
+$(REQ_STAMP): requirements.txt | $(PY)
+	$(PY) -m pip install -r requirements.txt
+	touch $@
+
+ifdef IFACE_STAMP
+$(IFACE_STAMP): $(IFACE_SRCS) tools/build_interfaces.sh $(REQ_STAMP)
+	tools/build_interfaces.sh $(VENV) $(IFACE)
+	touch $@
+endif
+
+# Holds the list of package sources; rewritten only when the list changes, so
+# adding, deleting or renaming a module also triggers a reinstall.
+$(PKG_LIST): FORCE | $(PY)
+	@echo '$(PKG_SRCS)' | cmp -s - $@ || echo '$(PKG_SRCS)' > $@
+
+$(PKG_STAMP): $(PKG_SRCS) $(PKG_LIST) setup.py setup.cfg package.xml resource/$(PKG) \
+              tools/install_ament_python.sh $(REQ_STAMP) $(IFACE_STAMP)
+	tools/install_ament_python.sh $(VENV) .
+	touch $@
+
+# --- targets -----------------------------------------------------------------
+test: setup
+	@echo "ROS_DOMAIN_ID=$(ROS_DOMAIN_ID) ROS_AUTOMATIC_DISCOVERY_RANGE=$(ROS_AUTOMATIC_DISCOVERY_RANGE)"
+	$(PY) -m pytest test/ -q
+	$(PY) -m flake8 --max-line-length=99 $(PKG) test bench
+
+run: setup
+	$(PY) -m $(PKG) sample --count 5 --seed 0
+
+bench: setup
+	$(PY) bench/run_all.py
+
+clean:
+	rm -rf $(VENV) build *.egg-info .pytest_cache $(IFACE)/build

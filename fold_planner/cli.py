@@ -1,0 +1,188 @@
+"""Command line: ``python -m fold_planner sample|fk|stretch``.
+
+Tables for people (angles in degrees, and said so), ``--json`` for tools
+(angles in radians).  Bad input exits with status 2 and one line
+``error: ...`` on stderr.
+"""
+
+import argparse
+import json
+import sys
+from typing import List, Optional, Sequence
+
+import numpy as np
+
+from fold_planner import DEFAULT_SECTOR_ANGLES_DEG, sampling
+from fold_planner.errors import FoldInputError
+from fold_planner.vertex_fold import Deformations, SingleVertexFold
+
+_SIGN_WORDS = {'+': 1, '+1': 1, '1': 1, '-': -1, '-1': -1, '0': 0}
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:
+        raise FoldInputError(message)
+
+
+def _floats(text: str, field: str) -> List[float]:
+    try:
+        return [float(v) for v in text.split(',') if v.strip()]
+    except ValueError:
+        raise FoldInputError(f'{field}: {text!r} is not a comma-separated list of numbers') \
+            from None
+
+
+def parse_signs(text: str) -> List[int]:
+    """``'+,-,0'`` or ``'1,-1,0'`` to a list of ints."""
+    words = [w.strip() for w in text.split(',') if w.strip()]
+    bad = [w for w in words if w not in _SIGN_WORDS]
+    if bad:
+        raise FoldInputError(f'--signs: {bad[0]!r} is not one of +, -, 0 (or 1, -1, 0)')
+    return [_SIGN_WORDS[w] for w in words]
+
+
+def _angles(args, name: str, default_deg: Optional[Sequence[float]] = None) -> Optional[list]:
+    rad, deg = getattr(args, name), getattr(args, name + '_deg')
+    flag = '--' + name.replace('_', '-')
+    if rad is not None and deg is not None:
+        raise FoldInputError(f'{flag} and {flag}-deg: give only one')
+    if rad is not None:
+        return _floats(rad, flag)
+    if deg is not None:
+        return np.radians(_floats(deg, flag + '-deg')).tolist()
+    return None if default_deg is None else np.radians(default_deg).tolist()
+
+
+def _fold(args) -> SingleVertexFold:
+    return SingleVertexFold(_angles(args, 'sector_angles', DEFAULT_SECTOR_ANGLES_DEG), args.tree)
+
+
+def fold_json(fold: SingleVertexFold) -> dict:
+    """The ``fold`` object of the JSON output."""
+    return {'sector_angles': fold.sector_angles.tolist(),
+            'tree': fold.tree.spec,
+            'triangles': fold.tree.triangles.tolist(),
+            'diagonals': fold.tree.diagonals.tolist(),
+            'developable': fold.developable,
+            'flat_foldable': fold.flat_foldable}
+
+
+def deformations_json(batch: Deformations) -> List[dict]:
+    """One JSON object per deformation of a batch (shape (count, ...))."""
+    return [{'diagonals': d.tolist(), 'signs': s.tolist(), 'crease_directions': p.tolist(),
+             'fold_angles': r.tolist(), 'singular_triangles': np.flatnonzero(m).tolist()}
+            for d, s, p, r, m in zip(batch.diagonals, batch.signs, batch.crease_directions,
+                                     batch.fold_angles, batch.singular)]
+
+
+def _deg(values) -> str:
+    return ' '.join(f'{v:9.4f}' for v in np.degrees(values))
+
+
+def _signs_text(signs) -> str:
+    return ''.join({1: '+', -1: '-', 0: '0'}[int(s)] for s in signs)
+
+
+def _fold_table(fold: SingleVertexFold) -> List[str]:
+    tris = ' '.join('Tri(' + ','.join(map(str, t)) + ')' for t in fold.tree.triangles)
+    return [f'fold: n = {fold.n}, {fold.dof} dof, {fold.strata} strata, '
+            f'developable = {fold.developable}, flat-foldable = {fold.flat_foldable}',
+            f'sector angles (deg): {_deg(fold.sector_angles)}',
+            f'tree {fold.tree.spec}: {tris}']
+
+
+def _deformation_table(batch: Deformations) -> List[str]:
+    lines = []
+    rows = zip(batch.diagonals, batch.signs, batch.fold_angles, batch.singular)
+    for k, (d, s, r, m) in enumerate(rows):
+        lines += [f'deformation {k}: signs {_signs_text(s)}  singular triangles '
+                  f'{np.flatnonzero(m).tolist()}',
+                  f'  diagonals (deg):   {_deg(d)}',
+                  f'  fold angles (deg): {_deg(r)}']
+    return lines
+
+
+def _cmd_sample(args) -> dict:
+    fold = _fold(args)
+    signs = parse_signs(args.signs) if args.signs is not None else None
+    batch = fold.sample(args.count, method=args.method, rng=np.random.default_rng(args.seed),
+                        signs=signs)
+    return {'fold': fold, 'batch': batch}
+
+
+def _cmd_fk(args) -> dict:
+    fold = _fold(args)
+    diagonals = _angles(args, 'diagonals')
+    if diagonals is None:
+        raise FoldInputError('--diagonals or --diagonals-deg is required')
+    if args.signs is None:
+        raise FoldInputError('--signs is required')
+    result = fold.forward(diagonals, parse_signs(args.signs))
+    return {'fold': fold, 'batch': result[None]}
+
+
+def _cmd_stretch(args) -> dict:
+    return {'fold': _fold(args)}
+
+
+def _render(args, out: dict) -> str:
+    fold = out['fold']
+    if args.command == 'stretch':
+        stretch = fold.stretch
+        centre, radius = stretch.chebyshev_center
+        a, b = stretch.matrix
+        if args.json:
+            return json.dumps({'fold': fold_json(fold), 'ranges': stretch.ranges.tolist(),
+                               'chebyshev_center': centre.tolist(), 'chebyshev_radius': radius,
+                               'A': a.toarray().tolist(), 'b': b.tolist()})
+        lines = _fold_table(fold) + ['diagonal ranges (deg):']
+        lines += [f'  ({i},{k}): [{lo:9.4f}, {hi:9.4f}]' for (i, k), (lo, hi)
+                  in zip(fold.tree.diagonals, np.degrees(stretch.ranges))]
+        lines += [f'Chebyshev centre (deg): {_deg(centre)}  radius {np.degrees(radius):.4f}',
+                  'A @ beta <= b (beta in rad):']
+        lines += [f'  {" ".join(f"{v:5.1f}" for v in row)} | {bi:9.6f}'
+                  for row, bi in zip(a.toarray(), b)]
+        return '\n'.join(lines)
+    batch = out['batch']
+    if args.json:
+        return json.dumps({'fold': fold_json(fold), 'deformations': deformations_json(batch)})
+    return '\n'.join(_fold_table(fold) + _deformation_table(batch))
+
+
+def _parser() -> argparse.ArgumentParser:
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument('--sector-angles', help='sector angles, rad, comma-separated '
+                        '(default: the paper\'s 45,30,65,50,70,100 deg vertex)')
+    common.add_argument('--sector-angles-deg', help='sector angles, degrees, comma-separated')
+    common.add_argument('--tree', default='fan:0',
+                        help="construction tree: 'fan:K' or triangles '1,3,5;1,2,3;...'")
+    common.add_argument('--json', action='store_true', help='machine-readable output (rad)')
+    parser = _Parser(prog='python -m fold_planner',
+                     description='Simplex-tree kinematics of single-vertex folds.')
+    sub = parser.add_subparsers(dest='command', required=True, parser_class=_Parser)
+    sample = sub.add_parser('sample', parents=[common], help='sample deformations')
+    sample.add_argument('--count', type=int, default=1)
+    sample.add_argument('--seed', type=int, default=None)
+    sample.add_argument('--method', default='fast', choices=sampling.METHODS)
+    sample.add_argument('--signs', help="fixed signs, e.g. '+,-,-,+' (random by default)")
+    fk = sub.add_parser('fk', parents=[common], help='forward kinematics of one deformation')
+    fk.add_argument('--diagonals', help='shape parameters, rad, comma-separated')
+    fk.add_argument('--diagonals-deg', help='shape parameters, degrees, comma-separated')
+    fk.add_argument('--signs', help="orientation signs, e.g. '+,-,-,+'")
+    sub.add_parser('stretch', parents=[common], help='DStretch: ranges, Chebyshev centre, A, b')
+    return parser
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """Run the CLI; returns the exit status (0, or 2 on bad input)."""
+    try:
+        args = _parser().parse_args(argv)
+        commands = {'sample': _cmd_sample, 'fk': _cmd_fk, 'stretch': _cmd_stretch}
+        print(_render(args, commands[args.command](args)))
+    except ValueError as err:
+        print(f'error: {err}', file=sys.stderr)
+        return 2
+    except Exception as err:  # noqa: B902 -- a user sees one line, never a traceback
+        print(f'error: internal error, please report: {err!r}', file=sys.stderr)
+        return 1
+    return 0

@@ -1,0 +1,47 @@
+"""Input validation of the Python API: ValueErrors that name the field."""
+
+import numpy as np
+import pytest
+
+from fold_planner import FoldInputError, SingleVertexFold
+from conftest import PAPER_DEG
+
+
+@pytest.mark.parametrize('alpha, text', [
+    ([1.0, float('nan'), 1.0, 1.0], 'not finite'),
+    ([1.0, 1.0], 'n >= 3'),
+    ([1.0, -1.0, 1.0], '> 0'),
+    ([1.0, 0.0, 1.0, 1.0], '> 0'),
+    ([1.0, 4.0, 1.0, 1.0], 'exceeds pi'),
+    ([np.pi, 1.0, 1.0, 1.5], 'antipodal'),
+    ('abc', 'not a list of numbers'),
+    ([[1.0, 1.0, 1.0]], 'flat list'),
+])
+def test_bad_sector_angles(alpha, text):
+    with pytest.raises(FoldInputError, match='sector_angles') as err:
+        SingleVertexFold(alpha)
+    assert text in str(err.value)
+
+
+def test_bad_forward_input_names_the_field():
+    fold = SingleVertexFold(np.radians(PAPER_DEG))
+    with pytest.raises(ValueError, match='diagonals'):
+        fold.forward([1.0, 1.0], [1, 1, 1, 1])
+    with pytest.raises(ValueError, match='diagonals'):
+        fold.forward([np.nan, 1.0, 1.0], [1, 1, 1, 1])
+    with pytest.raises(ValueError, match='outside DStretch'):
+        fold.forward(np.radians([10, 10, 10]), [1, 1, 1, 1])
+    with pytest.raises(ValueError, match='signs'):
+        fold.forward(np.radians([60, 90, 90]), [1, 1, 1])
+    with pytest.raises(ValueError, match=r'signs\[1\] = 0'):
+        fold.forward(np.radians([60, 90, 90]), [1, 0, 1, 1])
+    with pytest.raises(ValueError, match='signs'):
+        fold.forward(np.radians([[60, 90, 90]] * 2), [1, 1, 1, 1])
+
+
+def test_batch_forward_matches_single():
+    fold = SingleVertexFold(np.radians(PAPER_DEG))
+    batch = fold.sample(10, rng=np.random.default_rng(0))
+    single = fold.forward(batch.diagonals[3], batch.signs[3])
+    assert np.allclose(single.crease_directions, batch.crease_directions[3])
+    assert np.allclose(batch[3].fold_angles, single.fold_angles)
