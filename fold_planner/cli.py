@@ -168,7 +168,8 @@ def _parser() -> argparse.ArgumentParser:
     fk = sub.add_parser('fk', parents=[common], help='forward kinematics of one deformation')
     fk.add_argument('--diagonals', help='shape parameters, rad, comma-separated')
     fk.add_argument('--diagonals-deg', help='shape parameters, degrees, comma-separated')
-    fk.add_argument('--signs', help="orientation signs, e.g. --signs=-,-,-,+ (use = when the first is -)")
+    fk.add_argument('--signs',
+                    help="orientation signs, e.g. --signs=-,-,-,+ (write = when the first is -)")
     sub.add_parser('stretch', parents=[common], help='DStretch: ranges, Chebyshev centre, A, b')
     return parser
 

@@ -9,7 +9,7 @@ panel's normal is ``+z``, which fixes the rigid motion.
 import numpy as np
 
 from fold_planner.construction_tree import ConstructionTree
-from fold_planner.spherical import apex_angle, central_angle, place_third_vertex, unit
+from fold_planner.spherical import apex_angle, central_angle, cross, place_third_vertex, unit
 
 
 def place_tree(tree: ConstructionTree, lengths: np.ndarray, signs: np.ndarray) -> np.ndarray:
@@ -61,13 +61,13 @@ def _place_fan(tree: ConstructionTree, lengths: np.ndarray, signs: np.ndarray) -
 
 def panel_normals(points: np.ndarray) -> np.ndarray:
     """Unit normal ``P[i] x P[i+1]`` of every panel, shape (..., n, 3)."""
-    return unit(np.cross(points, np.roll(points, -1, axis=-2)))
+    return unit(cross(points, np.roll(points, -1, axis=-2)))
 
 
 def panel_frames(points: np.ndarray) -> np.ndarray:
     """Panel frames: columns ``x = P[i]``, ``y = z x x``, ``z`` = normal; shape (..., n, 3, 3)."""
     z = panel_normals(points)
-    return np.stack([points, np.cross(z, points), z], axis=-1)
+    return np.stack([points, cross(z, points), z], axis=-1)
 
 
 def to_base_frame(points: np.ndarray, base_panel: int = 0) -> np.ndarray:
@@ -106,7 +106,7 @@ def fold_angles(points: np.ndarray) -> np.ndarray:
     """
     normal = panel_normals(points)
     prev = np.roll(normal, 1, axis=-2)
-    return np.arctan2(np.sum(np.cross(prev, normal) * points, axis=-1),
+    return np.arctan2(np.sum(cross(prev, normal) * points, axis=-1),
                       np.sum(prev * normal, axis=-1))
 
 
@@ -119,4 +119,4 @@ def edge_lengths(tree: ConstructionTree, points: np.ndarray) -> np.ndarray:
 def triangle_determinants(tree: ConstructionTree, points: np.ndarray) -> np.ndarray:
     """``det[P[i], P[j], P[k]]`` of every tree triangle, shape (..., n - 2)."""
     p = points[..., tree.triangles, :]                        # (..., n - 2, 3, 3)
-    return np.sum(p[..., 0, :] * np.cross(p[..., 1, :], p[..., 2, :]), axis=-1)
+    return np.sum(p[..., 0, :] * cross(p[..., 1, :], p[..., 2, :]), axis=-1)

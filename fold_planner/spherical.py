@@ -113,12 +113,23 @@ def central_angle(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     ndarray, shape (...)
         Angle in rad.
     """
-    return np.arctan2(np.linalg.norm(np.cross(u, v), axis=-1), np.sum(u * v, axis=-1))
+    return np.arctan2(np.linalg.norm(cross(u, v), axis=-1), np.sum(u * v, axis=-1))
 
 
 def unit(v: np.ndarray) -> np.ndarray:
     """Normalise vectors along the last axis (shape kept)."""
     return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+def cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Cross product along the last axis (size 3), cheaper than ``np.cross`` on small batches."""
+    u0, u1, u2 = u[..., 0], u[..., 1], u[..., 2]
+    v0, v1, v2 = v[..., 0], v[..., 1], v[..., 2]
+    out = np.empty(np.broadcast_shapes(u.shape, v.shape))
+    out[..., 0] = u1 * v2 - u2 * v1
+    out[..., 1] = u2 * v0 - u0 * v2
+    out[..., 2] = u0 * v1 - u1 * v0
+    return out
 
 
 def _tangent_towards(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -128,10 +139,13 @@ def _tangent_towards(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     tangent is chosen so that placement stays well defined.
     """
     t = b - np.sum(a * b, axis=-1, keepdims=True) * a
-    norm = np.linalg.norm(t, axis=-1, keepdims=True)
+    norm = np.sqrt(np.sum(t * t, axis=-1, keepdims=True))
+    degenerate = norm <= 1e-12
+    if not np.any(degenerate):
+        return t / norm
     axis = np.where(np.abs(a[..., :1]) < 0.9, np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]))
     fallback = unit(axis - np.sum(a * axis, axis=-1, keepdims=True) * a)
-    return np.where(norm > 1e-12, t / np.where(norm > 1e-12, norm, 1.0), fallback)
+    return np.where(degenerate, fallback, t / np.where(degenerate, 1.0, norm))
 
 
 def place_third_vertex(a, b, side_ab, side_ac, side_bc, sign):
@@ -154,7 +168,7 @@ def place_third_vertex(a, b, side_ab, side_ac, side_bc, sign):
     """
     theta = apex_angle(side_bc, side_ab, side_ac) * np.where(np.asarray(sign) < 0, -1.0, 1.0)
     t = _tangent_towards(a, b)
-    w = np.cross(a, t)
+    w = cross(a, t)
     ca = np.cos(side_ac)[..., None]
     sa = np.sin(side_ac)[..., None]
     return ca * a + sa * (np.cos(theta)[..., None] * t + np.sin(theta)[..., None] * w)
