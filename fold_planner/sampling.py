@@ -53,9 +53,9 @@ BALANCED_ROUTE_SIZE = 20_000
 UNIFORM_SWEEPS = 20
 
 
-def _uniform_in(rng: np.random.Generator, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """Uniform draws in ``[lo, hi]`` (``lo`` where the interval is empty by rounding)."""
-    return lo + rng.random(lo.shape) * np.maximum(hi - lo, 0.0)
+def _uniform_in(u: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Map uniforms ``u`` in ``[0, 1)`` into ``[lo, hi]`` (``lo`` where empty by rounding)."""
+    return lo + u * np.maximum(hi - lo, 0.0)
 
 
 def _tree_draw(stretch: DStretch, count: int, rng: np.random.Generator) -> np.ndarray:
@@ -63,19 +63,25 @@ def _tree_draw(stretch: DStretch, count: int, rng: np.random.Generator) -> np.nd
     tree = stretch.tree
     n = tree.n
     below = stretch.below
+    uniforms = rng.random((2 * len(tree.triangles) + 1, count))
     edges = np.empty((len(below), count))           # edge-major: rows gather contiguously
     edges[:n] = stretch.sector_angles[:, None]
     root = tree.root_edge
-    edges[root] = _uniform_in(rng, np.full(count, below[root, 0]), below[root, 1])
+    edges[root] = _uniform_in(uniforms[0], below[root, 0], below[root, 1])
+    row = 1
     for parent, c1, c2, lo1, hi1, lo2, hi2 in stretch.level_data:
         x = edges[parent]
+        u = uniforms[row:row + 2 * len(c1)]
+        row += 2 * len(c1)
+        # y <= hi1 and z <= hi2 only matter when rounding empties an interval; then they
+        # keep a polygon side (lo = hi = alpha) exact
         y_lo = np.maximum(np.maximum(x - hi2, lo2 - x), lo1)
-        y_hi = np.minimum(np.minimum(x + hi2, TWO_PI - lo2 - x), hi1)
-        y = np.clip(_uniform_in(rng, y_lo, y_hi), lo1, hi1)
+        y_hi = np.minimum(np.minimum(x + hi2, (TWO_PI - lo2) - x), hi1)
+        y = np.minimum(_uniform_in(u[0::2], y_lo, y_hi), hi1)
         z_lo = np.maximum(np.abs(x - y), lo2)
         z_hi = np.minimum(np.pi - np.abs(np.pi - x - y), hi2)
         edges[c1] = y
-        edges[c2] = np.clip(_uniform_in(rng, z_lo, z_hi), lo2, hi2)
+        edges[c2] = np.minimum(_uniform_in(u[1::2], z_lo, z_hi), hi2)
     return edges[n:].T
 
 
@@ -127,7 +133,7 @@ def sample_uniform(stretch: DStretch, count: int, rng: np.random.Generator,
             lo = np.abs(side[..., 0] - side[..., 1]).max(axis=-1)
             total = side[..., 0] + side[..., 1]
             hi = np.minimum(total, TWO_PI - total).min(axis=-1)
-            edges[:, n + diag] = np.clip(_uniform_in(rng, lo, hi), 0.0, np.pi)
+            edges[:, n + diag] = np.clip(_uniform_in(rng.random(lo.shape), lo, hi), 0.0, np.pi)
     return edges[:, n:]
 
 
