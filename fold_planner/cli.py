@@ -105,8 +105,9 @@ def _deformation_table(batch: Deformations) -> List[str]:
 def _cmd_sample(args) -> dict:
     fold = _fold(args)
     signs = parse_signs(args.signs) if args.signs is not None else None
-    batch = fold.sample(args.count, method=args.method, rng=np.random.default_rng(args.seed),
-                        signs=signs)
+    if args.seed is not None and args.seed < 0:
+        raise FoldInputError(f'--seed: {args.seed} must be >= 0')
+    batch = fold.sample(args.count, method=args.method, rng=args.seed, signs=signs)
     return {'fold': fold, 'batch': batch}
 
 

@@ -158,8 +158,17 @@ def balanced(n: int) -> ConstructionTree:
 def from_triangles(n: int, triangles: Sequence[Sequence[int]]) -> ConstructionTree:
     """An explicit tree, validated: a triangulation of the n-gon."""
     tris = []
-    for t, tri in enumerate(triangles):
-        vals = [int(v) for v in tri]
+    try:
+        rows = [list(tri) for tri in triangles]
+    except TypeError:
+        raise FoldInputError(f'tree: {triangles!r} is not a list of triangles') from None
+    for t, tri in enumerate(rows):
+        try:
+            vals = [int(v) for v in tri]
+        except (TypeError, ValueError):
+            vals = None
+        if vals is None or vals != tri:
+            raise FoldInputError(f'tree: triangle {t} {tri!r} must hold integer crease indices')
         if len(vals) != 3 or len(set(vals)) != 3 or not all(0 <= v < n for v in vals):
             raise FoldInputError(
                 f'tree: triangle {t} {tuple(vals)} must be 3 distinct crease indices '
@@ -185,6 +194,9 @@ def make_tree(spec: TreeSpec, n: int) -> ConstructionTree:
         if spec.n != n:
             raise FoldInputError(f'tree: built for {spec.n} creases, the fold has {n}')
         return spec
+    if not isinstance(spec, (str, list, tuple, np.ndarray)):
+        raise FoldInputError(f"tree: {spec!r} is neither 'fan:K', a triangle string nor a "
+                             'list of triangles')
     if isinstance(spec, str):
         text = spec.strip()
         match = re.fullmatch(r'fan(?::(-?\d+))?', text)

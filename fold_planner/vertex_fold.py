@@ -35,9 +35,10 @@ def validate_sector_angles(sector_angles) -> np.ndarray:
     bad = np.flatnonzero(~np.isfinite(alpha))
     if bad.size:
         raise FoldInputError(f'sector_angles[{bad[0]}] = {float(alpha[bad[0]])} is not finite')
-    bad = np.flatnonzero(alpha <= 0.0)
+    bad = np.flatnonzero(alpha < TOLERANCE)
     if bad.size:
-        raise FoldInputError(f'sector_angles[{bad[0]}] = {float(alpha[bad[0]])} rad must be > 0')
+        raise FoldInputError(f'sector_angles[{bad[0]}] = {float(alpha[bad[0]])} rad must be > 0 '
+                             f'(at least {TOLERANCE} rad, so that the panel has a plane)')
     bad = np.flatnonzero(alpha >= np.pi - TOLERANCE)
     if bad.size:
         i = bad[0]
@@ -174,7 +175,7 @@ class SingleVertexFold:
         alternating = self.sector_angles[0::2].sum() - self.sector_angles[1::2].sum()
         return bool(self.developable and self.n % 2 == 0 and abs(alternating) <= TOLERANCE)
 
-    def validate_signs(self, signs, count: Optional[int] = None) -> np.ndarray:
+    def validate_signs(self, signs) -> np.ndarray:
         """Signs as an int8 array of shape (..., n - 2) with values in {-1, 0, +1}."""
         m = self.n - 2
         arr = _as_batch(signs, m, 'signs')
@@ -193,8 +194,8 @@ class SingleVertexFold:
             Number of deformations, ``1 .. MAX_SAMPLES``.
         method : {'fast', 'uniform', 'lp'}
             Sampler of the shape parameters, see :mod:`fold_planner.sampling`.
-        rng : numpy.random.Generator, optional
-            Source of randomness (a fresh unseeded one by default).
+        rng : numpy.random.Generator or int, optional
+            Source of randomness, or a seed (a fresh unseeded one by default).
         signs : sequence of int, shape (n - 2,), optional
             Signs (+1 / -1) for every sample; random when omitted.
 
@@ -202,18 +203,27 @@ class SingleVertexFold:
         -------
         Deformations
             ``.diagonals`` of shape (count, n - 3), ``.signs`` (count, n - 2).
+            ``fast`` and ``uniform`` samples are interior (no singular
+            triangle) unless DStretch itself has no interior.
         """
         if isinstance(count, bool) or not isinstance(count, (int, np.integer)) \
                 or not 1 <= count <= MAX_SAMPLES:
             raise FoldInputError(f'count: {count!r} must be an integer in [1, {MAX_SAMPLES}]')
         if method not in sampling.METHODS:
             raise FoldInputError(f"method: {method!r} is not one of {', '.join(sampling.METHODS)}")
-        rng = np.random.default_rng() if rng is None else rng
+        try:
+            rng = np.random.default_rng(rng)
+        except (TypeError, ValueError):
+            raise FoldInputError(f'rng: {rng!r} is neither a numpy Generator nor a seed') \
+                from None
         if signs is None:
             sign_batch = rng.choice(np.array([-1, 1], dtype=np.int8), size=(count, self.n - 2))
         else:
             fixed = self.validate_signs(signs)
-            if fixed.ndim != 1 or np.any(fixed == 0):
+            if fixed.ndim != 1:
+                raise FoldInputError(f'signs: give one sign vector of {self.n - 2} values for '
+                                     f'all samples, got shape {fixed.shape}')
+            if np.any(fixed == 0):
                 raise FoldInputError('signs: give one +1 / -1 per triangle; sampled deformations '
                                      'are not singular, so 0 is not a possible sign')
             sign_batch = np.broadcast_to(fixed, (count, self.n - 2))
@@ -284,7 +294,12 @@ class SingleVertexFold:
         signs : ndarray of int8, shape (..., n - 2)
             0 where the triangle is singular.
         """
-        points = np.asarray(crease_directions, dtype=float)
+        if not (np.isfinite(atol) and atol >= 0):
+            raise FoldInputError(f'atol: {atol!r} must be a finite angle >= 0, rad')
+        try:
+            points = np.asarray(crease_directions, dtype=float)
+        except (TypeError, ValueError):
+            raise FoldInputError('crease_directions: not an array of 3-vectors') from None
         if points.ndim < 2 or points.shape[-2:] != (self.n, 3):
             raise FoldInputError(f'crease_directions: expected shape (..., {self.n}, 3), got '
                                  f'{points.shape}')

@@ -61,6 +61,7 @@ def test_stretch_reports_ranges_centre_and_matrix():
     ['fk', '--diagonals-deg', '60,60,80', '--signs', '+,x,+,+'],
     ['fk', '--diagonals', 'a,b,c', '--signs', '+,+,+,+'],
     ['sample', '--count', '0'],
+    ['sample', '--seed', '-1'],
     ['sample', '--method', 'newton'],
     ['sample', '--signs', '+,0,+,+'],
     ['teleport'],

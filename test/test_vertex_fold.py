@@ -45,3 +45,24 @@ def test_batch_forward_matches_single():
     single = fold.forward(batch.diagonals[3], batch.signs[3])
     assert np.allclose(single.crease_directions, batch.crease_directions[3])
     assert np.allclose(batch[3].fold_angles, single.fold_angles)
+
+
+@pytest.mark.parametrize('tree', [123, None, [0, 1, 2], [[0, 1, 'a']], [[0, 1, 2.7]]])
+def test_bad_tree_values_name_the_field(tree):
+    with pytest.raises(FoldInputError, match='tree'):
+        SingleVertexFold([1.0, 1.0, 1.0], tree)
+
+
+def test_bad_rng_inverse_input_and_tiny_panels():
+    fold = SingleVertexFold(np.radians(PAPER_DEG))
+    with pytest.raises(FoldInputError, match='rng'):
+        fold.sample(2, rng='seed')
+    assert np.array_equal(fold.sample(3, rng=5).diagonals, fold.sample(3, rng=5).diagonals)
+    with pytest.raises(FoldInputError, match='crease_directions'):
+        fold.inverse('abc')
+    with pytest.raises(FoldInputError, match='atol'):
+        fold.inverse(np.eye(3)[[0, 1, 2, 0, 1, 2]], atol=float('nan'))
+    with pytest.raises(FoldInputError, match='sector_angles'):
+        SingleVertexFold([1e-200, 2, 2.5, 1.5])
+    with pytest.raises(FoldInputError, match='one sign vector'):
+        fold.sample(2, signs=[[1, 1, 1, 1]])
