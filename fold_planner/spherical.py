@@ -92,13 +92,13 @@ def apex_angle(opposite: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray
         with ``b`` or ``c`` equal to 0 or pi has no defined angle; 0 is
         returned there, which any placement accepts.
     """
-    opposite, b, c = np.broadcast_arrays(opposite, b, c)
-    # half slacks of the triangle inequalities (s - b, s - c, s - opposite, pi - s)
+    # half slacks (s - opposite, s - b, s - c, pi - s), s the half perimeter; within _SNAP
+    # of singular they are rounding of 0, and the angle comes out exactly 0 or pi
     half = 0.5 * triangle_slacks(opposite, b, c)
-    half = np.where(half < _SNAP, 0.0, half)        # singular up to rounding: exactly 0 or pi
+    half = np.where(half < _SNAP, 0.0, half)
     num = np.sin(half[..., 1]) * np.sin(half[..., 2])
     den = np.sin(half[..., 3]) * np.sin(half[..., 0])
-    return 2.0 * np.arctan2(np.sqrt(np.maximum(num, 0.0)), np.sqrt(np.maximum(den, 0.0)))
+    return 2.0 * np.arctan2(np.sqrt(num), np.sqrt(den))
 
 
 def central_angle(u: np.ndarray, v: np.ndarray) -> np.ndarray:

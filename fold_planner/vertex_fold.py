@@ -49,7 +49,7 @@ def validate_sector_angles(sector_angles) -> np.ndarray:
     return alpha
 
 
-def _as_batch(values, width: int, name: str, dtype=float) -> np.ndarray:
+def _as_batch(values, width: int, name: str) -> np.ndarray:
     """Array of shape (..., width) from user input, or a FoldInputError naming ``name``."""
     try:
         arr = np.asarray(values, dtype=float)
@@ -60,7 +60,7 @@ def _as_batch(values, width: int, name: str, dtype=float) -> np.ndarray:
                              f'{arr.shape}')
     if not np.all(np.isfinite(arr)):
         raise FoldInputError(f'{name}: values must be finite')
-    return arr.astype(dtype)
+    return arr
 
 
 class Deformations:
@@ -82,9 +82,6 @@ class Deformations:
         self.fold = fold
         self.diagonals = diagonals
         self._signs = signs
-
-    def __len__(self) -> int:
-        return len(self.diagonals) if self.diagonals.ndim > 1 else 1
 
     @cached_property
     def singular(self) -> np.ndarray:
