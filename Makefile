@@ -73,7 +73,7 @@ test: setup
 	$(PY) -m flake8 --max-line-length=99 $(PKG) test bench
 
 run: setup
-	$(PY) -m $(PKG) sample --count 5 --seed 0
+	$(VENV)/lib/$(PKG)/fold_planner_node
 
 bench: setup
 	$(PY) bench/run_all.py

@@ -5,7 +5,7 @@ package_name = 'fold_planner'
 # Executables: one 'name = module:function' line each. install_ament_python.sh
 # also copies every one to $VENV/lib/fold_planner/ (where `ros2 run` looks).
 console_scripts = [
-    # 'fold_planner_node = fold_planner.ros.node:main',  # add with the ROS node
+    'fold_planner_node = fold_planner.ros.node:main',
 ]
 
 setup(

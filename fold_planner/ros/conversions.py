@@ -1,0 +1,90 @@
+"""Solver arrays <-> ROS messages.
+
+All angles are radians, lengths metres, as in REP 103.  Crease directions and panel frames
+are expressed in the base panel's frame, which the node publishes as ``frame_id``.
+"""
+
+from typing import List, Sequence
+
+from geometry_msgs.msg import Point, Pose, PoseArray, Quaternion, Vector3
+import numpy as np
+from scipy.spatial.transform import Rotation
+from sensor_msgs.msg import JointState
+from std_msgs.msg import ColorRGBA, Header
+from visualization_msgs.msg import Marker, MarkerArray
+
+from fold_planner.errors import FoldInputError
+from fold_planner_interfaces.msg import Deformation, FoldSpec
+
+#: Radius of the panel sectors drawn in ``~/markers``, m.
+PANEL_RADIUS = 0.2
+_ARC_STEPS = 8
+_COLOURS = (ColorRGBA(r=0.95, g=0.75, b=0.35, a=1.0), ColorRGBA(r=0.35, g=0.6, b=0.95, a=1.0))
+
+
+def tree_of(spec: FoldSpec) -> str:
+    """The tree of a FoldSpec as a spec string (triangles take precedence over tree)."""
+    if len(spec.triangles) == 0:
+        return spec.tree or 'fan:0'
+    if len(spec.triangles) % 3:
+        raise FoldInputError(f'fold.triangles: {len(spec.triangles)} indices is not a '
+                             'multiple of 3')
+    flat = list(spec.triangles)
+    return ';'.join(','.join(str(v) for v in flat[k:k + 3]) for k in range(0, len(flat), 3))
+
+
+def deformation_msg(diagonals: np.ndarray, signs: np.ndarray, fold_angles: np.ndarray,
+                    points: np.ndarray, singular: np.ndarray) -> Deformation:
+    """A Deformation message from one deformation's arrays (shapes (n-3,), (n-2,), (n,),
+    (n, 3), (n-2,))."""
+    return Deformation(diagonals=diagonals.tolist(), signs=signs.tolist(),
+                       fold_angles=fold_angles.tolist(),
+                       crease_directions=[Vector3(x=x, y=y, z=z) for x, y, z in points.tolist()],
+                       singular_triangles=np.flatnonzero(singular).tolist())
+
+
+def poses(frames: np.ndarray) -> List[Pose]:
+    """Poses at the apex with the orientations of panel frames of shape (n, 3, 3)."""
+    quats = Rotation.from_matrix(frames).as_quat()          # (n, 4), scalar last
+    return [Pose(orientation=Quaternion(x=x, y=y, z=z, w=w)) for x, y, z, w in quats.tolist()]
+
+
+def pose_array(frames: np.ndarray, header: Header) -> PoseArray:
+    """PoseArray of panel frames (n, 3, 3) in ``header.frame_id``."""
+    return PoseArray(header=header, poses=poses(frames))
+
+
+def joint_state(names: Sequence[str], fold_angles: Sequence[float], header: Header) -> JointState:
+    """JointState of the creases: positions are fold angles, rad."""
+    return JointState(header=header, name=list(names), position=list(fold_angles))
+
+
+def panel_markers(points: np.ndarray, sector_angles: np.ndarray, header: Header,
+                  namespace: str) -> MarkerArray:
+    """Panels as one TRIANGLE_LIST (fans of sectors of radius PANEL_RADIUS) and the creases
+    as one LINE_LIST, for RViz.  ``points`` are unit crease directions (n, 3)."""
+    a = points
+    b = np.roll(points, -1, axis=0)
+    t = np.linspace(0.0, 1.0, _ARC_STEPS + 1)[None, :, None]
+    alpha = sector_angles[:, None, None]
+    arc = (np.sin((1 - t) * alpha) * a[:, None] + np.sin(t * alpha) * b[:, None]) \
+        / np.sin(alpha) * PANEL_RADIUS                      # (n, steps + 1, 3)
+    tris = np.zeros((len(points), _ARC_STEPS, 3, 3))
+    tris[:, :, 1] = arc[:, :-1]
+    tris[:, :, 2] = arc[:, 1:]
+    panels = Marker(header=header, ns=namespace, id=0, type=Marker.TRIANGLE_LIST,
+                    action=Marker.ADD, points=[Point(x=x, y=y, z=z)
+                                               for x, y, z in tris.reshape(-1, 3).tolist()],
+                    colors=[_COLOURS[i % 2] for i in range(len(points))
+                            for _ in range(_ARC_STEPS * 3)])
+    panels.pose.orientation.w = 1.0
+    panels.scale = Vector3(x=1.0, y=1.0, z=1.0)
+    panels.color = _COLOURS[0]
+    ends = np.zeros((len(points), 2, 3))
+    ends[:, 1] = points * PANEL_RADIUS * 1.05
+    creases = Marker(header=header, ns=namespace, id=1, type=Marker.LINE_LIST, action=Marker.ADD,
+                     points=[Point(x=x, y=y, z=z) for x, y, z in ends.reshape(-1, 3).tolist()],
+                     color=ColorRGBA(r=0.1, g=0.1, b=0.1, a=1.0))
+    creases.pose.orientation.w = 1.0
+    creases.scale.x = 0.004
+    return MarkerArray(markers=[panels, creases])

@@ -1,0 +1,295 @@
+"""``fold_planner_node``: sample and inspect fold deformations over services, stream them.
+
+Run it with ``ros2 run fold_planner fold_planner_node`` (or ``make run`` here).  See the
+README for the topics, services and parameters.
+"""
+
+from dataclasses import dataclass
+from functools import lru_cache
+import sys
+import threading
+import traceback
+from typing import Callable, List, Optional, Tuple
+
+from geometry_msgs.msg import Pose, PoseArray
+import numpy as np
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                SetParametersResult)
+import rclpy
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Header
+from visualization_msgs.msg import MarkerArray
+
+from fold_planner import DEFAULT_SECTOR_ANGLES_DEG, kinematics
+from fold_planner.errors import FoldInputError
+from fold_planner.ros import conversions
+from fold_planner.vertex_fold import Deformations, SingleVertexFold
+from fold_planner_interfaces.msg import FoldSpec
+from fold_planner_interfaces.srv import (DescribeFold, ForwardKinematics, SampleDeformations,
+                                         SetDeformation)
+
+#: Largest ``count`` of one SampleDeformations request.
+MAX_SERVICE_COUNT = 10_000
+#: Samplers the services offer.
+SERVICE_METHODS = ('fast', 'uniform')
+
+
+@lru_cache(maxsize=32)
+def _cached_fold(sector_angles: Tuple[float, ...], tree: str) -> SingleVertexFold:
+    return SingleVertexFold(sector_angles, tree)
+
+
+@dataclass(frozen=True)
+class _Config:
+    """Parameters other than the fold's, as the node uses them."""
+
+    base_panel: int
+    frame_id: str
+    joint_names: Tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class _Current:
+    """The node's current deformation with its messages' content precomputed."""
+
+    fold: SingleVertexFold
+    config: _Config
+    deformation: Deformations
+    fold_angles: List[float]
+    poses: List[Pose]
+    markers: MarkerArray
+
+
+def _descriptor(description: str, **kwargs) -> ParameterDescriptor:
+    return ParameterDescriptor(description=description, **kwargs)
+
+
+class FoldPlannerNode(Node):
+    """Serves fold kinematics and publishes the current deformation."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__('fold_planner_node', **kwargs)
+        self.declare_parameter('sector_angles', np.radians(DEFAULT_SECTOR_ANGLES_DEG).tolist(),
+                               _descriptor('Sector angles of the fold, rad, each in (0, pi)'))
+        self.declare_parameter('construction_tree', 'fan:0', _descriptor(
+            "Construction tree: 'fan:K' or triangles 'i,j,k;i,j,k;...'"))
+        self.declare_parameter('base_panel', 0, _descriptor(
+            'Panel held fixed in frame_id', integer_range=[IntegerRange(
+                from_value=0, to_value=1_000_000, step=1)]))
+        self.declare_parameter('frame_id', 'fold_base', _descriptor(
+            'Frame of the published poses and markers (the base panel frame)'))
+        self.declare_parameter('joint_name_prefix', 'crease_', _descriptor(
+            'Joint names are <prefix>0 .. <prefix>{n-1}'))
+        self.declare_parameter('publish_rate', 10.0, _descriptor(
+            'Rate of joint_states, ~/panel_poses and ~/markers, Hz',
+            floating_point_range=[FloatingPointRange(from_value=0.1, to_value=1000.0)]))
+        self.declare_parameter('seed', 0, _descriptor(
+            'Seed of the initial deformation (-1: fresh)', integer_range=[IntegerRange(
+                from_value=-1, to_value=2 ** 62, step=1)]))
+        self._lock = threading.Lock()
+        self._current = self._configure({p: self.get_parameter(p).value
+                                         for p in self._parameter_names()})
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+        publish_group = MutuallyExclusiveCallbackGroup()
+        service_group = ReentrantCallbackGroup()
+        self._joint_pub = self.create_publisher(JointState, 'joint_states', 10)
+        self._pose_pub = self.create_publisher(PoseArray, '~/panel_poses', 10)
+        self._marker_pub = self.create_publisher(MarkerArray, '~/markers', 10)
+        self._timer = self.create_timer(1.0 / self.get_parameter('publish_rate').value,
+                                        self._publish, callback_group=publish_group)
+        for srv_type, name, handler in (
+                (SampleDeformations, '~/sample_deformations', self._sample),
+                (ForwardKinematics, '~/forward_kinematics', self._forward),
+                (DescribeFold, '~/describe_fold', self._describe),
+                (SetDeformation, '~/set_deformation', self._set_deformation)):
+            self.create_service(srv_type, name, self._guarded(name, srv_type, handler),
+                                callback_group=service_group)
+        fold = self._current.fold
+        self.get_logger().info(
+            f'fold of {fold.n} creases ({fold.dof} dof, tree {fold.tree.spec}), publishing at '
+            f"{self.get_parameter('publish_rate').value:g} Hz in frame "
+            f"'{self._current.config.frame_id}'")
+
+    @staticmethod
+    def _parameter_names() -> Tuple[str, ...]:
+        return ('sector_angles', 'construction_tree', 'base_panel', 'frame_id',
+                'joint_name_prefix', 'publish_rate', 'seed')
+
+    # --- configuration ----------------------------------------------------------------
+
+    def _configure(self, values: dict, keep: Optional[_Current] = None) -> _Current:
+        """Validated fold, config and current deformation for parameter values.
+
+        The current deformation of ``keep`` is kept when its fold is unchanged.
+        """
+        fold = _cached_fold(tuple(values['sector_angles']), values['construction_tree'])
+        if not 0 <= values['base_panel'] < fold.n:
+            raise FoldInputError(f"base_panel: {values['base_panel']} is not a panel of this "
+                                 f'{fold.n}-crease fold')
+        if not values['frame_id']:
+            raise FoldInputError('frame_id: must not be empty')
+        config = _Config(values['base_panel'], values['frame_id'],
+                         tuple(f"{values['joint_name_prefix']}{i}" for i in range(fold.n)))
+        if keep is not None and keep.fold is fold:
+            deformation = keep.deformation
+        else:
+            seed = values['seed']
+            deformation = fold.sample(1, rng=None if seed == -1 else seed)[0]
+        return self._current_of(fold, config, deformation)
+
+    @staticmethod
+    def _current_of(fold: SingleVertexFold, config: _Config,
+                    deformation: Deformations) -> _Current:
+        points = kinematics.to_base_frame(deformation.crease_directions, config.base_panel)
+        header = Header(frame_id=config.frame_id)
+        return _Current(fold, config, deformation, deformation.fold_angles.tolist(),
+                        conversions.poses(kinematics.panel_frames(points)),
+                        conversions.panel_markers(points, fold.sector_angles, header, 'panels'))
+
+    def _on_set_parameters(self, parameters) -> SetParametersResult:
+        values = {p: self.get_parameter(p).value for p in self._parameter_names()}
+        values.update({p.name: p.value for p in parameters})
+        try:
+            with self._lock:
+                current = self._configure(values, keep=self._current)
+                self._current = current
+        except ValueError as err:
+            self.get_logger().warning(f'parameters rejected: {err}')
+            return SetParametersResult(successful=False, reason=str(err))
+        rate = values['publish_rate']
+        self._timer.timer_period_ns = int(1e9 / rate)
+        return SetParametersResult(successful=True)
+
+    # --- topics -----------------------------------------------------------------------
+
+    def _publish(self) -> None:
+        current = self._current
+        header = Header(stamp=self.get_clock().now().to_msg(), frame_id=current.config.frame_id)
+        self._joint_pub.publish(conversions.joint_state(current.config.joint_names,
+                                                        current.fold_angles, header))
+        self._pose_pub.publish(PoseArray(header=header, poses=current.poses))
+        for marker in current.markers.markers:
+            marker.header = header
+        self._marker_pub.publish(current.markers)
+
+    # --- services ---------------------------------------------------------------------
+
+    def _guarded(self, name: str, srv_type, handler: Callable) -> Callable:
+        """Wrap a handler: bad input answers success=false with the reason, never raises."""
+        def callback(request, response):
+            try:
+                handler(request, response)
+                response.success = True
+                response.message = response.message or 'ok'
+                return response
+            except ValueError as err:
+                self.get_logger().warning(f'{name}: rejected: {err}')
+                return srv_type.Response(success=False, message=str(err))
+            except Exception as err:  # noqa: B902 -- the client always gets an answer
+                self.get_logger().error(f'{name}: {traceback.format_exc()}')
+                return srv_type.Response(success=False, message=f'internal error: {err!r}')
+        return callback
+
+    def _fold_of(self, spec: FoldSpec) -> SingleVertexFold:
+        if len(spec.sector_angles) == 0:
+            return self._current.fold
+        return _cached_fold(tuple(spec.sector_angles), conversions.tree_of(spec))
+
+    def _base_panel(self, fold: SingleVertexFold) -> int:
+        base = self._current.config.base_panel
+        if base >= fold.n:
+            raise FoldInputError(f'fold: the base_panel parameter {base} is not a panel of this '
+                                 f'{fold.n}-crease fold')
+        return base
+
+    def _messages(self, fold: SingleVertexFold, batch: Deformations):
+        """Deformation messages and panel PoseArrays of a batch (leading dimension)."""
+        points = kinematics.to_base_frame(batch.crease_directions, self._base_panel(fold))
+        frames = kinematics.panel_frames(points)
+        header = Header(stamp=self.get_clock().now().to_msg(),
+                        frame_id=self._current.config.frame_id)
+        deformations = [conversions.deformation_msg(d, s, r, p, m) for d, s, r, p, m in zip(
+            batch.diagonals, batch.signs, batch.fold_angles, points, batch.singular)]
+        return deformations, [conversions.pose_array(f, header) for f in frames]
+
+    @staticmethod
+    def _draw(fold: SingleVertexFold, count: int, seed: int, method: str,
+              signs) -> Deformations:
+        if seed < -1:
+            raise FoldInputError(f'seed: {seed} must be >= 0, or -1 for a fresh one')
+        method = method or 'fast'
+        if method not in SERVICE_METHODS:
+            raise FoldInputError(f"method: {method!r} is not one of {', '.join(SERVICE_METHODS)}")
+        return fold.sample(count, method=method, rng=None if seed == -1 else seed,
+                           signs=list(signs) or None)
+
+    def _sample(self, request, response) -> None:
+        if not 1 <= request.count <= MAX_SERVICE_COUNT:
+            raise FoldInputError(f'count: {request.count} must be in [1, {MAX_SERVICE_COUNT}]')
+        fold = self._fold_of(request.fold)
+        batch = self._draw(fold, request.count, request.seed, request.method, request.signs)
+        response.deformations, response.panel_poses = self._messages(fold, batch)
+
+    def _forward(self, request, response) -> None:
+        fold = self._fold_of(request.fold)
+        result = fold.forward(list(request.diagonals), list(request.signs))
+        deformations, poses = self._messages(fold, result[None])
+        response.deformation, response.panel_poses = deformations[0], poses[0]
+
+    def _describe(self, request, response) -> None:
+        fold = self._fold_of(request.fold)
+        stretch = fold.stretch
+        centre, radius = stretch.chebyshev_center
+        response.n = fold.n
+        response.degrees_of_freedom = fold.dof
+        response.developable = fold.developable
+        response.flat_foldable = fold.flat_foldable
+        response.tree = fold.tree.spec
+        response.triangles = fold.tree.triangles.ravel().tolist()
+        response.diagonals = fold.tree.diagonals.ravel().tolist()
+        response.diagonal_min = stretch.ranges[:, 0].tolist()
+        response.diagonal_max = stretch.ranges[:, 1].tolist()
+        response.chebyshev_center = centre.tolist()
+        response.chebyshev_radius = float(radius)
+        response.strata = float(2.0 ** (fold.n - 2))
+        response.strata_log2 = fold.n - 2
+
+    def _set_deformation(self, request, response) -> None:
+        with self._lock:
+            current = self._current
+            fold = current.fold
+            if request.sample:
+                deformation = self._draw(fold, 1, request.seed, request.method,
+                                         request.signs)[0]
+            else:
+                deformation = fold.forward(list(request.diagonals), list(request.signs))
+            self._current = self._current_of(fold, current.config, deformation)
+        deformations, _ = self._messages(fold, deformation[None])
+        response.deformation = deformations[0]
+
+
+def main(args: Optional[List[str]] = None) -> int:
+    """Run the node until Ctrl-C or shutdown; exit status 0, or 2 for bad parameters."""
+    rclpy.init(args=args)
+    try:
+        node = FoldPlannerNode()
+    except (ValueError, ParameterException) as err:
+        print(f'error: {err}', file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    executor = MultiThreadedExecutor()
+    executor.add_node(node)
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

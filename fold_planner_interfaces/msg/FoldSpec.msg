@@ -1,0 +1,12 @@
+# A single-vertex fold. Leave sector_angles empty to mean "the node's configured fold"
+# (its parameters sector_angles and construction_tree); tree and triangles are ignored then.
+
+# Panel angles at the apex, rad, each in (0, pi); panel i lies between creases i and i+1.
+float64[] sector_angles
+
+# Construction tree: 'fan:K' or triangles 'i,j,k;i,j,k;...'. Empty means 'fan:0'.
+string tree
+
+# Alternative to tree: the n-2 triangles (i, j, k) flattened, 3 (n - 2) crease indices.
+# When not empty it takes precedence over tree.
+uint32[] triangles
