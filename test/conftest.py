@@ -55,6 +55,22 @@ def fold_cases(seed: int, count: int, n_max: int = 60):
     return cases
 
 
+def rotation(axis: np.ndarray, angle: float) -> np.ndarray:
+    """Rodrigues' rotation matrix about a unit axis."""
+    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    return np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * k @ k
+
+
+def closure_error(sector_angles, fold_angles) -> float:
+    """Equation (1): max deviation from I of the ordered product of rotations about the flat
+    crease directions by the fold angles; 0 when the loop of a developable fold closes."""
+    flat = np.concatenate([[0.0], np.cumsum(sector_angles)[:-1]])
+    product = np.eye(3)
+    for c, rho in zip(flat, fold_angles):
+        product = product @ rotation(np.array([np.cos(c), np.sin(c), 0.0]), rho)
+    return float(np.abs(product - np.eye(3)).max())
+
+
 @pytest.fixture
 def paper_fold() -> SingleVertexFold:
     return SingleVertexFold(np.radians(PAPER_DEG), PAPER_TREE)

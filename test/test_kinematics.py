@@ -6,15 +6,9 @@ import numpy as np
 import pytest
 
 from fold_planner import SingleVertexFold
-from conftest import fold_cases, PAPER_DEG, PAPER_TREE
+from conftest import closure_error, fold_cases, PAPER_DEG, PAPER_TREE, rotation
 
 CASES = fold_cases(seed=7, count=36)
-
-
-def rotation(axis: np.ndarray, angle: float) -> np.ndarray:
-    """Rodrigues' rotation matrix about a unit axis."""
-    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-    return np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * k @ k
 
 
 def kabsch_residual(p: np.ndarray, q: np.ndarray) -> float:
@@ -23,15 +17,6 @@ def kabsch_residual(p: np.ndarray, q: np.ndarray) -> float:
     d = np.sign(np.linalg.det(u @ vt))
     r = u @ np.diag([1, 1, d]) @ vt
     return float(np.abs(p @ r - q).max())
-
-
-def closure_product(fold: SingleVertexFold, fold_angles: np.ndarray) -> np.ndarray:
-    """Equation (1): ordered product of rotations about the flat crease directions."""
-    flat = np.concatenate([[0.0], np.cumsum(fold.sector_angles)[:-1]])
-    product = np.eye(3)
-    for c, rho in zip(flat, fold_angles):
-        product = product @ rotation(np.array([np.cos(c), np.sin(c), 0.0]), rho)
-    return product
 
 
 @pytest.mark.parametrize('fold', CASES, ids=lambda f: f'n{f.n}-{f.tree.spec[:12]}')
@@ -65,7 +50,7 @@ def test_random_folds_satisfy_the_invariants(fold):
     # loop closure of developable folds: product of crease rotations is I
     if fold.developable:
         for angles in batch.fold_angles:
-            assert np.abs(closure_product(fold, angles) - np.eye(3)).max() < 1e-9
+            assert closure_error(fold.sector_angles, angles) < 1e-9
 
 
 def test_paper_flat_deformation_has_zero_fold_angles(paper_fold):
@@ -81,7 +66,7 @@ def test_paper_query_deformations_are_mirror_images_except_the_centre(paper_fold
     assert one.singular_triangles == [] and two.singular_triangles == []
     assert not np.allclose(one.fold_angles, two.fold_angles)
     for d in (one, two):
-        assert np.abs(closure_product(paper_fold, d.fold_angles) - np.eye(3)).max() < 1e-9
+        assert closure_error(paper_fold.sector_angles, d.fold_angles) < 1e-9
 
 
 @pytest.mark.parametrize('tree', ['fan:0', 'fan:2', PAPER_TREE])
@@ -117,7 +102,7 @@ def test_near_singular_shapes_stay_accurate(paper_fold):
         p = d.crease_directions
         sides = np.arccos(np.clip(np.sum(p * np.roll(p, -1, 0), axis=-1), -1, 1))
         assert np.abs(sides - paper_fold.sector_angles).max() < 1e-9
-        assert np.abs(closure_product(paper_fold, d.fold_angles) - np.eye(3)).max() < 1e-9
+        assert closure_error(paper_fold.sector_angles, d.fold_angles) < 1e-9
 
 
 def test_three_crease_vertex_is_rigid_with_two_mirror_deformations():
