@@ -88,8 +88,8 @@ def test_sample_deformations_of_the_node_fold_and_of_a_given_fold(ros):
 
 def test_forward_kinematics_with_tree_string_and_triangles(ros):
     _, probe = ros
-    for spec in (paper_spec(tree=PAPER_TREE), paper_spec(triangles=[1, 3, 5, 1, 2, 3, 3, 4, 5,
-                                                                   0, 1, 5])):
+    flat_triangles = [1, 3, 5, 1, 2, 3, 3, 4, 5, 0, 1, 5]
+    for spec in (paper_spec(tree=PAPER_TREE), paper_spec(triangles=flat_triangles)):
         res = probe.call(ForwardKinematics, SRV + 'forward_kinematics', ForwardKinematics.Request(
             fold=spec, diagonals=np.radians([95, 120, 145]).tolist(), signs=[1, 1, 1, 1]))
         assert res.success, res.message
