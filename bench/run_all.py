@@ -6,7 +6,8 @@ Every figure is a ratio to its baseline with the absolute times beside it:
 * fast sampler vs the HiGHS LP baseline (``method='lp'``), per valid sample;
 * fast sampler vs joint angles: random crease angles closed with
   ``scipy.optimize.least_squares`` on the closure equation (1);
-* forward kinematics, one deformation and a batch of 1000.
+* forward kinematics, one deformation and a batch of 1000;
+* the node across processes (``ros_bench.py``).
 """
 
 import json
@@ -20,6 +21,7 @@ import scipy.optimize
 from scipy.spatial.transform import Rotation
 
 from fold_planner import SingleVertexFold
+import ros_bench
 
 SIZES = (10, 100, 1000)
 RESULTS = pathlib.Path(__file__).with_name('results.json')
@@ -101,9 +103,12 @@ def main() -> None:
               f"{r['fast_batch_per_sample_s'] * us:.1f} us | {r['lp_per_sample_s'] * 1e3:.2f} ms |"
               f" {r['lp_over_fast_single']:.0f}x, {r['lp_over_fast_batch']:.0f}x | {newton} | "
               f"{r['fk_single_s'] * us:.0f} us | {r['fk_batch_1000_s'] * 1e3:.1f} ms |")
-    RESULTS.write_text(json.dumps(rows, indent=2))
+    node = ros_bench.run()
+    print('\n' + ros_bench.table(node))
+    results = {'solver': rows, 'node': node}
+    RESULTS.write_text(json.dumps(results, indent=2))
     print(f'\nJSON: {RESULTS}')
-    print(json.dumps(rows))
+    print(json.dumps(results))
 
 
 if __name__ == '__main__':

@@ -64,6 +64,12 @@ class _Current:
     markers: MarkerArray
 
 
+def _in_base_frame(deformations: Deformations, base_panel: int) -> np.ndarray:
+    """Crease directions (..., n, 3) in ``base_panel``'s frame (the solver gives panel 0's)."""
+    points = deformations.crease_directions
+    return points if base_panel == 0 else kinematics.to_base_frame(points, base_panel)
+
+
 def _descriptor(description: str, **kwargs) -> ParameterDescriptor:
     return ParameterDescriptor(description=description, **kwargs)
 
@@ -145,7 +151,7 @@ class FoldPlannerNode(Node):
     @staticmethod
     def _current_of(fold: SingleVertexFold, config: _Config,
                     deformation: Deformations) -> _Current:
-        points = kinematics.to_base_frame(deformation.crease_directions, config.base_panel)
+        points = _in_base_frame(deformation, config.base_panel)
         header = Header(frame_id=config.frame_id)
         return _Current(fold, config, deformation, deformation.fold_angles.tolist(),
                         conversions.poses(kinematics.panel_frames(points)),
@@ -209,7 +215,7 @@ class FoldPlannerNode(Node):
 
     def _messages(self, fold: SingleVertexFold, batch: Deformations):
         """Deformation messages and panel PoseArrays of a batch (leading dimension)."""
-        points = kinematics.to_base_frame(batch.crease_directions, self._base_panel(fold))
+        points = _in_base_frame(batch, self._base_panel(fold))
         frames = kinematics.panel_frames(points)
         header = Header(stamp=self.get_clock().now().to_msg(),
                         frame_id=self._current.config.frame_id)
