@@ -36,6 +36,9 @@ from fold_planner_interfaces.srv import (DescribeFold, ForwardKinematics, Sample
 MAX_SERVICE_COUNT = 10_000
 #: Samplers the services offer.
 SERVICE_METHODS = ('fast', 'uniform')
+#: The node's parameters.
+PARAMETERS = ('sector_angles', 'construction_tree', 'base_panel', 'frame_id',
+              'joint_name_prefix', 'publish_rate', 'seed')
 
 
 @lru_cache(maxsize=32)
@@ -98,7 +101,7 @@ class FoldPlannerNode(Node):
                 from_value=-1, to_value=2 ** 62, step=1)]))
         self._lock = threading.Lock()
         self._current = self._configure({p: self.get_parameter(p).value
-                                         for p in self._parameter_names()})
+                                         for p in PARAMETERS})
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         publish_group = MutuallyExclusiveCallbackGroup()
@@ -120,11 +123,6 @@ class FoldPlannerNode(Node):
             f'fold of {fold.n} creases ({fold.dof} dof, tree {fold.tree.spec}), publishing at '
             f"{self.get_parameter('publish_rate').value:g} Hz in frame "
             f"'{self._current.config.frame_id}'")
-
-    @staticmethod
-    def _parameter_names() -> Tuple[str, ...]:
-        return ('sector_angles', 'construction_tree', 'base_panel', 'frame_id',
-                'joint_name_prefix', 'publish_rate', 'seed')
 
     # --- configuration ----------------------------------------------------------------
 
@@ -158,7 +156,7 @@ class FoldPlannerNode(Node):
                         conversions.panel_markers(points, fold.sector_angles, header, 'panels'))
 
     def _on_set_parameters(self, parameters) -> SetParametersResult:
-        values = {p: self.get_parameter(p).value for p in self._parameter_names()}
+        values = {p: self.get_parameter(p).value for p in PARAMETERS}
         values.update({p.name: p.value for p in parameters})
         try:
             with self._lock:
