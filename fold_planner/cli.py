@@ -1,4 +1,4 @@
-"""Command line: ``python -m fold_planner sample|fk|stretch``.
+"""Command line: ``python -m fold_planner sample|fk|stretch|plan``.
 
 Tables for people (angles in degrees, and said so), ``--json`` for tools
 (angles in radians).  Bad input exits with status 2 and one line
@@ -8,12 +8,13 @@ Tables for people (angles in degrees, and said so), ``--json`` for tools
 import argparse
 import json
 import sys
-from typing import List, Optional, Sequence
+from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 
-from fold_planner import DEFAULT_SECTOR_ANGLES_DEG, sampling
+from fold_planner import DEFAULT_SECTOR_ANGLES_DEG, planning, sampling, timing
 from fold_planner.errors import FoldInputError
+from fold_planner.targets import FoldAngleGoal
 from fold_planner.vertex_fold import Deformations, SingleVertexFold
 
 _SIGN_WORDS = {'+': 1, '+1': 1, '1': 1, '-': -1, '-1': -1, '0': 0}
@@ -32,13 +33,28 @@ def _floats(text: str, field: str) -> List[float]:
             from None
 
 
-def parse_signs(text: str) -> List[int]:
+def parse_signs(text: str, flag: str = '--signs') -> List[int]:
     """``'+,-,0'`` or ``'1,-1,0'`` to a list of ints."""
     words = [w.strip() for w in text.split(',') if w.strip()]
     bad = [w for w in words if w not in _SIGN_WORDS]
     if bad:
-        raise FoldInputError(f'--signs: {bad[0]!r} is not one of +, -, 0 (or 1, -1, 0)')
+        raise FoldInputError(f'{flag}: {bad[0]!r} is not one of +, -, 0 (or 1, -1, 0)')
     return [_SIGN_WORDS[w] for w in words]
+
+
+def parse_fold_angles(text: str, flag: str, degrees: bool) -> Dict[int, float]:
+    """``'2:0.5,3:-0.2'`` (crease:angle) to ``{crease: angle in rad}``."""
+    targets = {}
+    for item in (w.strip() for w in text.split(',') if w.strip()):
+        crease, sep, angle = item.partition(':')
+        try:
+            key, value = int(crease), float(angle)
+        except ValueError:
+            raise FoldInputError(f'{flag}: {item!r} is not crease:angle, e.g. 2:0.5') from None
+        if not sep or key in targets:
+            raise FoldInputError(f'{flag}: {item!r} is not crease:angle, or repeats a crease')
+        targets[key] = float(np.radians(value)) if degrees else value
+    return targets
 
 
 def _angles(args, name: str, default_deg: Optional[Sequence[float]] = None) -> Optional[list]:
@@ -126,8 +142,91 @@ def _cmd_stretch(args) -> dict:
     return {'fold': _fold(args)}
 
 
+def _given(args, name: str):
+    """(diagonals, signs) of ``--NAME-diagonals[-deg]`` and ``--NAME-signs``, or None."""
+    diagonals = _angles(args, name + '_diagonals')
+    signs = getattr(args, name + '_signs')
+    if diagonals is None and signs is None:
+        return None
+    flag = '--' + name
+    if diagonals is None or signs is None:
+        raise FoldInputError(f'{flag}-diagonals (or {flag}-diagonals-deg) and {flag}-signs go '
+                             'together')
+    return diagonals, parse_signs(signs, flag + '-signs')
+
+
+def _plan_goal(args):
+    angles = [(text, flag, deg) for text, flag, deg in (
+        (args.goal_fold_angles, '--goal-fold-angles', False),
+        (args.goal_fold_angles_deg, '--goal-fold-angles-deg', True)) if text is not None]
+    deformation = _given(args, 'goal')
+    kinds = [k for k, given in (('--goal flat', args.goal is not None), ('--goal-diagonals',
+                                deformation is not None), ('--goal-fold-angles', angles))
+             if given]
+    if len(kinds) != 1:
+        raise FoldInputError('goal: give exactly one of --goal flat, --goal-diagonals[-deg] '
+                             'with --goal-signs, or --goal-fold-angles[-deg]'
+                             + (f" (got {', '.join(kinds)})" if kinds else ''))
+    if args.goal is not None:
+        if args.goal != 'flat':
+            raise FoldInputError(f"--goal: {args.goal!r} is not 'flat'")
+        return 'flat'
+    if angles:
+        return FoldAngleGoal(parse_fold_angles(*angles[0]))
+    return deformation
+
+
+def _cmd_plan(args) -> dict:
+    fold = _fold(args)
+    start = _given(args, 'start')
+    if start is None:
+        raise FoldInputError('start: --start-diagonals[-deg] and --start-signs are required')
+    result = planning.plan(fold, start, _plan_goal(args), method=args.method,
+                           max_velocity=_floats(args.max_velocity, '--max-velocity'),
+                           max_acceleration=_floats(args.max_acceleration, '--max-acceleration'),
+                           resolution=args.resolution)
+    return {'fold': fold, 'plan': result}
+
+
+def plan_json(plan: planning.Plan) -> dict:
+    """The JSON object of a plan: waypoints, segments and trajectory (rad, s)."""
+    traj = plan.trajectory
+    return {
+        'waypoints': [{'diagonals': d.tolist(), 'signs': s.tolist(), 'singular_triangles': m}
+                      for d, s, m in zip(plan.waypoints, plan.waypoint_signs,
+                                         plan.singular_triangles)],
+        'segments': [{'type': seg.kind, 'moving_diagonals': list(seg.moving_diagonals),
+                      'moving_creases': list(seg.moving_creases)} for seg in plan.segments],
+        'trajectory': {'joint_names': list(traj.joint_names), 'points': [
+            {'positions': p.tolist(), 'velocities': v.tolist(), 'accelerations': a.tolist(),
+             'time_from_start': float(t)} for p, v, a, t in zip(
+                traj.positions, traj.velocities, traj.accelerations, traj.time_from_start)]},
+        'duration': traj.duration, 'time_optimal_bound': traj.time_optimal_bound,
+        'ik_residual': plan.ik_residual}
+
+
+def _plan_table(plan: planning.Plan) -> List[str]:
+    traj = plan.trajectory
+    lines = ['waypoints (diagonals in deg):']
+    lines += [f'  {k}: {_deg(d)}  signs {_signs_text(s)}  singular {m}' for k, (d, s, m)
+              in enumerate(zip(plan.waypoints, plan.waypoint_signs, plan.singular_triangles))]
+    lines += ['segments:'] + [f'  {k}: {seg.kind:9s} diagonals {list(seg.moving_diagonals)} '
+                              f'creases {list(seg.moving_creases)}'
+                              for k, seg in enumerate(plan.segments)]
+    ratio = traj.duration / traj.time_optimal_bound if traj.time_optimal_bound else 1.0
+    lines.append(f'trajectory: {len(traj.time_from_start)} points, {traj.duration:.3f} s '
+                 f'(time-optimal bound {traj.time_optimal_bound:.3f} s, ratio {ratio:.2f})')
+    if plan.ik_residual is not None:
+        lines.append(f'fold-angle goal residual: {plan.ik_residual:.3g} rad')
+    return lines
+
+
 def _render(args, out: dict) -> str:
     fold = out['fold']
+    if args.command == 'plan':
+        if args.json:
+            return json.dumps({'fold': fold_json(fold), **plan_json(out['plan'])})
+        return '\n'.join(_fold_table(fold) + _plan_table(out['plan']))
     if args.command == 'stretch':
         stretch = fold.stretch
         centre, radius = stretch.chebyshev_center
@@ -172,6 +271,21 @@ def _parser() -> argparse.ArgumentParser:
     fk.add_argument('--signs',
                     help="orientation signs, e.g. --signs=-,-,-,+ (write = when the first is -)")
     sub.add_parser('stretch', parents=[common], help='DStretch: ranges, Chebyshev centre, A, b')
+    plan = sub.add_parser('plan', parents=[common], help='plan a fold path and its trajectory')
+    for end in ('start', 'goal'):
+        plan.add_argument(f'--{end}-diagonals', help=f'{end} shape parameters, rad')
+        plan.add_argument(f'--{end}-diagonals-deg', help=f'{end} shape parameters, degrees')
+        plan.add_argument(f'--{end}-signs', help=f'{end} signs, e.g. --{end}-signs=-,-,-,+')
+    plan.add_argument('--goal', help="'flat': the unfolded state of a developable fold")
+    plan.add_argument('--goal-fold-angles', help="target fold angles, rad: '2:0.5,3:-0.2'")
+    plan.add_argument('--goal-fold-angles-deg', help="target fold angles, deg: '2:30,3:-10'")
+    plan.add_argument('--method', default='auto', choices=planning.METHODS)
+    plan.add_argument('--max-velocity', default=str(planning.DEFAULT_MAX_VELOCITY),
+                      help='per-crease limit, rad/s: one value or n comma-separated')
+    plan.add_argument('--max-acceleration', default=str(planning.DEFAULT_MAX_ACCELERATION),
+                      help='per-crease limit, rad/s^2: one value or n comma-separated')
+    plan.add_argument('--resolution', type=float, default=timing.RESOLUTION,
+                      help='largest fold-angle step between trajectory points, rad')
     return parser
 
 
@@ -179,7 +293,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     """Run the CLI; returns the exit status (0, or 2 on bad input)."""
     try:
         args = _parser().parse_args(argv)
-        commands = {'sample': _cmd_sample, 'fk': _cmd_fk, 'stretch': _cmd_stretch}
+        commands = {'sample': _cmd_sample, 'fk': _cmd_fk, 'stretch': _cmd_stretch,
+                    'plan': _cmd_plan}
         print(_render(args, commands[args.command](args)))
     except ValueError as err:
         print(f'error: {err}', file=sys.stderr)

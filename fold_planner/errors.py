@@ -7,3 +7,11 @@ class FoldInputError(ValueError):
 
 class EmptyStretchError(FoldInputError):
     """The fold's DStretch is empty: it has no deformation at all."""
+
+
+class NoPathError(FoldInputError):
+    """No path joins the start and the goal; the message says why."""
+
+
+class GoalUnreachableError(FoldInputError):
+    """No deformation meets the goal (e.g. target fold angles out of reach)."""

@@ -95,20 +95,27 @@ class DStretch:
         return DStretch(self.sector_angles, balanced(self.tree.n))
 
     @cached_property
-    def ranges(self) -> np.ndarray:
-        """Exact range of every diagonal over DStretch, shape (n - 3, 2), rad."""
+    def _outside(self) -> Tuple[np.ndarray, np.ndarray]:
+        """Intervals seen from the root side of the tree.
+
+        Returns ``(outside, parent_box)``: per edge id, the values it can take
+        given every triangle not below it (shape (2 n - 3, 2)); per triangle,
+        the values of its parent edge given every triangle beyond that edge
+        (shape (n - 2, 2)), rad.
+        """
         tree = self.tree
-        n = tree.n
         outside = np.empty_like(self.below)
         outside[:] = (0.0, np.pi)
+        parent_box = self.below[tree.parent_edge].copy()
         if self.dimension == 0:
-            return np.empty((0, 2))
+            return outside, parent_box
         first = tree.levels[0]
         # the root edge seen from one first-level triangle: the other one's subtree
         parent_outside = self.subtree[first[::-1]]
         for depth, level in enumerate(tree.levels):
             if depth > 0:
                 parent_outside = outside[tree.parent_edge[level]]
+            parent_box[level] = parent_outside
             for own, other in ((0, 1), (1, 0)):
                 edge = tree.child_edges[level, own]
                 sib = self.below[tree.child_edges[level, other]]
@@ -116,9 +123,82 @@ class DStretch:
                                              sib[:, 0], sib[:, 1])
                 outside[edge] = np.stack([lo, np.minimum(hi, np.pi)], axis=-1)
         outside[tree.root_edge] = (0.0, np.pi)
+        return outside, parent_box
+
+    @cached_property
+    def ranges(self) -> np.ndarray:
+        """Exact range of every diagonal over DStretch, shape (n - 3, 2), rad."""
+        if self.dimension == 0:
+            return np.empty((0, 2))
+        n = self.tree.n
+        outside = self._outside[0][n:]
         below = self.below[n:]
-        return np.stack([np.maximum(below[:, 0], outside[n:, 0]),
-                         np.minimum(below[:, 1], outside[n:, 1])], axis=-1)
+        return np.stack([np.maximum(below[:, 0], outside[:, 0]),
+                         np.minimum(below[:, 1], outside[:, 1])], axis=-1)
+
+    @cached_property
+    def triangle_boxes(self) -> np.ndarray:
+        """Per triangle, the exact joint range of its three sides over DStretch.
+
+        The subtrees beyond a triangle's three edges share no diagonal, so the
+        sides vary independently in these intervals, subject only to the
+        triangle's own four inequalities.
+
+        Returns
+        -------
+        ndarray, shape (n - 2, 3, 2)
+            ``[lo, hi]`` of the edges ``(i, j), (j, k), (i, k)``, rad.
+        """
+        tree = self.tree
+        boxes = self.below[tree.triangle_edges].copy()
+        is_parent = tree.triangle_edges == tree.parent_edge[:, None]
+        boxes[is_parent] = self._outside[1]
+        return boxes
+
+    @cached_property
+    def least_slacks(self) -> np.ndarray:
+        """Smallest value of every triangle inequality's slack over DStretch's side boxes.
+
+        Each slack is linear in the sides, so its minimum over
+        :attr:`triangle_boxes` is at a corner.  Shape (n - 2, 4), rad.
+        """
+        lo, hi = self.triangle_boxes[..., 0], self.triangle_boxes[..., 1]
+        least = np.where(_SLACK_SIGNS > 0, lo[:, None, :], -hi[:, None, :]).sum(axis=-1)
+        return least + _SLACK_OFFSET
+
+    @cached_property
+    def flippable(self) -> np.ndarray:
+        """Which triangles can be singular somewhere in DStretch, shape (n - 2,), bool.
+
+        A triangle whose orientation sign can never change is not flippable:
+        deformations with opposite signs there lie in different components of
+        DSpace.  Exact: the triangle's feasible sides are its box of
+        :attr:`triangle_boxes` cut by its own inequalities, a convex set that
+        meets the singular boundary iff some slack is ``<= 0`` somewhere in the
+        box (:attr:`least_slacks`).
+        """
+        return np.min(self.least_slacks, axis=-1) <= TOLERANCE
+
+    @cached_property
+    def slack_system(self) -> Tuple[scipy.sparse.csr_matrix, np.ndarray]:
+        """``(S, g)`` with the triangle slacks ``== g + S @ beta``.
+
+        ``S`` is sparse, shape ``(4 (n - 2), n - 3)``; row ``4 t + k`` is
+        inequality ``k`` of triangle ``t`` in the order of
+        :func:`~fold_planner.spherical.triangle_slacks`.
+        """
+        tree = self.tree
+        n, d = tree.n, self.dimension
+        m = len(tree.triangles)
+        rows = np.repeat(np.arange(4 * m), 3)
+        edges = np.tile(tree.triangle_edges, (1, 4)).reshape(m, 4, 3)
+        coef = np.broadcast_to(_SLACK_SIGNS, (m, 4, 3))
+        is_diag = (edges >= n).ravel()
+        side_part = np.where(edges < n, coef * self.sector_angles[np.minimum(edges, n - 1)], 0.0)
+        g = (_SLACK_OFFSET + side_part.sum(axis=-1)).ravel()
+        s = scipy.sparse.csr_matrix(
+            (coef.ravel()[is_diag], (rows[is_diag], edges.ravel()[is_diag] - n)), shape=(4 * m, d))
+        return s, g
 
     @cached_property
     def matrix(self) -> Tuple[scipy.sparse.csr_matrix, np.ndarray]:
@@ -130,21 +210,12 @@ class DStretch:
         of :func:`~fold_planner.spherical.triangle_slacks`; the last
         ``2 (n - 3)`` rows are ``beta <= pi`` and ``-beta <= 0``.
         """
-        tree = self.tree
-        n, d = tree.n, self.dimension
-        m = len(tree.triangles)
-        rows = np.repeat(np.arange(4 * m), 3)
-        edges = np.tile(tree.triangle_edges, (1, 4)).reshape(m, 4, 3)
-        coef = -np.broadcast_to(_SLACK_SIGNS, (m, 4, 3))
-        is_diag = (edges >= n).ravel()
-        side_part = np.where(edges < n, coef * self.sector_angles[np.minimum(edges, n - 1)], 0.0)
-        b_tri = (_SLACK_OFFSET - side_part.sum(axis=-1)).ravel()
-        a_tri = scipy.sparse.csr_matrix(
-            (coef.ravel()[is_diag], (rows[is_diag], edges.ravel()[is_diag] - n)), shape=(4 * m, d))
-        keep = np.flatnonzero(np.diff(a_tri.indptr) > 0)
+        s, g = self.slack_system
+        d = self.dimension
+        keep = np.flatnonzero(np.diff(s.indptr) > 0)
         eye = scipy.sparse.identity(d, format='csr')
-        a = scipy.sparse.vstack([a_tri[keep], eye, -eye], format='csr')
-        b = np.concatenate([b_tri[keep], np.full(d, np.pi), np.zeros(d)])
+        a = scipy.sparse.vstack([-s[keep], eye, -eye], format='csr')
+        b = np.concatenate([g[keep], np.full(d, np.pi), np.zeros(d)])
         return a, b
 
     @cached_property
@@ -181,3 +252,20 @@ class DStretch:
     def singular(self, beta: np.ndarray, tol: float = TOLERANCE) -> np.ndarray:
         """Which triangles are singular at ``beta``: shape (..., n - 2), bool."""
         return np.min(self.slacks(beta), axis=-1) <= tol
+
+    def retract(self, beta: np.ndarray) -> np.ndarray:
+        """Pull a point of shape (n - 3,) into DStretch towards the Chebyshev centre.
+
+        Returns ``beta`` itself when it is inside (to ``TOLERANCE``); otherwise
+        the point of the segment from the centre to ``beta`` where it leaves
+        DStretch (the least change along that segment).
+        """
+        if self.contains(beta):
+            return beta
+        a, b = self.matrix
+        centre = self.chebyshev_center[0]
+        step = a @ (beta - centre)
+        room = b - a @ centre
+        ahead = step > 0
+        lam = min(1.0, float(np.min(room[ahead] / step[ahead]))) if ahead.any() else 1.0
+        return centre + lam * (beta - centre)

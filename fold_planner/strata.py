@@ -1,0 +1,122 @@
+"""Moving between strata: where triangles can change sign, and singular deformations to do it.
+
+DSpace is ``2^(n-2)`` copies (strata) of DStretch, one per sign vector, glued
+along singular faces.  A triangle's sign can change only at a deformation where
+that triangle is singular; the sign vector is otherwise unconstrained, so two
+strata are connected iff every triangle whose sign differs between them can be
+singular somewhere in DStretch (:attr:`DStretch.flippable`).  The planner walks
+the graph of strata greedily: each step is one computed singular deformation
+(an LP) at which as many of the remaining triangles as possible are singular
+together, so the walk ends after at most one step per triangle to flip.
+"""
+
+from typing import List, Tuple
+
+import numpy as np
+import scipy.optimize
+import scipy.sparse
+
+from fold_planner.errors import NoPathError
+from fold_planner.stretch import DStretch, TOLERANCE
+
+#: Weight of the L1 path length against the slacks in the crossing LP (unitless).
+_LENGTH_WEIGHT = 1e-3
+
+
+def check_connected(stretch: DStretch, start_signs: np.ndarray, goal_signs: np.ndarray) -> None:
+    """Raise NoPathError when the signs differ at a triangle that can never be singular.
+
+    Parameters
+    ----------
+    start_signs, goal_signs : ndarray of int, shape (n - 2,)
+        Stratum signs (+1 / -1) of the start and the goal.
+    """
+    stuck = np.flatnonzero((start_signs != goal_signs) & ~stretch.flippable)
+    if stuck.size:
+        t = int(stuck[0])
+        tri = stretch.tree.triangles[t].tolist()
+        box = np.round(np.degrees(stretch.triangle_boxes[t]), 3).tolist()
+        raise NoPathError(
+            f'no path: triangle {t} {tri} has sign {int(start_signs[t]):+d} at the start and '
+            f'{int(goal_signs[t]):+d} at the goal, but it is never singular in DStretch (its '
+            f'sides stay within {box} deg, where it cannot degenerate), so its orientation '
+            'cannot change: start and goal lie in different components of DSpace')
+
+
+def _crossing_lp(stretch: DStretch, here: np.ndarray, goal: np.ndarray,
+                 rows: np.ndarray) -> np.ndarray:
+    """A vertex of DStretch minimising the slack sum of ``rows``, near ``here`` and ``goal``.
+
+    Variables are ``beta`` and L1 auxiliaries ``u >= |beta - here|``,
+    ``v >= |beta - goal|``.
+    """
+    s, g = stretch.slack_system
+    a, b = stretch.matrix
+    d = stretch.dimension
+    eye = scipy.sparse.identity(d, format='csr')
+    zero = scipy.sparse.csr_matrix((d, d))
+    a_ub = scipy.sparse.bmat([[a, None, None], [eye, -eye, zero], [-eye, -eye, zero],
+                              [eye, zero, -eye], [-eye, zero, -eye]], format='csr')
+    b_ub = np.concatenate([b, here, -here, goal, -goal])
+    cost = np.concatenate([np.asarray(s[rows].sum(axis=0)).ravel(),
+                           np.full(2 * d, _LENGTH_WEIGHT)])
+    res = scipy.optimize.linprog(cost, A_ub=a_ub, b_ub=b_ub, bounds=(None, None),
+                                 method='highs-ds')
+    if res.status != 0:
+        return here
+    return np.clip(res.x[:d], 0.0, np.pi)
+
+
+def crossings(stretch: DStretch, start: np.ndarray, goal: np.ndarray, start_signs: np.ndarray,
+              goal_signs: np.ndarray) -> List[Tuple[np.ndarray, np.ndarray]]:
+    """Singular deformations that carry the start's signs to the goal's.
+
+    Parameters
+    ----------
+    start, goal : ndarray, shape (n - 3,)
+        Shape parameters, rad, in DStretch.
+    start_signs, goal_signs : ndarray of int, shape (n - 2,)
+        Stratum signs, +1 / -1.
+
+    Returns
+    -------
+    list of (ndarray, ndarray)
+        Per crossing, the singular deformation's shape parameters (n - 3,) and
+        the mask (n - 2,) of triangles that flip there (all singular there).
+    """
+    check_connected(stretch, start_signs, goal_signs)
+    pending = start_signs != goal_signs
+    if stretch.dimension == 0:      # one point, singular wherever a flip is possible
+        return [(start, pending)] if pending.any() else []
+    here = start
+    steps = []
+    while pending.any():
+        rows = _rows(stretch, here, np.flatnonzero(pending))
+        w = _crossing_lp(stretch, here, goal, rows)
+        flipped = pending & stretch.singular(w) if stretch.contains(w) else np.zeros_like(pending)
+        if not flipped.any():
+            w, flipped = _single_crossing(stretch, here, goal, int(np.flatnonzero(pending)[0]))
+            flipped &= pending
+        steps.append((w, flipped))
+        pending = pending & ~flipped
+        here = w
+    return steps
+
+
+def _rows(stretch: DStretch, here: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """Per triangle, the slack row of its reachable face nearest to ``here``."""
+    reachable = stretch.least_slacks[triangles] <= TOLERANCE
+    slack = np.where(reachable, stretch.slacks(here)[triangles], np.inf)
+    return 4 * triangles + np.argmin(slack, axis=-1)
+
+
+def _single_crossing(stretch: DStretch, here: np.ndarray, goal: np.ndarray,
+                     t: int) -> Tuple[np.ndarray, np.ndarray]:
+    """A singular deformation for triangle ``t`` alone, trying its faces in turn."""
+    for k in np.argsort(stretch.least_slacks[t]):
+        w = _crossing_lp(stretch, here, goal, np.array([4 * t + k]))
+        singular = stretch.singular(w)
+        if stretch.contains(w) and singular[t]:
+            return w, singular
+    raise NoPathError(f'no path: no singular deformation of triangle {t} '
+                      f'{stretch.tree.triangles[t].tolist()} was found in DStretch')

@@ -1,0 +1,212 @@
+"""Time parametrisation: a piecewise-straight path in DStretch to a crease-angle trajectory.
+
+Each segment of the path is straight in shape parameters, ``beta(u) = (1 - u) a + u b``
+with fixed signs, and the trajectory comes to rest at every waypoint (the
+crease-angle path has a corner there).  Near a singular end the fold angles
+behave like ``sqrt(1 - u)``: they move fast while the diagonals hardly move.  The
+segment parameter is therefore warped, ``u = v^2`` at a singular start,
+``1 - u = (1 - v)^2`` at a singular end (``u = sin^2(pi v / 2)`` for both), which
+makes the fold angles smooth functions of ``v``; the grid in ``v`` is uniform and
+fine enough that no fold angle moves more than ``resolution`` between points.
+
+The speed ``x = (dv/dt)^2`` along each segment follows from per-crease limits
+``|q' dv/dt| <= v_max`` and ``|q' d2v/dt2 + q'' x| <= a_max`` (``q' = dq/dv``): half
+of ``a_max`` is reserved for the curvature term, which bounds ``x``, and half for
+the tangential term, which bounds how fast ``x`` may change.  The largest ``x``
+under both is a min-plus recursion, solved in closed form with
+``np.minimum.accumulate`` forwards and backwards (no per-point Python loop).
+"""
+
+from dataclasses import dataclass
+from typing import Sequence, Tuple
+
+import numpy as np
+
+from fold_planner import kinematics
+from fold_planner.errors import FoldInputError
+
+#: Share of the acceleration limit reserved for the curvature term ``q'' x``.
+CURVATURE_SHARE = 0.5
+#: Default largest fold-angle change between consecutive trajectory points, rad.
+RESOLUTION = 0.01
+#: Fewest and most points per segment.
+MIN_POINTS, MAX_POINTS = 9, 20_000
+_COARSE = 33
+_BIG = 1e24
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A time-parametrised crease-angle trajectory, every point a valid deformation.
+
+    Attributes
+    ----------
+    joint_names : tuple of str, length n
+    time_from_start : ndarray, shape (N,)
+        Seconds, strictly increasing, starting at 0.
+    positions, velocities, accelerations : ndarray, shape (N, n)
+        Fold angles (rad, unwrapped along the trajectory), rad/s, rad/s^2.
+    diagonals : ndarray, shape (N, n - 3)
+        Shape parameters of every point, rad.
+    signs : ndarray of int8, shape (N, n - 2)
+        Stratum signs (+1 / -1) of the segment each point belongs to.
+    segment : ndarray of int, shape (N,)
+        Segment index of every point (a waypoint belongs to the segment it ends).
+    time_optimal_bound : float
+        Lower bound on the duration of any trajectory along this path within
+        the limits, s: per segment, the rest-to-rest bang-bang time of the
+        crease that moves furthest.
+    """
+
+    joint_names: Tuple[str, ...]
+    time_from_start: np.ndarray
+    positions: np.ndarray
+    velocities: np.ndarray
+    accelerations: np.ndarray
+    diagonals: np.ndarray
+    signs: np.ndarray
+    segment: np.ndarray
+    time_optimal_bound: float
+
+    @property
+    def duration(self) -> float:
+        """Time of the last point, s."""
+        return float(self.time_from_start[-1])
+
+    def state_at(self, t: float) -> Tuple[np.ndarray, np.ndarray]:
+        """Shape parameters (n - 3,) and signs (n - 2,) at time ``t`` (s), clamped.
+
+        Between two points of one segment the shape parameters are
+        interpolated linearly in time, which stays on the straight segment.
+        """
+        times = self.time_from_start
+        j = int(np.clip(np.searchsorted(times, t, side='right'), 1, len(times) - 1))
+        if self.segment[j] != self.segment[j - 1] or t <= times[j - 1]:
+            k = j - 1 if t < times[j] else j
+            return self.diagonals[k], self.signs[k]
+        w = min(1.0, (t - times[j - 1]) / (times[j] - times[j - 1]))
+        beta = (1 - w) * self.diagonals[j - 1] + w * self.diagonals[j]
+        return beta, self.signs[j]
+
+
+def limits(value, n: int, name: str) -> np.ndarray:
+    """Per-crease limit of shape (n,) from a scalar or n values, each finite and > 0."""
+    arr = np.atleast_1d(np.asarray(value, dtype=float))
+    if arr.ndim != 1 or arr.size not in (1, n):
+        raise FoldInputError(f'{name}: give one value or {n} (one per crease), got {arr.size}')
+    if not np.all(np.isfinite(arr) & (arr > 0)):
+        raise FoldInputError(f'{name}: every limit must be finite and > 0, got {arr.tolist()}')
+    return np.broadcast_to(arr, (n,)).astype(float)
+
+
+def _warp(v: np.ndarray, at_start: bool, at_end: bool) -> np.ndarray:
+    if at_start and at_end:
+        return np.sin(0.5 * np.pi * v) ** 2
+    if at_start:
+        return v ** 2
+    if at_end:
+        return 1.0 - (1.0 - v) ** 2
+    return v
+
+
+def _bang_bang(distance: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> np.ndarray:
+    """Shortest rest-to-rest time to move ``distance`` within ``vmax``, ``amax``; s."""
+    cruise = distance >= vmax ** 2 / amax
+    return np.where(cruise, distance / vmax + vmax / amax, 2.0 * np.sqrt(distance / amax))
+
+
+def _speed_profile(v: np.ndarray, dq: np.ndarray, ddq: np.ndarray, vmax: np.ndarray,
+                   amax: np.ndarray) -> np.ndarray:
+    """Largest ``x = (dv/dt)^2`` at every grid point, rest at both ends; shape (m,)."""
+    with np.errstate(divide='ignore'):
+        cap = np.minimum(np.min(vmax ** 2 / dq ** 2, axis=-1),
+                         np.min(CURVATURE_SHARE * amax / np.abs(ddq), axis=-1))
+        steep = np.maximum(np.abs(dq[:-1]), np.abs(dq[1:]))
+        tangential = np.min((1 - CURVATURE_SHARE) * amax / steep, axis=-1)
+    cap = np.minimum(cap, _BIG)
+    cap[[0, -1]] = 0.0
+    step = 2.0 * np.minimum(tangential, _BIG) * np.diff(v)
+    total = np.concatenate([[0.0], np.cumsum(step)])
+    forward = total + np.minimum.accumulate(cap - total)
+    back = total[-1] - total
+    return back + np.minimum.accumulate((forward - back)[::-1])[::-1]
+
+
+def parametrise(fold, waypoints: np.ndarray, signs: np.ndarray, max_velocity: np.ndarray,
+                max_acceleration: np.ndarray, joint_names: Sequence[str],
+                resolution: float = RESOLUTION) -> Trajectory:
+    """Crease-angle trajectory along straight segments between waypoints.
+
+    Parameters
+    ----------
+    fold : SingleVertexFold
+    waypoints : ndarray, shape (K, n - 3)
+        Shape parameters of the waypoints, rad, consecutive ones distinct.
+    signs : ndarray of int8, shape (K - 1, n - 2)
+        Stratum signs of each segment, +1 / -1.
+    max_velocity, max_acceleration : ndarray, shape (n,)
+        Per-crease limits, rad/s and rad/s^2.
+    joint_names : sequence of str, length n
+    resolution : float
+        Largest fold-angle change between consecutive points, rad.
+
+    Returns
+    -------
+    Trajectory
+    """
+    if not (np.isfinite(resolution) and 1e-6 <= resolution <= 0.5):
+        raise FoldInputError(f'resolution: {resolution!r} rad must be in [1e-6, 0.5]')
+    stretch = fold.stretch
+    ends = stretch.singular(waypoints)
+    mids = stretch.singular(0.5 * (waypoints[:-1] + waypoints[1:]))
+    warps = [(bool(np.any(ends[k] & ~mids[k])), bool(np.any(ends[k + 1] & ~mids[k])))
+             for k in range(len(signs))]
+
+    def evaluate(counts):
+        grids = [np.linspace(0.0, 1.0, c) for c in counts]
+        u = np.concatenate([_warp(g, *w) for g, w in zip(grids, warps)])
+        seg = np.repeat(np.arange(len(counts)), counts)
+        beta = (1 - u)[:, None] * waypoints[seg] + u[:, None] * waypoints[seg + 1]
+        points = kinematics.crease_directions(fold.tree, stretch.lengths(beta), signs[seg])
+        return grids, seg, beta, np.unwrap(kinematics.fold_angles(points), axis=0)
+
+    _, seg, _, coarse = evaluate([_COARSE] * len(signs))
+    travel = np.array([np.abs(np.diff(coarse[seg == k], axis=0)).sum(axis=0)
+                       for k in range(len(signs))])
+    counts = np.clip(np.ceil(travel.max(axis=-1) / resolution).astype(int) + 1,
+                     MIN_POINTS, MAX_POINTS)
+    grids, seg, beta, q = evaluate(counts)
+
+    times, vel, acc, bound = [], [], [], 0.0
+    offset, start = 0.0, 0
+    for k, v in enumerate(grids):
+        qk = q[start:start + len(v)]
+        moved = np.abs(np.diff(qk, axis=0)).sum(axis=0)
+        bound += float(np.max(_bang_bang(moved, max_velocity, max_acceleration)))
+        dq = np.gradient(qk, v, axis=0, edge_order=2)
+        ddq = np.gradient(dq, v, axis=0, edge_order=2)
+        x = _speed_profile(v, dq, ddq, max_velocity, max_acceleration)
+        rate = np.sqrt(x)
+        dt = 2.0 * np.diff(v) / np.maximum(rate[:-1] + rate[1:], 1e-300)
+        ramp = np.diff(x) / (2.0 * np.diff(v))
+        ramp_at = np.concatenate([ramp[:1], 0.5 * (ramp[:-1] + ramp[1:]), ramp[-1:]])
+        times.append(offset + np.concatenate([[0.0], np.cumsum(dt)]))
+        vel.append(dq * rate[:, None])
+        acc.append(dq * ramp_at[:, None] + ddq * x[:, None])
+        offset = times[-1][-1]
+        start += len(v)
+    # a waypoint ends one segment and starts the next: keep it once, at rest
+    keep = np.ones(len(seg), dtype=bool)
+    keep[np.cumsum(counts)[:-1]] = False
+    return Trajectory(tuple(joint_names), np.concatenate(times)[keep], q[keep],
+                      np.concatenate(vel)[keep], np.concatenate(acc)[keep], beta[keep],
+                      signs[seg][keep].astype(np.int8), seg[keep], bound)
+
+
+def at_rest(fold, beta: np.ndarray, signs: np.ndarray, joint_names: Sequence[str]) -> Trajectory:
+    """The one-point trajectory of a plan whose start is its goal."""
+    points = kinematics.crease_directions(fold.tree, fold.stretch.lengths(beta), signs)
+    zero = np.zeros((1, fold.n))
+    return Trajectory(tuple(joint_names), np.zeros(1), kinematics.fold_angles(points)[None],
+                      zero, zero, beta[None], signs[None].astype(np.int8),
+                      np.zeros(1, dtype=int), 0.0)
