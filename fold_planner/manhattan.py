@@ -20,8 +20,8 @@ from fold_planner.stretch import DStretch
 SAME = 1e-12
 #: Splits of a segment before the search gives up.
 MAX_SPLITS = 3
-#: Sets of moved diagonals the search may visit per segment.
-MAX_VISITS = 4000
+#: Sets of moved diagonals the search may visit per segment, per diagonal to move.
+VISITS_PER_MOVE = 4
 
 
 def moves(stretch: DStretch, start: np.ndarray, goal: np.ndarray,
@@ -70,7 +70,7 @@ def _order(stretch: DStretch, start: np.ndarray, goal: np.ndarray) -> Optional[L
         if not left:
             return []
         key = frozenset(left)
-        if key in dead or visits[0] >= MAX_VISITS:
+        if key in dead or visits[0] >= VISITS_PER_MOVE * len(todo) + 16:
             return None
         visits[0] += 1
         corners = np.repeat(here[None], len(left), axis=0)

@@ -115,7 +115,7 @@ class _LeastSquares:
                                l=np.concatenate([np.full(len(room), -np.inf),
                                                  np.full(d, -radius)]),
                                u=np.concatenate([room, np.full(d, radius)]))
-            step = self.solver.solve().x
+            step = self.solver.solve(raise_error=False).x
             if step is None or not np.all(np.isfinite(step)):
                 radius *= 0.25
                 continue

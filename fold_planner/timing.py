@@ -3,11 +3,13 @@
 Each segment of the path is straight in shape parameters, ``beta(u) = (1 - u) a + u b``
 with fixed signs, and the trajectory comes to rest at every waypoint (the
 crease-angle path has a corner there).  Near a singular end the fold angles
-behave like ``sqrt(1 - u)``: they move fast while the diagonals hardly move.  The
-segment parameter is therefore warped, ``u = v^2`` at a singular start,
-``1 - u = (1 - v)^2`` at a singular end (``u = sin^2(pi v / 2)`` for both), which
-makes the fold angles smooth functions of ``v``; the grid in ``v`` is uniform and
-fine enough that no fold angle moves more than ``resolution`` between points.
+behave like ``sqrt(s + 1 - u)`` for a small slack ``s`` there: they move fast while
+the diagonals hardly move.  (Slacks are linear along a segment, so this happens
+only at its ends.)  The segment parameter is therefore warped,
+``u = sin^2(pi v / 2)``: ``1 - u ~ (1 - v)^2`` near the ends, so the fold angles
+are smooth functions of ``v`` however close to singular the ends are.  The grid
+in ``v`` is uniform and fine enough that no fold angle moves more than
+``resolution`` between points.
 
 The speed ``x = (dv/dt)^2`` along each segment follows from per-crease limits
 ``|q' dv/dt| <= v_max`` and ``|q' d2v/dt2 + q'' x| <= a_max`` (``q' = dq/dv``): half
@@ -99,14 +101,9 @@ def limits(value, n: int, name: str) -> np.ndarray:
     return np.broadcast_to(arr, (n,)).astype(float)
 
 
-def _warp(v: np.ndarray, at_start: bool, at_end: bool) -> np.ndarray:
-    if at_start and at_end:
-        return np.sin(0.5 * np.pi * v) ** 2
-    if at_start:
-        return v ** 2
-    if at_end:
-        return 1.0 - (1.0 - v) ** 2
-    return v
+def _warp(v: np.ndarray) -> np.ndarray:
+    """Segment parameter ``u`` of the uniform grid ``v``: ``u = sin^2(pi v / 2)``."""
+    return np.sin(0.5 * np.pi * v) ** 2
 
 
 def _bang_bang(distance: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> np.ndarray:
@@ -157,25 +154,25 @@ def parametrise(fold, waypoints: np.ndarray, signs: np.ndarray, max_velocity: np
     if not (np.isfinite(resolution) and 1e-6 <= resolution <= 0.5):
         raise FoldInputError(f'resolution: {resolution!r} rad must be in [1e-6, 0.5]')
     stretch = fold.stretch
-    ends = stretch.singular(waypoints)
-    mids = stretch.singular(0.5 * (waypoints[:-1] + waypoints[1:]))
-    warps = [(bool(np.any(ends[k] & ~mids[k])), bool(np.any(ends[k + 1] & ~mids[k])))
-             for k in range(len(signs))]
 
     def evaluate(counts):
         grids = [np.linspace(0.0, 1.0, c) for c in counts]
-        u = np.concatenate([_warp(g, *w) for g, w in zip(grids, warps)])
+        u = _warp(np.concatenate(grids))
         seg = np.repeat(np.arange(len(counts)), counts)
         beta = (1 - u)[:, None] * waypoints[seg] + u[:, None] * waypoints[seg + 1]
         points = kinematics.crease_directions(fold.tree, stretch.lengths(beta), signs[seg])
         return grids, seg, beta, np.unwrap(kinematics.fold_angles(points), axis=0)
 
-    _, seg, _, coarse = evaluate([_COARSE] * len(signs))
-    travel = np.array([np.abs(np.diff(coarse[seg == k], axis=0)).sum(axis=0)
-                       for k in range(len(signs))])
-    counts = np.clip(np.ceil(travel.max(axis=-1) / resolution).astype(int) + 1,
-                     MIN_POINTS, MAX_POINTS)
-    grids, seg, beta, q = evaluate(counts)
+    counts = np.full(len(signs), _COARSE)
+    for _ in range(3):      # refine until no step exceeds the resolution
+        grids, seg, beta, q = evaluate(counts)
+        steps = np.abs(np.diff(q, axis=0)).max(axis=-1)
+        inside = seg[1:] == seg[:-1]
+        worst = np.array([steps[inside & (seg[1:] == k)].max() for k in range(len(counts))])
+        if np.all(worst <= resolution) or np.all(counts == MAX_POINTS):
+            break
+        counts = np.clip(np.ceil(counts * worst / resolution * 1.05).astype(int) + 1,
+                         MIN_POINTS, MAX_POINTS)
 
     times, vel, acc, bound = [], [], [], 0.0
     offset, start = 0.0, 0

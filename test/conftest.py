@@ -74,3 +74,21 @@ def closure_error(sector_angles, fold_angles) -> float:
 @pytest.fixture
 def paper_fold() -> SingleVertexFold:
     return SingleVertexFold(np.radians(PAPER_DEG), PAPER_TREE)
+
+
+def chain_closure_error(sector_angles, fold_angles) -> float:
+    """Loop closure of any vertex, developable or not, from sector and fold angles only.
+
+    Walking round the apex, panel ``i``'s frame (x = crease ``i``, z = normal) follows
+    from panel ``i - 1``'s by a turn of ``alpha[i - 1]`` about z and a fold of ``rho[i]``
+    about the new x; after n panels the frame must come back: max deviation from I.
+    """
+    n = len(sector_angles)
+    product = np.eye(3)
+    for i in range(1, n + 1):
+        a, rho = sector_angles[i - 1], fold_angles[i % n]
+        turn = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
+        fold = np.array([[1, 0, 0], [0, np.cos(rho), -np.sin(rho)],
+                         [0, np.sin(rho), np.cos(rho)]])
+        product = product @ turn @ fold
+    return float(np.abs(product - np.eye(3)).max())
