@@ -3,7 +3,7 @@
 <package format="3">
   <name>fold_planner_interfaces</name>
   <version>0.1.0</version>
-  <description>Messages and services of fold_planner: sample and inspect deformations of folds.</description>
+  <description>Messages and services of fold_planner: sample and inspect deformations of folds, plan and execute fold paths.</description>
   <maintainer email="dev@fold-planner.local">fold_planner developers</maintainer>
   <license>Apache-2.0</license>
 
@@ -11,6 +11,8 @@
   <buildtool_depend>rosidl_default_generators</buildtool_depend>
 
   <depend>geometry_msgs</depend>
+  <depend>trajectory_msgs</depend>
+  <depend>action_msgs</depend>
 
   <exec_depend>rosidl_default_runtime</exec_depend>
   <member_of_group>rosidl_interface_packages</member_of_group>

@@ -1,0 +1,14 @@
+# Where a fold path should end.
+
+string TYPE_DEFORMATION=deformation
+string TYPE_FLAT=flat
+string TYPE_FOLD_ANGLES=fold_angles
+
+# 'deformation': end at `deformation` (its diagonals, rad, and signs; other fields ignored).
+# 'flat': the unfolded state of a developable fold (every triangle singular).
+# 'fold_angles': the nearest deformation whose crease creases[k] has fold angle
+#   fold_angles[k] (rad, wrapped to (-pi, pi]); the others are free.
+string type
+Deformation deformation
+uint32[] creases
+float64[] fold_angles
