@@ -6,15 +6,19 @@ are expressed in the base panel's frame, which the node publishes as ``frame_id`
 
 from typing import List, Sequence
 
+from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import Point, Pose, PoseArray, Quaternion, Vector3
 import numpy as np
 from scipy.spatial.transform import Rotation
 from sensor_msgs.msg import JointState
 from std_msgs.msg import ColorRGBA, Header
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from visualization_msgs.msg import Marker, MarkerArray
 
+from fold_planner import planning, timing
 from fold_planner.errors import FoldInputError
-from fold_planner_interfaces.msg import Deformation, FoldSpec
+from fold_planner.targets import FoldAngleGoal
+from fold_planner_interfaces.msg import Deformation, FoldGoal, FoldSpec, PathSegment
 
 #: Radius of the panel sectors drawn in ``~/markers``, m.
 PANEL_RADIUS = 0.2
@@ -41,6 +45,45 @@ def deformation_msg(diagonals: np.ndarray, signs: np.ndarray, fold_angles: np.nd
                        fold_angles=fold_angles.tolist(),
                        crease_directions=[Vector3(x=x, y=y, z=z) for x, y, z in points.tolist()],
                        singular_triangles=np.flatnonzero(singular).tolist())
+
+
+def goal_of(msg: FoldGoal) -> planning.Goal:
+    """The planner goal of a FoldGoal message."""
+    if msg.type == FoldGoal.TYPE_FLAT:
+        return 'flat'
+    if msg.type == FoldGoal.TYPE_DEFORMATION:
+        return list(msg.deformation.diagonals), list(msg.deformation.signs)
+    if msg.type == FoldGoal.TYPE_FOLD_ANGLES:
+        creases = list(msg.creases)
+        if len(creases) != len(msg.fold_angles):
+            raise FoldInputError(f'goal.fold_angles: {len(msg.fold_angles)} angles for '
+                                 f'{len(creases)} goal.creases')
+        if len(set(creases)) != len(creases):
+            raise FoldInputError(f'goal.creases: {creases} repeats a crease')
+        return FoldAngleGoal(dict(zip(creases, msg.fold_angles)))
+    kinds = (FoldGoal.TYPE_DEFORMATION, FoldGoal.TYPE_FLAT, FoldGoal.TYPE_FOLD_ANGLES)
+    kinds = ', '.join(repr(k) for k in kinds)
+    raise FoldInputError(f'goal.type: {msg.type!r} is not one of {kinds}')
+
+
+def segment_msgs(segments: Sequence[planning.Segment]) -> List[PathSegment]:
+    """PathSegment messages of a plan's segments."""
+    return [PathSegment(type=s.kind, moving_diagonals=list(s.moving_diagonals),
+                        moving_creases=list(s.moving_creases), signs=s.signs.tolist())
+            for s in segments]
+
+
+def trajectory_msg(trajectory: timing.Trajectory, header: Header) -> JointTrajectory:
+    """JointTrajectory of a crease-angle trajectory: rad, rad/s, rad/s^2, time in s."""
+    nanos = np.round(trajectory.time_from_start * 1e9).astype(np.int64)
+    points = [JointTrajectoryPoint(positions=p, velocities=v, accelerations=a,
+                                   time_from_start=Duration(sec=ns // 10 ** 9,
+                                                            nanosec=ns % 10 ** 9))
+              for p, v, a, ns in zip(trajectory.positions.tolist(),
+                                     trajectory.velocities.tolist(),
+                                     trajectory.accelerations.tolist(), nanos.tolist())]
+    return JointTrajectory(header=header, joint_names=list(trajectory.joint_names),
+                           points=points)
 
 
 def poses(frames: np.ndarray) -> List[Pose]:

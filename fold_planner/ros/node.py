@@ -1,4 +1,4 @@
-"""``fold_planner_node``: sample and inspect fold deformations over services, stream them.
+"""``fold_planner_node``: sample and inspect fold deformations, plan and execute fold paths.
 
 Run it with ``ros2 run fold_planner fold_planner_node`` (or ``make run`` here).  See the
 README for the topics, services and parameters.
@@ -26,7 +26,9 @@ from visualization_msgs.msg import MarkerArray
 
 from fold_planner import DEFAULT_SECTOR_ANGLES_DEG, kinematics
 from fold_planner.errors import FoldInputError
+from fold_planner.planning import DEFAULT_MAX_ACCELERATION, DEFAULT_MAX_VELOCITY
 from fold_planner.ros import conversions
+from fold_planner.ros.path_interface import PathInterface
 from fold_planner.vertex_fold import Deformations, SingleVertexFold
 from fold_planner_interfaces.msg import FoldSpec
 from fold_planner_interfaces.srv import (DescribeFold, ForwardKinematics, SampleDeformations,
@@ -38,7 +40,12 @@ MAX_SERVICE_COUNT = 10_000
 SERVICE_METHODS = ('fast', 'uniform')
 #: The node's parameters.
 PARAMETERS = ('sector_angles', 'construction_tree', 'base_panel', 'frame_id',
-              'joint_name_prefix', 'publish_rate', 'seed')
+              'joint_name_prefix', 'publish_rate', 'seed', 'max_velocity', 'max_acceleration')
+#: Parameters that define the fold; they cannot change while a path executes.
+FOLD_PARAMETERS = ('sector_angles', 'construction_tree')
+#: Executor threads: one may be busy executing a path for its whole duration.
+EXECUTOR_THREADS = 4
+_LIMIT_RANGE = [FloatingPointRange(from_value=1e-6, to_value=1e6)]
 
 
 @lru_cache(maxsize=32)
@@ -73,6 +80,10 @@ def _in_base_frame(deformations: Deformations, base_panel: int) -> np.ndarray:
     return points if base_panel == 0 else kinematics.to_base_frame(points, base_panel)
 
 
+def _joint_names(prefix: str, n: int) -> Tuple[str, ...]:
+    return tuple(f'{prefix}{i}' for i in range(n))
+
+
 def _descriptor(description: str, **kwargs) -> ParameterDescriptor:
     return ParameterDescriptor(description=description, **kwargs)
 
@@ -99,6 +110,12 @@ class FoldPlannerNode(Node):
         self.declare_parameter('seed', 0, _descriptor(
             'Seed of the initial deformation (-1: fresh)', integer_range=[IntegerRange(
                 from_value=-1, to_value=2 ** 62, step=1)]))
+        self.declare_parameter('max_velocity', DEFAULT_MAX_VELOCITY, _descriptor(
+            'Default per-crease fold-angle velocity limit of planned paths, rad/s',
+            floating_point_range=_LIMIT_RANGE))
+        self.declare_parameter('max_acceleration', DEFAULT_MAX_ACCELERATION, _descriptor(
+            'Default per-crease fold-angle acceleration limit of planned paths, rad/s^2',
+            floating_point_range=_LIMIT_RANGE))
         self._lock = threading.Lock()
         self._current = self._configure({p: self.get_parameter(p).value
                                          for p in PARAMETERS})
@@ -116,8 +133,9 @@ class FoldPlannerNode(Node):
                 (ForwardKinematics, '~/forward_kinematics', self._forward),
                 (DescribeFold, '~/describe_fold', self._describe),
                 (SetDeformation, '~/set_deformation', self._set_deformation)):
-            self.create_service(srv_type, name, self._guarded(name, srv_type, handler),
+            self.create_service(srv_type, name, self.guarded(name, srv_type, handler),
                                 callback_group=service_group)
+        self.paths = PathInterface(self, service_group)
         fold = self._current.fold
         self.get_logger().info(
             f'fold of {fold.n} creases ({fold.dof} dof, tree {fold.tree.spec}), publishing at '
@@ -138,7 +156,7 @@ class FoldPlannerNode(Node):
         if not values['frame_id']:
             raise FoldInputError('frame_id: must not be empty')
         config = _Config(values['base_panel'], values['frame_id'],
-                         tuple(f"{values['joint_name_prefix']}{i}" for i in range(fold.n)))
+                         _joint_names(values['joint_name_prefix'], fold.n))
         if keep is not None and keep.fold is fold:
             deformation = keep.deformation
         else:
@@ -160,6 +178,10 @@ class FoldPlannerNode(Node):
         values.update({p.name: p.value for p in parameters})
         try:
             with self._lock:
+                changed = [p.name for p in parameters if p.name in FOLD_PARAMETERS]
+                if changed and self.paths.executing:
+                    raise FoldInputError(f'{changed[0]}: cannot change the fold while a path '
+                                         'executes; cancel execute_path first')
                 current = self._configure(values, keep=self._current)
                 self._current = current
         except ValueError as err:
@@ -168,6 +190,27 @@ class FoldPlannerNode(Node):
         rate = values['publish_rate']
         self._timer.timer_period_ns = int(1e9 / rate)
         return SetParametersResult(successful=True)
+
+    # --- state ------------------------------------------------------------------------
+
+    @property
+    def current(self) -> _Current:
+        """The current deformation, its fold and the node's config (an immutable snapshot)."""
+        return self._current
+
+    def follow(self, deformation: Deformations) -> None:
+        """Make ``deformation`` (of the node's fold) the current one; the topics publish it."""
+        with self._lock:
+            current = self._current
+            if deformation.fold is not current.fold:
+                raise FoldInputError('deformation: not of the node\'s current fold')
+            self._current = self._current_of(current.fold, current.config, deformation)
+
+    def joint_names(self, fold: SingleVertexFold) -> Tuple[str, ...]:
+        """Joint names of the creases of ``fold``: ``<joint_name_prefix>i``."""
+        if fold is self._current.fold:
+            return self._current.config.joint_names
+        return _joint_names(self.get_parameter('joint_name_prefix').value, fold.n)
 
     # --- topics -----------------------------------------------------------------------
 
@@ -183,7 +226,7 @@ class FoldPlannerNode(Node):
 
     # --- services ---------------------------------------------------------------------
 
-    def _guarded(self, name: str, srv_type, handler: Callable) -> Callable:
+    def guarded(self, name: str, srv_type, handler: Callable) -> Callable:
         """Wrap a handler: bad input answers success=false with the reason, never raises."""
         def callback(request, response):
             try:
@@ -199,7 +242,7 @@ class FoldPlannerNode(Node):
                 return srv_type.Response(success=False, message=f'internal error: {err!r}')
         return callback
 
-    def _fold_of(self, spec: FoldSpec) -> SingleVertexFold:
+    def fold_of(self, spec: FoldSpec) -> SingleVertexFold:
         if len(spec.sector_angles) == 0:
             return self._current.fold
         return _cached_fold(tuple(spec.sector_angles), conversions.tree_of(spec))
@@ -211,7 +254,7 @@ class FoldPlannerNode(Node):
                                  f'{fold.n}-crease fold')
         return base
 
-    def _messages(self, fold: SingleVertexFold, batch: Deformations):
+    def messages(self, fold: SingleVertexFold, batch: Deformations):
         """Deformation messages and panel PoseArrays of a batch (leading dimension)."""
         points = _in_base_frame(batch, self._base_panel(fold))
         frames = kinematics.panel_frames(points)
@@ -235,18 +278,18 @@ class FoldPlannerNode(Node):
     def _sample(self, request, response) -> None:
         if not 1 <= request.count <= MAX_SERVICE_COUNT:
             raise FoldInputError(f'count: {request.count} must be in [1, {MAX_SERVICE_COUNT}]')
-        fold = self._fold_of(request.fold)
+        fold = self.fold_of(request.fold)
         batch = self._draw(fold, request.count, request.seed, request.method, request.signs)
-        response.deformations, response.panel_poses = self._messages(fold, batch)
+        response.deformations, response.panel_poses = self.messages(fold, batch)
 
     def _forward(self, request, response) -> None:
-        fold = self._fold_of(request.fold)
+        fold = self.fold_of(request.fold)
         result = fold.forward(list(request.diagonals), list(request.signs))
-        deformations, poses = self._messages(fold, result[None])
+        deformations, poses = self.messages(fold, result[None])
         response.deformation, response.panel_poses = deformations[0], poses[0]
 
     def _describe(self, request, response) -> None:
-        fold = self._fold_of(request.fold)
+        fold = self.fold_of(request.fold)
         stretch = fold.stretch
         centre, radius = stretch.chebyshev_center
         response.n = fold.n
@@ -264,6 +307,9 @@ class FoldPlannerNode(Node):
         response.strata_log2 = fold.n - 2
 
     def _set_deformation(self, request, response) -> None:
+        if self.paths.executing:
+            raise FoldInputError('set_deformation: a path is executing; cancel execute_path '
+                                 'first')
         with self._lock:
             current = self._current
             fold = current.fold
@@ -273,7 +319,7 @@ class FoldPlannerNode(Node):
             else:
                 deformation = fold.forward(list(request.diagonals), list(request.signs))
             self._current = self._current_of(fold, current.config, deformation)
-        deformations, _ = self._messages(fold, deformation[None])
+        deformations, _ = self.messages(fold, deformation[None])
         response.deformation = deformations[0]
 
 
@@ -286,7 +332,7 @@ def main(args: Optional[List[str]] = None) -> int:
         print(f'error: {err}', file=sys.stderr)
         rclpy.try_shutdown()
         return 2
-    executor = MultiThreadedExecutor()
+    executor = MultiThreadedExecutor(num_threads=EXECUTOR_THREADS)
     executor.add_node(node)
     try:
         executor.spin()

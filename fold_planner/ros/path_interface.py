@@ -1,0 +1,179 @@
+"""Fold paths over ROS: the ``~/plan_path`` service, ``~/trajectory`` and ``~/execute_path``.
+
+``PlanPath`` plans from a given deformation (or the node's current one) to a goal and
+answers the waypoints, segments and the ``JointTrajectory``.  ``ExecutePath`` plans from
+the node's current deformation and plays the trajectory in real time: the node's current
+deformation follows it, so ``joint_states``, ``~/panel_poses`` and ``~/markers`` stream
+it, and the action feedback reports the time, the fraction done and the deformation.
+Every plan is also published on ``~/trajectory`` (latched: TRANSIENT_LOCAL, depth 1).
+"""
+
+import threading
+import time
+import traceback
+from typing import Sequence, Tuple
+
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.callback_groups import CallbackGroup
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import Header
+from trajectory_msgs.msg import JointTrajectory
+
+from fold_planner import planning
+from fold_planner.errors import FoldInputError
+from fold_planner.ros import conversions
+from fold_planner.vertex_fold import Deformations, SingleVertexFold
+from fold_planner_interfaces.action import ExecutePath
+from fold_planner_interfaces.msg import Deformation, FoldGoal
+from fold_planner_interfaces.srv import PlanPath
+
+#: QoS of ``~/trajectory``: the latest plan, kept for subscribers that join later.
+TRAJECTORY_QOS = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                            reliability=ReliabilityPolicy.RELIABLE)
+
+
+class PathInterface:
+    """The path planning services, topic and action of a ``FoldPlannerNode``.
+
+    Parameters
+    ----------
+    node : FoldPlannerNode
+        Gives the fold, the current deformation, the limits and the message helpers.
+    group : CallbackGroup
+        Reentrant group of the service and the action (execution blocks one thread).
+    """
+
+    def __init__(self, node, group: CallbackGroup) -> None:
+        self._node = node
+        self._lock = threading.Lock()
+        self._executing = False
+        self._trajectory_pub = node.create_publisher(JointTrajectory, '~/trajectory',
+                                                     TRAJECTORY_QOS)
+        node.create_service(PlanPath, '~/plan_path',
+                            node.guarded('plan_path', PlanPath, self._plan_path),
+                            callback_group=group)
+        self._action = ActionServer(node, ExecutePath, '~/execute_path', self._execute,
+                                    goal_callback=self._on_goal,
+                                    cancel_callback=lambda _: CancelResponse.ACCEPT,
+                                    callback_group=group)
+
+    @property
+    def executing(self) -> bool:
+        """Whether an ExecutePath goal is running (or accepted and about to)."""
+        return self._executing
+
+    # --- planning ---------------------------------------------------------------------
+
+    def _plan(self, fold: SingleVertexFold, start, goal: FoldGoal, method: str,
+              max_velocity: Sequence[float], max_acceleration: Sequence[float],
+              header: Header) -> Tuple[planning.Plan, JointTrajectory]:
+        """Plan with the node's default limits, and publish the plan on ``~/trajectory``."""
+        node = self._node
+        result = planning.plan(
+            fold, start, conversions.goal_of(goal), method=method or 'auto',
+            max_velocity=list(max_velocity) or node.get_parameter('max_velocity').value,
+            max_acceleration=list(max_acceleration)
+            or node.get_parameter('max_acceleration').value,
+            joint_names=node.joint_names(fold))
+        header.frame_id = node.current.config.frame_id
+        message = conversions.trajectory_msg(result.trajectory, header)
+        self._trajectory_pub.publish(message)
+        return result, message
+
+    def _plan_path(self, request, response) -> None:
+        node = self._node
+        fold = node.fold_of(request.fold)
+        if len(request.start.signs) == 0:
+            current = node.current
+            if fold is not current.fold:
+                raise FoldInputError("start: empty start means the node's current deformation, "
+                                     'which belongs to the node\'s fold; give a start for '
+                                     'this fold')
+            start = current.deformation
+        else:
+            start = list(request.start.diagonals), list(request.start.signs)
+        # stamp 0: a JointTrajectory that starts when it is received
+        result, response.trajectory = self._plan(fold, start, request.goal, request.method,
+                                                 request.max_velocity,
+                                                 request.max_acceleration, Header())
+        response.waypoints, _ = node.messages(fold, fold.forward(result.waypoints,
+                                                                 result.waypoint_signs))
+        response.segments = conversions.segment_msgs(result.segments)
+        response.duration = result.trajectory.duration
+        response.time_optimal_bound = result.trajectory.time_optimal_bound
+        response.ik_residual = result.ik_residual or 0.0
+        response.message = _summary(result)
+
+    # --- execution --------------------------------------------------------------------
+
+    def _on_goal(self, _goal) -> GoalResponse:
+        with self._lock:
+            if self._executing:
+                self._node.get_logger().warning('execute_path: rejected: a path is already '
+                                                'executing')
+                return GoalResponse.REJECT
+            self._executing = True
+        return GoalResponse.ACCEPT
+
+    def _execute(self, goal_handle) -> ExecutePath.Result:
+        try:
+            return self._run(goal_handle)
+        except ValueError as err:
+            self._node.get_logger().warning(f'execute_path: aborted: {err}')
+            goal_handle.abort()
+            return ExecutePath.Result(success=False, message=str(err))
+        except Exception as err:  # noqa: B902 -- the client always gets a result
+            self._node.get_logger().error(f'execute_path: {traceback.format_exc()}')
+            goal_handle.abort()
+            return ExecutePath.Result(success=False, message=f'internal error: {err!r}')
+        finally:
+            with self._lock:
+                self._executing = False
+
+    def _message(self, deformation: Deformations) -> Deformation:
+        messages, _ = self._node.messages(deformation.fold, deformation[None])
+        return messages[0]
+
+    def _run(self, goal_handle) -> ExecutePath.Result:
+        """Plan from the current deformation, then play the trajectory at the publish rate."""
+        node = self._node
+        request = goal_handle.request
+        current = node.current
+        fold = current.fold
+        result, _ = self._plan(fold, current.deformation, request.goal, request.method,
+                               request.max_velocity, request.max_acceleration,
+                               Header(stamp=node.get_clock().now().to_msg()))
+        trajectory = result.trajectory
+        duration = trajectory.duration
+        node.get_logger().info(f'execute_path: {_summary(result)}')
+        period = 1.0 / node.get_parameter('publish_rate').value
+        t0 = time.monotonic()
+        tick = 0
+        while True:
+            t = min(time.monotonic() - t0, duration)
+            if t >= duration:
+                break
+            deformation = fold.forward(*trajectory.state_at(t))
+            node.follow(deformation)
+            if goal_handle.is_cancel_requested or not node.context.ok():
+                goal_handle.canceled()
+                node.get_logger().info(f'execute_path: canceled at {t:.3f} s of '
+                                       f'{duration:.3f} s')
+                return ExecutePath.Result(
+                    success=False, message=f'canceled at {t:.3f} s of {duration:.3f} s',
+                    duration=t, final=self._message(deformation))
+            goal_handle.publish_feedback(ExecutePath.Feedback(
+                time_from_start=t, fraction=t / duration, current=self._message(deformation)))
+            tick += 1
+            time.sleep(max(0.0, t0 + tick * period - time.monotonic()))
+        final = fold.forward(result.waypoints[-1], result.waypoint_signs[-1])
+        node.follow(final)
+        goal_handle.succeed()
+        return ExecutePath.Result(success=True, message=f'reached the goal in {duration:.3f} s',
+                                  duration=duration, final=self._message(final))
+
+
+def _summary(result: planning.Plan) -> str:
+    traj = result.trajectory
+    return (f'{len(result.segments)} segments, {len(traj.time_from_start)} points, '
+            f'{traj.duration:.3f} s (time-optimal bound {traj.time_optimal_bound:.3f} s)')
