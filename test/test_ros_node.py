@@ -7,21 +7,26 @@ import pytest
 import rclpy
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile
 from scipy.spatial.transform import Rotation
 from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from fold_planner import SingleVertexFold
 from fold_planner.ros.node import FoldPlannerNode
-from fold_planner_interfaces.msg import FoldSpec
-from fold_planner_interfaces.srv import (DescribeFold, ForwardKinematics, SampleDeformations,
-                                         SetDeformation)
-from conftest import closure_error, PAPER_DEG, PAPER_TREE
+from fold_planner_interfaces.msg import Deformation, FoldGoal, FoldSpec
+from fold_planner_interfaces.srv import (DescribeFold, ForwardKinematics, PlanPath,
+                                         SampleDeformations, SetDeformation)
+from conftest import chain_closure_error, closure_error, PAPER_DEG, PAPER_TREE
 from ros_probe import Probe
 
 NS = '/inproc'
 SRV = NS + '/fold_planner_node/'
 PAPER = SingleVertexFold(np.radians(PAPER_DEG))
+#: The paper's query 1 in our sign order (see test_planning.py).
+QUERY_1 = Deformation(diagonals=np.radians([60, 60, 80]).tolist(), signs=[1, -1, -1, -1])
+FLAT = FoldGoal(type=FoldGoal.TYPE_FLAT)
 
 
 @pytest.fixture
@@ -46,8 +51,9 @@ def paper_spec(**kwargs) -> FoldSpec:
     return FoldSpec(sector_angles=np.radians(PAPER_DEG).tolist(), **kwargs)
 
 
-def check_deformation(fold: SingleVertexFold, msg, poses) -> None:
-    """A Deformation message agrees with the solver, and its poses with its creases."""
+def check_deformation(fold: SingleVertexFold, msg, poses=None) -> None:
+    """A Deformation message agrees with the solver, and its poses (if given) with its
+    creases."""
     points = np.array([[v.x, v.y, v.z] for v in msg.crease_directions])
     sides = np.arccos(np.clip(np.sum(points * np.roll(points, -1, 0), axis=-1), -1, 1))
     assert np.abs(sides - fold.sector_angles).max() < 1e-9
@@ -55,6 +61,8 @@ def check_deformation(fold: SingleVertexFold, msg, poses) -> None:
     assert np.allclose(msg.fold_angles, expected.fold_angles, atol=1e-9)
     if fold.developable:
         assert closure_error(fold.sector_angles, msg.fold_angles) < 1e-9
+    if poses is None:
+        return
     quats = np.array([[p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w]
                       for p in poses.poses])
     frames = Rotation.from_quat(quats).as_matrix()
@@ -138,6 +146,28 @@ BAD_REQUESTS = [
     (ForwardKinematics, 'forward_kinematics',
      {'diagonals': [1.0, 1.5, 1.5], 'signs': [1, 1, 1]}, 'signs'),
     (DescribeFold, 'describe_fold', {'fold': FoldSpec(sector_angles=[4.0, 1.0, 1.0])}, 'pi'),
+    (PlanPath, 'plan_path', {'goal': FoldGoal(type='folded')}, 'goal.type'),
+    (PlanPath, 'plan_path', {'goal': FoldGoal()}, 'goal.type'),
+    (PlanPath, 'plan_path', {'goal': FoldGoal(type='fold_angles', creases=[1, 2],
+                                              fold_angles=[0.1])}, 'goal.fold_angles'),
+    (PlanPath, 'plan_path', {'goal': FoldGoal(type='fold_angles', creases=[9],
+                                              fold_angles=[0.1])}, 'goal'),
+    (PlanPath, 'plan_path', {'goal': FoldGoal(type='deformation', deformation=Deformation(
+        diagonals=[0.2, 0.2, 0.2], signs=[1, 1, 1, 1]))}, 'goal: '),
+    (PlanPath, 'plan_path', {'goal': FLAT, 'method': 'zigzag'}, 'method'),
+    (PlanPath, 'plan_path', {'goal': FLAT, 'max_velocity': [-1.0]}, 'max_velocity'),
+    (PlanPath, 'plan_path', {'goal': FLAT, 'max_acceleration': [1.0, 2.0]}, 'max_acceleration'),
+    (PlanPath, 'plan_path',
+     {'goal': FLAT, 'start': Deformation(diagonals=[1.0, 1.5, 1.5], signs=[1, 1])}, 'start: '),
+    (PlanPath, 'plan_path', {'goal': FLAT, 'fold': FoldSpec(sector_angles=[1.0, 1.0, 1.0])},
+     'start: '),
+    (PlanPath, 'plan_path', {'goal': FLAT, 'fold': FoldSpec(sector_angles=[1.0, 1.0, 1.0]),
+                             'start': Deformation(signs=[1])}, 'developable'),
+    (PlanPath, 'plan_path', {'fold': FoldSpec(sector_angles=[1.0, 1.0, 1.0, 0.1]),
+                             'start': Deformation(diagonals=[1.0], signs=[1, 1]),
+                             'goal': FoldGoal(type='deformation', deformation=Deformation(
+                                 diagonals=[1.0], signs=[-1, 1]))},
+     'different components of DSpace'),
     (SetDeformation, 'set_deformation', {'diagonals': [np.inf, 1, 1], 'signs': [1, 1, 1, 1]},
      'diagonals'),
     (SetDeformation, 'set_deformation', {'sample': True, 'method': 'mcmc'}, 'method'),
@@ -200,3 +230,77 @@ def test_parameter_changes_reconfigure_atomically_or_are_rejected(ros):
     assert len(joints[-1].name) == 4
     res = probe.call(DescribeFold, SRV + 'describe_fold', DescribeFold.Request())
     assert res.n == 4 and res.tree == 'fan:1'
+
+
+def trajectory_arrays(msg: JointTrajectory):
+    """Times (N,), s, and positions, velocities, accelerations (N, n) of a JointTrajectory."""
+    t = np.array([p.time_from_start.sec + 1e-9 * p.time_from_start.nanosec for p in msg.points])
+    return t, *(np.array([getattr(p, f) for p in msg.points])
+                for f in ('positions', 'velocities', 'accelerations'))
+
+
+def check_trajectory(fold: SingleVertexFold, msg: JointTrajectory, vmax: float, amax: float,
+                     names) -> None:
+    """Every point closes the loop, times increase from 0, the limits hold."""
+    t, q, v, a = trajectory_arrays(msg)
+    assert list(msg.joint_names) == list(names)
+    assert t[0] == 0 and np.all(np.diff(t) > 0)
+    assert max(chain_closure_error(fold.sector_angles, row) for row in q) < 1e-9
+    assert np.abs(v).max() <= vmax * (1 + 1e-9) and np.abs(a).max() <= amax * (1 + 1e-9)
+    assert np.all(v[[0, -1]] == 0)
+
+
+def test_plan_path_paper_manhattan_to_flat_and_the_latched_trajectory(ros):
+    _, probe = ros
+    fold = SingleVertexFold(np.radians(PAPER_DEG), PAPER_TREE)
+    res = probe.call(PlanPath, SRV + 'plan_path', PlanPath.Request(
+        fold=paper_spec(tree=PAPER_TREE), start=QUERY_1, goal=FLAT, method='manhattan',
+        max_velocity=[1.5], max_acceleration=[3.0]))
+    assert res.success, res.message
+    assert [s.type for s in res.segments] == ['manhattan'] * 3
+    assert [list(s.moving_creases) for s in res.segments] == [[1, 2, 3, 5], [1, 3, 4, 5],
+                                                              [0, 1, 3, 5]]
+    assert [list(w.singular_triangles) for w in res.waypoints] == [[], [1], [1, 2],
+                                                                   [0, 1, 2, 3]]
+    assert np.allclose(np.degrees(res.waypoints[1].diagonals), [95, 60, 80])
+    assert np.allclose(np.degrees(res.waypoints[2].diagonals), [95, 120, 80])
+    assert list(res.waypoints[1].signs) == [1, 0, -1, -1]
+    for waypoint in res.waypoints:
+        check_deformation(fold, waypoint)
+    assert np.allclose(res.waypoints[-1].fold_angles, 0, atol=1e-6)
+    check_trajectory(fold, res.trajectory, 1.5, 3.0, [f'crease_{i}' for i in range(6)])
+    t, q, _, _ = trajectory_arrays(res.trajectory)
+    assert np.allclose(q[0], res.waypoints[0].fold_angles)
+    assert res.duration == pytest.approx(t[-1], abs=1e-9)
+    assert 0 < res.time_optimal_bound <= res.duration
+    # a subscriber that joins later still gets the plan
+    latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    plans = probe.subscribe(JointTrajectory, SRV + 'trajectory', latched)
+    probe.wait_for(lambda: len(plans) == 1)
+    assert len(plans[0].points) == len(res.trajectory.points)
+    assert np.allclose(plans[0].points[-1].positions, q[-1])
+
+
+def test_plan_path_from_the_current_deformation_to_fold_angles_and_across_strata(ros):
+    node, probe = ros
+    current = node.current.deformation
+    res = probe.call(PlanPath, SRV + 'plan_path', PlanPath.Request(goal=FoldGoal(
+        type=FoldGoal.TYPE_FOLD_ANGLES, creases=[2, 4], fold_angles=[0.5, -0.3])))
+    assert res.success, res.message
+    assert res.ik_residual < 1e-6
+    t, q, _, _ = trajectory_arrays(res.trajectory)
+    assert np.allclose(q[0], current.fold_angles, atol=1e-12)
+    assert np.allclose(np.angle(np.exp(1j * (q[-1, [2, 4]] - [0.5, -0.3]))), 0, atol=1e-6)
+    check_trajectory(PAPER, res.trajectory, 1.0, 2.0, [f'crease_{i}' for i in range(6)])
+    # across strata: the flipped triangles are singular at the waypoint between
+    goal = Deformation(diagonals=QUERY_1.diagonals, signs=[1, 1, 1, 1])
+    res = probe.call(PlanPath, SRV + 'plan_path', PlanPath.Request(
+        fold=paper_spec(tree=PAPER_TREE), start=QUERY_1, method='linear',
+        goal=FoldGoal(type=FoldGoal.TYPE_DEFORMATION, deformation=goal)))
+    assert res.success, res.message
+    assert {s.type for s in res.segments} == {'linear'}
+    for before, after, corner in zip(res.segments, res.segments[1:], res.waypoints[1:]):
+        flipped = np.flatnonzero(np.array(before.signs) != np.array(after.signs))
+        assert set(flipped) <= set(corner.singular_triangles)
+    assert list(res.segments[0].signs) == [1, -1, -1, -1]
+    assert list(res.segments[-1].signs) == [1, 1, 1, 1]

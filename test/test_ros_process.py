@@ -9,19 +9,26 @@ from ament_index_python.packages import get_package_prefix
 import numpy as np
 import pytest
 import rclpy
+from action_msgs.msg import GoalStatus
 from geometry_msgs.msg import PoseArray
 from rcl_interfaces.msg import Parameter as ParameterMsg, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
+from rclpy.qos import DurabilityPolicy, QoSProfile
 from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
-from fold_planner_interfaces.srv import (DescribeFold, ForwardKinematics, SampleDeformations,
-                                         SetDeformation)
+from fold_planner_interfaces.action import ExecutePath
+from fold_planner_interfaces.msg import FoldGoal
+from fold_planner_interfaces.srv import (DescribeFold, ForwardKinematics, PlanPath,
+                                         SampleDeformations, SetDeformation)
 from conftest import closure_error, PAPER_DEG
 from ros_probe import Probe
 
 NS = '/xproc'
 NODE = NS + '/fold_planner_node'
+FLAT = FoldGoal(type=FoldGoal.TYPE_FLAT)
+LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def executable() -> pathlib.Path:
@@ -97,3 +104,106 @@ def test_bad_startup_parameters_exit_2_with_one_line():
     out, err = proc.communicate(timeout=30)
     assert proc.returncode == 2 and 'Traceback' not in err
     assert err.strip().splitlines()[-1].startswith('error: sector_angles')
+
+
+def stop(proc: subprocess.Popen) -> None:
+    """SIGINT, as Ctrl-C does: the node exits 0 without a traceback."""
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=20)
+    assert proc.returncode == 0, err
+    assert 'Traceback' not in err, err
+
+
+def closes(fold_angles) -> bool:
+    return closure_error(np.radians(PAPER_DEG), fold_angles) < 1e-9
+
+
+def test_plan_then_execute_a_path_across_processes(probe):
+    proc = start('-p', 'publish_rate:=50.0', '-p', 'seed:=3', '-p', 'max_velocity:=3.0',
+                 '-p', 'max_acceleration:=12.0')
+    try:
+        joints = probe.subscribe(JointState, NS + '/joint_states', 1000)
+        poses = probe.subscribe(PoseArray, NODE + '/panel_poses', 1000)
+        plans = probe.subscribe(JointTrajectory, NODE + '/trajectory', LATCHED)
+        planned = probe.call(PlanPath, NODE + '/plan_path', PlanPath.Request(goal=FLAT))
+        assert planned.success, planned.message
+        assert 0.5 < planned.duration < 20
+        probe.wait_for(lambda: len(plans) == 1)
+        feedback = []
+        handle = probe.send_goal(ExecutePath, NODE + '/execute_path',
+                                 ExecutePath.Goal(goal=FLAT), feedback)
+        assert handle.accepted
+        # one execution at a time, and the current deformation is the path's meanwhile
+        assert not probe.send_goal(ExecutePath, NODE + '/execute_path',
+                                   ExecutePath.Goal(goal=FLAT), []).accepted
+        busy = probe.call(SetDeformation, NODE + '/set_deformation',
+                          SetDeformation.Request(sample=True))
+        assert not busy.success and 'executing' in busy.message
+        streamed = len(joints)
+        response = probe.result(handle)
+        assert response.status == GoalStatus.STATUS_SUCCEEDED, response.result.message
+        result = response.result
+        assert result.success
+        # the same plan as PlanPath's: planning is deterministic
+        assert result.duration == pytest.approx(planned.duration, abs=1e-9)
+        assert list(result.final.singular_triangles) == [0, 1, 2, 3]
+        assert np.allclose(result.final.fold_angles, 0, atol=1e-6)
+        fractions = np.array([f.fraction for f in feedback])
+        assert len(feedback) > 0.5 * 50 * planned.duration
+        assert np.all(np.diff(fractions) > 0) and 0 <= fractions[0] and fractions[-1] < 1
+        assert all(closes(f.current.fold_angles) for f in feedback)
+        # joint_states streamed the motion, then rest at the goal
+        probe.wait_for(lambda: np.allclose(joints[-1].position, 0, atol=1e-6))
+        moving = joints[streamed:]
+        assert len({tuple(np.round(m.position, 6)) for m in moving}) > 20
+        assert all(closes(m.position) for m in moving)
+        assert len(poses) > 20
+        probe.wait_for(lambda: len(plans) == 2)
+        assert len(plans[1].points) == len(planned.trajectory.points)
+    finally:
+        stop(proc)
+
+
+def test_cancel_midway_and_bad_goals_leave_the_node_serving(probe):
+    proc = start('-p', 'publish_rate:=50.0', '-p', 'seed:=4')
+    try:
+        joints = probe.subscribe(JointState, NS + '/joint_states', 1000)
+        sample = probe.call(SampleDeformations, NODE + '/sample_deformations',
+                            SampleDeformations.Request(count=1, seed=21))
+        goal = FoldGoal(type=FoldGoal.TYPE_DEFORMATION, deformation=sample.deformations[0])
+        feedback = []
+        handle = probe.send_goal(ExecutePath, NODE + '/execute_path', ExecutePath.Goal(
+            goal=goal, max_velocity=[0.2], max_acceleration=[0.5]), feedback)
+        assert handle.accepted
+        probe.wait_for(lambda: len(feedback) > 0 and feedback[-1].fraction > 0.2)
+        assert probe.cancel(handle).goals_canceling
+        response = probe.result(handle)
+        assert response.status == GoalStatus.STATUS_CANCELED
+        result = response.result
+        assert not result.success and 'canceled' in result.message
+        assert 0 < result.duration
+        assert closes(result.final.fold_angles)
+        assert not np.allclose(result.final.fold_angles, goal.deformation.fold_angles,
+                               atol=1e-3)
+        # the node rests where it stopped
+        probe.wait_for(lambda: np.allclose(joints[-1].position, result.final.fold_angles))
+        for bad, text in ((FoldGoal(type='folded'), 'goal.type'),
+                          (FoldGoal(type=FoldGoal.TYPE_FOLD_ANGLES, creases=[0],
+                                    fold_angles=[0.1, 0.2]), 'goal.fold_angles')):
+            handle = probe.send_goal(ExecutePath, NODE + '/execute_path',
+                                     ExecutePath.Goal(goal=bad), [])
+            response = probe.result(handle)
+            assert response.status == GoalStatus.STATUS_ABORTED
+            assert not response.result.success and text in response.result.message
+        handle = probe.send_goal(ExecutePath, NODE + '/execute_path',
+                                 ExecutePath.Goal(goal=FLAT, method='zigzag'), [])
+        assert 'method' in probe.result(handle).result.message
+        res = probe.call(DescribeFold, NODE + '/describe_fold', DescribeFold.Request())
+        assert res.success and res.n == 6
+        # Ctrl-C in the middle of an execution still exits cleanly
+        feedback = []
+        handle = probe.send_goal(ExecutePath, NODE + '/execute_path', ExecutePath.Goal(
+            goal=goal, max_velocity=[0.2], max_acceleration=[0.5]), feedback)
+        probe.wait_for(lambda: len(feedback) > 3)
+    finally:
+        stop(proc)

@@ -14,7 +14,7 @@ import traceback
 from typing import Sequence, Tuple
 
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
-from rclpy.callback_groups import CallbackGroup
+from rclpy.callback_groups import CallbackGroup, MutuallyExclusiveCallbackGroup
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory
@@ -40,7 +40,9 @@ class PathInterface:
     node : FoldPlannerNode
         Gives the fold, the current deformation, the limits and the message helpers.
     group : CallbackGroup
-        Reentrant group of the service and the action (execution blocks one thread).
+        Reentrant group of the service.  The action server gets a mutually exclusive
+        group of its own (its waitable is not reentrant); executions run as executor
+        tasks outside it, so cancel requests are served while a path executes.
     """
 
     def __init__(self, node, group: CallbackGroup) -> None:
@@ -55,7 +57,7 @@ class PathInterface:
         self._action = ActionServer(node, ExecutePath, '~/execute_path', self._execute,
                                     goal_callback=self._on_goal,
                                     cancel_callback=lambda _: CancelResponse.ACCEPT,
-                                    callback_group=group)
+                                    callback_group=MutuallyExclusiveCallbackGroup())
 
     @property
     def executing(self) -> bool:
@@ -123,12 +125,22 @@ class PathInterface:
             goal_handle.abort()
             return ExecutePath.Result(success=False, message=str(err))
         except Exception as err:  # noqa: B902 -- the client always gets a result
+            if not self._node.context.ok():
+                return self._shut_down(goal_handle)
             self._node.get_logger().error(f'execute_path: {traceback.format_exc()}')
             goal_handle.abort()
             return ExecutePath.Result(success=False, message=f'internal error: {err!r}')
         finally:
             with self._lock:
                 self._executing = False
+
+    def _shut_down(self, goal_handle) -> ExecutePath.Result:
+        """End a goal when the context shuts down under it (Ctrl-C): nothing can be sent."""
+        try:
+            goal_handle.abort()         # updates the state, then fails to publish it
+        except RuntimeError:
+            pass
+        return ExecutePath.Result(success=False, message='the node shut down')
 
     def _message(self, deformation: Deformations) -> Deformation:
         messages, _ = self._node.messages(deformation.fold, deformation[None])
@@ -155,7 +167,9 @@ class PathInterface:
                 break
             deformation = fold.forward(*trajectory.state_at(t))
             node.follow(deformation)
-            if goal_handle.is_cancel_requested or not node.context.ok():
+            if not node.context.ok():
+                return self._shut_down(goal_handle)
+            if goal_handle.is_cancel_requested:
                 goal_handle.canceled()
                 node.get_logger().info(f'execute_path: canceled at {t:.3f} s of '
                                        f'{duration:.3f} s')
