@@ -1,27 +1,38 @@
 """Manhattan paths: move one diagonal at a time and stay inside DStretch.
 
 A move sets one shape parameter to its goal value.  DStretch is convex, so a
-move stays inside iff its end does; whether an order of moves works therefore
-depends only on the corners visited, and the order matters.  The search is a
-depth-first walk over the sets of diagonals already moved (lowest index
-first), remembering dead sets.  When no order of direct moves exists, the
-segment is split at a point pulled towards the Chebyshev centre and each half
-is tried again, which gives a short sequence with more moves.
+move stays inside iff its end does, and the order of the moves matters.  The
+question decomposes by triangle: at every corner, a triangle's shape depends
+only on which of its (at most three) diagonals have moved, so an order is valid
+iff, for every triangle, the order it induces on its own diagonals keeps that
+triangle valid.  Each triangle has at most six such local orders, all checked
+at once.  Two triangles share at most one diagonal and the triangles form a
+tree, so local orders chosen independently never conflict; a topological sort
+of their union (lowest index first) is a valid global order.  The test is exact:
+when some triangle has no valid local order, no order of direct moves exists.
+Then the segment is split at a point pulled towards the Chebyshev centre and
+each half is tried again, which gives a short sequence with more moves.
 """
 
-from typing import List, Optional, Set
+import heapq
+from itertools import permutations
+from typing import List, Optional
 
 import numpy as np
 
 from fold_planner.errors import NoPathError
-from fold_planner.stretch import DStretch
+from fold_planner.spherical import triangle_slacks
+from fold_planner.stretch import DStretch, TOLERANCE
 
 #: Shape parameters closer than this are equal, rad.
 SAME = 1e-12
 #: Splits of a segment before the search gives up.
 MAX_SPLITS = 3
-#: Sets of moved diagonals the search may visit per segment, per diagonal to move.
-VISITS_PER_MOVE = 4
+
+_ORDERS = np.array(list(permutations(range(3))))                # (6, 3) edge positions
+#: Edge subsets (bit masks) moved after the first and the second move of each order.
+_PREFIXES = np.stack([1 << _ORDERS[:, 0], (1 << _ORDERS[:, 0]) | (1 << _ORDERS[:, 1])], axis=1)
+_SUBSETS = ((np.arange(8)[:, None] >> np.arange(3)) & 1).astype(bool)   # (8, 3)
 
 
 def moves(stretch: DStretch, start: np.ndarray, goal: np.ndarray,
@@ -32,6 +43,8 @@ def moves(stretch: DStretch, start: np.ndarray, goal: np.ndarray,
     ----------
     start, goal : ndarray, shape (n - 3,)
         Shape parameters, rad.
+    splits : int
+        How many times a segment without a direct order may be split.
 
     Returns
     -------
@@ -43,7 +56,7 @@ def moves(stretch: DStretch, start: np.ndarray, goal: np.ndarray,
     ------
     NoPathError
         No order of single-diagonal moves stays inside DStretch, even after
-        splitting; the message names the move that fails and why.
+        splitting; the message names the triangles that block it.
     """
     order = _order(stretch, start, goal)
     if order is not None:
@@ -60,46 +73,68 @@ def moves(stretch: DStretch, start: np.ndarray, goal: np.ndarray,
     return moves(stretch, start, mid, splits - 1) + moves(stretch, mid, goal, splits - 1)
 
 
+def _edges(stretch: DStretch) -> np.ndarray:
+    """Edge indices of every triangle (into ``lengths``), ascending, shape (n - 2, 3)."""
+    return np.sort(stretch.tree.triangle_edges, axis=1)
+
+
+def local_orders(stretch: DStretch, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    """Which orders of its three edges keep each triangle valid, shape (n - 2, 6), bool.
+
+    Order ``k`` moves the triangle's edges (ascending edge index, see ``_edges``) in
+    the order ``permutations(range(3))[k]``; edges that do not change (sector angles,
+    diagonals already at the goal) make several orders equivalent.
+    """
+    edges = _edges(stretch)
+    before = stretch.lengths(start)[edges]                         # (n - 2, 3)
+    after = stretch.lengths(goal)[edges]
+    sides = np.where(_SUBSETS[None], after[:, None], before[:, None])     # (n - 2, 8, 3)
+    slack = triangle_slacks(sides[..., 0], sides[..., 1], sides[..., 2])
+    valid = np.all(slack >= -TOLERANCE, axis=-1)                   # (n - 2, 8)
+    return valid[:, _PREFIXES[:, 0]] & valid[:, _PREFIXES[:, 1]]
+
+
 def _order(stretch: DStretch, start: np.ndarray, goal: np.ndarray) -> Optional[List[int]]:
-    """An order of the differing coordinates whose corners all lie in DStretch, or None."""
-    todo = tuple(int(j) for j in np.flatnonzero(np.abs(goal - start) > SAME))
-    dead: Set[frozenset] = set()
-    visits = [0]
-
-    def walk(here: np.ndarray, left: tuple) -> Optional[List[int]]:
-        if not left:
-            return []
-        key = frozenset(left)
-        if key in dead or visits[0] >= VISITS_PER_MOVE * len(todo) + 16:
-            return None
-        visits[0] += 1
-        corners = np.repeat(here[None], len(left), axis=0)
-        corners[np.arange(len(left)), left] = goal[list(left)]
-        for k in np.flatnonzero(stretch.contains(corners)):
-            rest = walk(corners[k], left[:k] + left[k + 1:])
-            if rest is not None:
-                return [left[k]] + rest
-        dead.add(key)
+    """A valid order of the differing diagonals, or None when none exists."""
+    ok = local_orders(stretch, start, goal)
+    if not np.all(np.any(ok, axis=1)):
         return None
-
-    return walk(start.astype(float), todo)
+    n = stretch.tree.n
+    diagonal = _edges(stretch) - n                                  # < 0: a sector angle
+    moving = np.abs(goal - start) > SAME
+    chosen = diagonal[np.arange(len(ok))[:, None], _ORDERS[np.argmax(ok, axis=1)]]
+    after: List[List[int]] = [[] for _ in range(n - 3)]
+    indegree = np.zeros(n - 3, dtype=int)
+    for row in chosen:                                              # n - 2 triangles
+        seq = [int(d) for d in row if d >= 0 and moving[d]]
+        for a, b in zip(seq, seq[1:]):
+            after[a].append(b)
+            indegree[b] += 1
+    ready = [int(j) for j in np.flatnonzero(moving & (indegree == 0))]
+    heapq.heapify(ready)
+    order = []
+    while ready:
+        j = heapq.heappop(ready)
+        order.append(j)
+        for b in after[j]:
+            indegree[b] -= 1
+            if indegree[b] == 0:
+                heapq.heappush(ready, b)
+    return order
 
 
 def _why(stretch: DStretch, start: np.ndarray, goal: np.ndarray) -> str:
-    """Message: why no single-diagonal move can start from ``start`` towards ``goal``."""
+    """Message: which triangles no order of single-diagonal moves keeps valid."""
     tree = stretch.tree
+    blocked = np.flatnonzero(~np.any(local_orders(stretch, start, goal), axis=1))
+    moving = np.abs(goal - start) > SAME
+    diagonal = _edges(stretch) - tree.n
     reasons = []
-    for j in np.flatnonzero(np.abs(goal - start) > SAME):
-        corner = start.copy()
-        corner[j] = goal[j]
-        slack = stretch.slacks(corner).min(axis=-1)
-        t = int(np.argmin(slack))
-        if slack[t] < 0:
-            reasons.append(f'moving diagonal {j} {tree.diagonals[j].tolist()} first to '
-                           f'{np.degrees(goal[j]):.6g} deg breaks triangle {t} '
-                           f'{tree.triangles[t].tolist()} by {-slack[t]:.3g} rad')
-    detail = '; '.join(reasons[:3]) or 'every order reaches a corner outside it later'
+    for t in blocked[:3]:
+        own = [int(d) for d in diagonal[t] if d >= 0 and moving[d]]
+        reasons.append(f'triangle {t} {tree.triangles[t].tolist()} breaks in every order '
+                       f'of moving its diagonals {own}')
     return ('no Manhattan path: no order of single-diagonal moves from '
             f'{np.round(np.degrees(start), 6).tolist()} deg to '
-            f'{np.round(np.degrees(goal), 6).tolist()} deg stays in DStretch ({detail}); '
-            'use method linear or auto')
+            f'{np.round(np.degrees(goal), 6).tolist()} deg stays in DStretch '
+            f"({'; '.join(reasons)}); use method linear or auto")

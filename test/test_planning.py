@@ -1,5 +1,7 @@
 """Planning: paper example, invariants of every trajectory point, strata, goals, bad input."""
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -161,11 +163,41 @@ def test_no_path_between_components_of_dspace():
     check_plan(result, 1.0, 2.0)
 
 
+def test_manhattan_order_exists_exactly_when_brute_force_finds_one():
+    rng = np.random.default_rng(17)
+    found = 0
+    for _ in range(150):
+        n = int(rng.integers(5, 9))
+        fold = SingleVertexFold(random_sector_angles(rng, n, bool(rng.integers(2))),
+                                random_tree(rng, n))
+        start, goal = fold.sample(2, method='uniform', rng=rng).diagonals
+        brute = False
+        for order in itertools.permutations(range(n - 3)):
+            corners = np.repeat(start[None], n - 3, axis=0)
+            for k, j in enumerate(order):
+                corners[k:, j] = goal[j]
+            if np.all(fold.stretch.contains(corners)):
+                brute = True
+                break
+        try:
+            corners = moves(fold.stretch, start, goal, splits=0)
+        except NoPathError:
+            assert not brute
+            continue
+        found += 1
+        assert brute and np.all(fold.stretch.contains(np.array(corners)))
+        assert np.array_equal(corners[-1], goal)
+        steps = np.diff(np.array([start] + corners), axis=0)
+        assert np.all(np.sum(steps != 0, axis=1) == 1)
+    assert 0 < found < 150
+
+
 def test_manhattan_without_a_valid_order_reports_why():
     fold = SingleVertexFold(np.radians(PAPER_DEG))             # fan:0
     start = QUERY_1[0]
     flat = plan(fold, (start, [1, -1, -1, -1]), 'flat').waypoints[-1]
-    with pytest.raises(NoPathError, match='no order of single-diagonal moves'):
+    blocked = r'no order of single-diagonal moves .*\(triangle 2 \[0, 3, 4\] breaks'
+    with pytest.raises(NoPathError, match=blocked):
         moves(fold.stretch, start, flat, splits=0)
     corners = moves(fold.stretch, start, flat)                 # split into more moves
     assert np.all(fold.stretch.contains(np.array(corners)))
