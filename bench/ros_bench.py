@@ -1,6 +1,8 @@
 """Across-process benchmarks of fold_planner_node (started as ``ros2 run`` would).
 
 * SampleDeformations round trip, median and p99, count 1 and 1000, n = 6 and n = 100;
+* PlanPath round trip, n = 6 (the node's default fold), between random deformations in
+  random strata, with the in-process plan time of the same requests beside it;
 * joint_states at 100 Hz for 10 s: messages received and the largest gap between stamps.
 """
 
@@ -17,8 +19,9 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from sensor_msgs.msg import JointState
 
-from fold_planner_interfaces.msg import FoldSpec
-from fold_planner_interfaces.srv import SampleDeformations
+from fold_planner import DEFAULT_SECTOR_ANGLES_DEG, planning, SingleVertexFold
+from fold_planner_interfaces.msg import Deformation, FoldGoal, FoldSpec
+from fold_planner_interfaces.srv import PlanPath, SampleDeformations
 
 NODE = '/bench/fold_planner_node'
 
@@ -33,19 +36,41 @@ def _node_process(rate_hz: float) -> subprocess.Popen:
                             stderr=subprocess.DEVNULL, env=env)
 
 
-def _round_trips(node, executor, fold: FoldSpec, count: int, calls: int) -> List[float]:
-    client = node.create_client(SampleDeformations, NODE + '/sample_deformations')
+def _round_trips(node, executor, srv_type, name: str, requests: List) -> List[float]:
+    """Seconds per call of each request after 3 warm-up calls (of the first request)."""
+    client = node.create_client(srv_type, NODE + name)
     assert client.wait_for_service(timeout_sec=20.0)
     times = []
-    for k in range(calls + 3):                        # 3 warm-up calls
+    for request in requests[:1] * 3 + requests:
         start = time.perf_counter()
-        future = client.call_async(SampleDeformations.Request(fold=fold, count=count, seed=k))
+        future = client.call_async(request)
         while not future.done():
             executor.spin_once(timeout_sec=1.0)
         assert future.result().success, future.result().message
         times.append(time.perf_counter() - start)
     node.destroy_client(client)
     return times[3:]
+
+
+def _plan_requests(calls: int, rng: np.random.Generator):
+    """PlanPath requests between random deformations of the default fold, and the same
+    plans in process, s each."""
+    fold = SingleVertexFold(np.radians(DEFAULT_SECTOR_ANGLES_DEG))
+    batch = fold.sample(2 * calls, rng=rng)
+    requests, local = [], []
+    for start, goal in zip(batch[::2], batch[1::2]):
+        began = time.perf_counter()
+        planning.plan(fold, start, goal)
+        local.append(time.perf_counter() - began)
+        requests.append(PlanPath.Request(
+            start=Deformation(diagonals=start.diagonals.tolist(), signs=start.signs.tolist()),
+            goal=FoldGoal(type=FoldGoal.TYPE_DEFORMATION, deformation=Deformation(
+                diagonals=goal.diagonals.tolist(), signs=goal.signs.tolist()))))
+    return requests, local
+
+
+def _stats(times: List[float]) -> Dict[str, float]:
+    return {'median_s': float(np.median(times)), 'p99_s': float(np.quantile(times, 0.99))}
 
 
 def _joint_stream(node, executor, seconds: float) -> Dict[str, float]:
@@ -84,10 +109,16 @@ def run() -> Dict[str, object]:
     try:
         for n, fold in folds.items():
             for count, calls in ((1, 200), (1000, 10)):
-                times = _round_trips(node, executor, fold, count, calls)
-                results[f'sample_n{n}_count{count}'] = {
-                    'median_s': float(np.median(times)), 'p99_s': float(np.quantile(times, 0.99))}
+                requests = [SampleDeformations.Request(fold=fold, count=count, seed=k)
+                            for k in range(calls)]
+                results[f'sample_n{n}_count{count}'] = _stats(_round_trips(
+                    node, executor, SampleDeformations, '/sample_deformations', requests))
                 print(f'SampleDeformations n = {n}, count = {count} done', flush=True)
+        requests, local = _plan_requests(50, rng)
+        results['plan_path_n6'] = {**_stats(_round_trips(node, executor, PlanPath,
+                                                         '/plan_path', requests)),
+                                   'in_process_median_s': float(np.median(local))}
+        print('PlanPath n = 6 done', flush=True)
         _stop(proc)
         proc = _node_process(100.0)
         results['joint_states_100hz_10s'] = _joint_stream(node, executor, 10.0)
@@ -112,6 +143,10 @@ def table(results: Dict[str, object]) -> str:
             n, count = key[len('sample_n'):].split('_count')
             lines.append(f"| n = {n}, count = {count} | {r['median_s'] * 1e3:.2f} ms | "
                          f"{r['p99_s'] * 1e3:.2f} ms |")
+    p = results['plan_path_n6']
+    lines.append(f"\nPlanPath round trip, n = 6, random strata: median {p['median_s'] * 1e3:.1f} "
+                 f"ms, p99 {p['p99_s'] * 1e3:.1f} ms (the same plans in process: median "
+                 f"{p['in_process_median_s'] * 1e3:.1f} ms)")
     j = results['joint_states_100hz_10s']
     lines.append(f"\njoint_states at 100 Hz for 10 s: {j['received']} of {j['expected']} "
                  f"received, largest gap between stamps {j['max_gap_s'] * 1e3:.1f} ms")

@@ -7,61 +7,35 @@ Every figure is a ratio to its baseline with the absolute times beside it:
 * fast sampler vs joint angles: random crease angles closed with
   ``scipy.optimize.least_squares`` on the closure equation (1);
 * forward kinematics, one deformation and a batch of 1000;
+* path planning vs crease-angle interpolation re-closed by least squares
+  (``plan_bench.py``);
 * the node across processes (``ros_bench.py``).
 """
 
 import json
 import pathlib
-import statistics
 import time
-from typing import Callable
 
 import numpy as np
-import scipy.optimize
-from scipy.spatial.transform import Rotation
 
+from baselines import close, CLOSED, closure_residual, flat_axes
+from common import developable_fold, seconds
 from fold_planner import SingleVertexFold
+import plan_bench
 import ros_bench
 
 SIZES = (10, 100, 1000)
 RESULTS = pathlib.Path(__file__).with_name('results.json')
 
 
-def developable_fold(n: int, rng: np.random.Generator) -> SingleVertexFold:
-    """A random developable fold with n creases (sector angles summing to 2 pi)."""
-    alpha = rng.uniform(0.3, 1.0, n)
-    return SingleVertexFold(alpha * 2 * np.pi / alpha.sum())
-
-
-def seconds(fn: Callable[[], object], repeat: int = 5) -> float:
-    """Median wall time of ``fn``, s."""
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
-
-
-def closure_residual(angles: np.ndarray, flat_axes: np.ndarray) -> np.ndarray:
-    """Equation (1): ``prod_i R(u_i, rho_i) - I`` flattened, shape (9,)."""
-    rotations = Rotation.from_rotvec(flat_axes * angles[:, None]).as_matrix()
-    product = np.eye(3)
-    for r in rotations:
-        product = product @ r
-    return (product - np.eye(3)).ravel()
-
-
 def joint_angle_baseline(fold: SingleVertexFold, trials: int, rng: np.random.Generator):
     """Random crease angles closed by least squares; (success rate, s per valid sample)."""
-    c = np.concatenate([[0.0], np.cumsum(fold.sector_angles)[:-1]])
-    axes = np.stack([np.cos(c), np.sin(c), np.zeros_like(c)], axis=-1)
+    axes = flat_axes(fold)
     ok = 0
     start = time.perf_counter()
     for _ in range(trials):
-        res = scipy.optimize.least_squares(closure_residual, rng.uniform(-np.pi, np.pi, fold.n),
-                                           args=(axes,), xtol=1e-15, ftol=1e-15, gtol=1e-15)
-        ok += bool(np.abs(closure_residual(res.x, axes)).max() < 1e-9)
+        closed = close(rng.uniform(-np.pi, np.pi, fold.n), axes)
+        ok += bool(np.abs(closure_residual(closed, axes)).max() < CLOSED)
     elapsed = time.perf_counter() - start
     return ok / trials, elapsed / max(ok, 1)
 
@@ -103,9 +77,14 @@ def main() -> None:
               f"{r['fast_batch_per_sample_s'] * us:.1f} us | {r['lp_per_sample_s'] * 1e3:.2f} ms |"
               f" {r['lp_over_fast_single']:.0f}x, {r['lp_over_fast_batch']:.0f}x | {newton} | "
               f"{r['fk_single_s'] * us:.0f} us | {r['fk_batch_1000_s'] * 1e3:.1f} ms |")
+    paths = plan_bench.run(rng)
+    print('\n' + plan_bench.table(paths))
     node = ros_bench.run()
     print('\n' + ros_bench.table(node))
-    results = {'solver': rows, 'node': node}
+    baseline = paths['plan_n6_across']['projection']['median_s']
+    print(f"PlanPath round trip against the n = 6 joint-angle baseline: "
+          f"{baseline / node['plan_path_n6']['median_s']:.0f}x faster")
+    results = {'solver': rows, 'planning': paths, 'node': node}
     RESULTS.write_text(json.dumps(results, indent=2))
     print(f'\nJSON: {RESULTS}')
     print(json.dumps(results))

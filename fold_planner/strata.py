@@ -21,6 +21,10 @@ from fold_planner.stretch import DStretch, TOLERANCE
 
 #: Weight of the L1 path length against the slacks in the crossing LP (unitless).
 _LENGTH_WEIGHT = 1e-3
+#: Margins kept between crossing diagonals and 0 or pi, tried in turn, rad.  A diagonal
+#: of length 0 or pi makes two crease directions coincide or oppose; the fold angles are
+#: not continuous there, so a path must not pass through such a point.
+MARGINS = (0.05, 1e-3)
 
 
 def check_connected(stretch: DStretch, start_signs: np.ndarray, goal_signs: np.ndarray) -> None:
@@ -44,8 +48,9 @@ def check_connected(stretch: DStretch, start_signs: np.ndarray, goal_signs: np.n
 
 
 def _crossing_lp(stretch: DStretch, here: np.ndarray, goal: np.ndarray,
-                 rows: np.ndarray) -> np.ndarray:
-    """A vertex of DStretch minimising the slack sum of ``rows``, near ``here`` and ``goal``.
+                 rows: np.ndarray, margin: float) -> np.ndarray:
+    """A vertex of DStretch minimising the slack sum of ``rows``, near ``here`` and ``goal``,
+    with every diagonal in ``[margin, pi - margin]``.
 
     Variables are ``beta`` and L1 auxiliaries ``u >= |beta - here|``,
     ``v >= |beta - goal|``.
@@ -53,6 +58,8 @@ def _crossing_lp(stretch: DStretch, here: np.ndarray, goal: np.ndarray,
     s, g = stretch.slack_system
     a, b = stretch.matrix
     d = stretch.dimension
+    b = b.copy()
+    b[-2 * d:] -= margin            # rows beta <= pi and -beta <= 0
     eye = scipy.sparse.identity(d, format='csr')
     zero = scipy.sparse.csr_matrix((d, d))
     a_ub = scipy.sparse.bmat([[a, None, None], [eye, -eye, zero], [-eye, -eye, zero],
@@ -92,9 +99,13 @@ def crossings(stretch: DStretch, start: np.ndarray, goal: np.ndarray, start_sign
     steps = []
     while pending.any():
         rows = _rows(stretch, here, np.flatnonzero(pending))
-        w = _crossing_lp(stretch, here, goal, rows)
-        flipped = pending & stretch.singular(w) if stretch.contains(w) else np.zeros_like(pending)
-        if not flipped.any():
+        for margin in MARGINS:
+            w = _crossing_lp(stretch, here, goal, rows, margin)
+            flipped = pending & stretch.singular(w) if stretch.contains(w) \
+                else np.zeros_like(pending)
+            if flipped.any():
+                break
+        else:
             w, flipped = _single_crossing(stretch, here, goal, int(np.flatnonzero(pending)[0]))
             flipped &= pending
         steps.append((w, flipped))
@@ -112,11 +123,12 @@ def _rows(stretch: DStretch, here: np.ndarray, triangles: np.ndarray) -> np.ndar
 
 def _single_crossing(stretch: DStretch, here: np.ndarray, goal: np.ndarray,
                      t: int) -> Tuple[np.ndarray, np.ndarray]:
-    """A singular deformation for triangle ``t`` alone, trying its faces in turn."""
-    for k in np.argsort(stretch.least_slacks[t]):
-        w = _crossing_lp(stretch, here, goal, np.array([4 * t + k]))
-        singular = stretch.singular(w)
-        if stretch.contains(w) and singular[t]:
-            return w, singular
+    """A singular deformation for triangle ``t`` alone, trying its faces and margins."""
+    for margin in MARGINS + (0.0,):
+        for k in np.argsort(stretch.least_slacks[t]):
+            w = _crossing_lp(stretch, here, goal, np.array([4 * t + k]), margin)
+            singular = stretch.singular(w)
+            if stretch.contains(w) and singular[t]:
+                return w, singular
     raise NoPathError(f'no path: no singular deformation of triangle {t} '
                       f'{stretch.tree.triangles[t].tolist()} was found in DStretch')

@@ -8,8 +8,9 @@ the diagonals hardly move.  (Slacks are linear along a segment, so this happens
 only at its ends.)  The segment parameter is therefore warped,
 ``u = sin^2(pi v / 2)``: ``1 - u ~ (1 - v)^2`` near the ends, so the fold angles
 are smooth functions of ``v`` however close to singular the ends are.  The grid
-in ``v`` is uniform and fine enough that no fold angle moves more than
-``resolution`` between points.
+in ``v`` equidistributes the fold-angle motion (largest crease change per step),
+refined where a pilot grid shows fast motion, so that no fold angle moves more
+than ``resolution`` between points and slow stretches get few points.
 
 The speed ``x = (dv/dt)^2`` along each segment follows from per-crease limits
 ``|q' dv/dt| <= v_max`` and ``|q' d2v/dt2 + q'' x| <= a_max`` (``q' = dq/dv``): half
@@ -30,10 +31,14 @@ from fold_planner.errors import FoldInputError
 #: Share of the acceleration limit reserved for the curvature term ``q'' x``.
 CURVATURE_SHARE = 0.5
 #: Default largest fold-angle change between consecutive trajectory points, rad.
-RESOLUTION = 0.01
+RESOLUTION = 0.02
 #: Fewest and most points per segment.
 MIN_POINTS, MAX_POINTS = 9, 20_000
 _COARSE = 33
+#: Regridding passes after the pilot grid.
+_PASSES = 4
+#: Share of the resolution spread evenly over a segment so that still stretches get points.
+_FLOOR = 1e-3
 _BIG = 1e24
 
 
@@ -106,6 +111,17 @@ def _warp(v: np.ndarray) -> np.ndarray:
     return np.sin(0.5 * np.pi * v) ** 2
 
 
+def _regrid(v: np.ndarray, steps: np.ndarray, resolution: float) -> np.ndarray:
+    """A grid of [0, 1] with about equal fold-angle steps of at most ``resolution``.
+
+    ``steps`` (len(v) - 1,) are the largest crease changes between the points of
+    ``v``; the motion is taken as linear inside each interval.
+    """
+    motion = np.concatenate([[0.0], np.cumsum(steps + _FLOOR * resolution * np.diff(v))])
+    count = int(np.clip(np.ceil(motion[-1] / resolution * 1.05) + 1, MIN_POINTS, MAX_POINTS))
+    return np.interp(np.linspace(0.0, motion[-1], count), motion, v)
+
+
 def _bang_bang(distance: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> np.ndarray:
     """Shortest rest-to-rest time to move ``distance`` within ``vmax``, ``amax``; s."""
     cruise = distance >= vmax ** 2 / amax
@@ -155,24 +171,28 @@ def parametrise(fold, waypoints: np.ndarray, signs: np.ndarray, max_velocity: np
         raise FoldInputError(f'resolution: {resolution!r} rad must be in [1e-6, 0.5]')
     stretch = fold.stretch
 
-    def evaluate(counts):
-        grids = [np.linspace(0.0, 1.0, c) for c in counts]
+    def evaluate(grids):
+        counts = [len(v) for v in grids]
         u = _warp(np.concatenate(grids))
-        seg = np.repeat(np.arange(len(counts)), counts)
+        seg = np.repeat(np.arange(len(grids)), counts)
         beta = (1 - u)[:, None] * waypoints[seg] + u[:, None] * waypoints[seg + 1]
         points = kinematics.crease_directions(fold.tree, stretch.lengths(beta), signs[seg])
-        return grids, seg, beta, np.unwrap(kinematics.fold_angles(points), axis=0)
-
-    counts = np.full(len(signs), _COARSE)
-    for _ in range(3):      # refine until no step exceeds the resolution
-        grids, seg, beta, q = evaluate(counts)
+        q = np.unwrap(kinematics.fold_angles(points), axis=0)
         steps = np.abs(np.diff(q, axis=0)).max(axis=-1)
-        inside = seg[1:] == seg[:-1]
-        worst = np.array([steps[inside & (seg[1:] == k)].max() for k in range(len(counts))])
-        if np.all(worst <= resolution) or np.all(counts == MAX_POINTS):
+        per_segment = np.split(steps, np.cumsum(counts)[:-1])     # drops the joins below
+        return seg, beta, q, [s[:len(v) - 1] for s, v in zip(per_segment, grids)]
+
+    grids = [np.linspace(0.0, 1.0, _COARSE)] * len(signs)
+    seg, beta, q, steps = evaluate(grids)
+    for first in [True] + [False] * (_PASSES - 1):
+        # first pass: equidistribute every segment; then refine the ones still too coarse
+        coarse = [first or s.max() > resolution for s in steps]
+        if not any(coarse):
             break
-        counts = np.clip(np.ceil(counts * worst / resolution * 1.05).astype(int) + 1,
-                         MIN_POINTS, MAX_POINTS)
+        grids = [_regrid(v, s, resolution) if c else v
+                 for v, s, c in zip(grids, steps, coarse)]
+        seg, beta, q, steps = evaluate(grids)
+    counts = np.array([len(v) for v in grids])
 
     times, vel, acc, bound = [], [], [], 0.0
     offset, start = 0.0, 0

@@ -73,4 +73,5 @@ class Probe:
         for client in self._action_clients.values():
             client.destroy()
         self.executor.shutdown()
+        self._thread.join(timeout=10)
         self.node.destroy_node()

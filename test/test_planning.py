@@ -7,7 +7,7 @@ import pytest
 
 from conftest import (chain_closure_error, closure_error, PAPER_DEG, random_sector_angles,
                       random_tree)
-from fold_planner import kinematics, SingleVertexFold
+from fold_planner import kinematics, SingleVertexFold, timing
 from fold_planner.errors import FoldInputError, GoalUnreachableError, NoPathError
 from fold_planner.manhattan import moves
 from fold_planner.planning import plan
@@ -53,6 +53,9 @@ def check_plan(result, vmax, amax):
     change = np.diff(rate, axis=0) / (0.5 * (t[2:] - t[:-2]))[:, None]
     assert np.all(np.abs(change) <= amax * 1.1)
     assert np.all(np.abs(traj.velocities[[0, -1]]) == 0)
+    # continuous: no fold angle jumps between points, and no stall
+    assert np.abs(np.diff(traj.positions, axis=0)).max() <= 1.5 * timing.RESOLUTION
+    assert traj.duration <= 2.0 * traj.time_optimal_bound
     # only the stated creases move in each segment
     for k, seg in enumerate(result.segments):
         still = np.setdiff1d(np.arange(fold.n), seg.moving_creases)
@@ -92,6 +95,17 @@ def test_paper_query_1_to_query_2_flips_at_singular_deformations(paper_fold):
         assert flips, 'triangles 1, 2, 3 must flip'
         assert result.segments[0].signs.tolist() == QUERY_1[1]
         assert result.segments[-1].signs.tolist() == QUERY_2[1]
+
+
+@pytest.mark.parametrize('seed', [5, 101, 121])
+def test_crossings_avoid_coincident_creases(seed):
+    # an LP vertex can make a diagonal 0 or pi (two creases coincide or oppose), where the
+    # fold angles jump; these cases did before the crossings kept a margin from 0 and pi
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(5, 16))
+    fold = SingleVertexFold(random_sector_angles(rng, n, True))
+    start, goal = fold.sample(2, rng=rng)
+    check_plan(plan(fold, start, goal), 1.0, 2.0)
 
 
 def test_linear_path_inside_one_stratum_is_one_segment(paper_fold):
@@ -143,7 +157,7 @@ def test_near_singular_ends_slow_down_but_keep_the_limits(paper_fold):
         result = plan(paper_fold, start, goal, max_velocity=0.5, max_acceleration=1.0)
         check_plan(result, 0.5, 1.0)
         steps = np.abs(np.diff(result.trajectory.positions, axis=0)).max()
-        assert steps < 2 * 0.01
+        assert steps < 1.5 * timing.RESOLUTION
 
 
 def disconnected_fold():

@@ -43,6 +43,7 @@ def ros():
     yield node, probe
     probe.close()
     executor.shutdown()
+    thread.join(timeout=10)
     node.destroy_node()
     rclpy.shutdown(context=context)
 
@@ -157,6 +158,7 @@ BAD_REQUESTS = [
     (PlanPath, 'plan_path', {'goal': FLAT, 'method': 'zigzag'}, 'method'),
     (PlanPath, 'plan_path', {'goal': FLAT, 'max_velocity': [-1.0]}, 'max_velocity'),
     (PlanPath, 'plan_path', {'goal': FLAT, 'max_acceleration': [1.0, 2.0]}, 'max_acceleration'),
+    (PlanPath, 'plan_path', {'goal': FLAT, 'resolution': -0.1}, 'resolution'),
     (PlanPath, 'plan_path',
      {'goal': FLAT, 'start': Deformation(diagonals=[1.0, 1.5, 1.5], signs=[1, 1])}, 'start: '),
     (PlanPath, 'plan_path', {'goal': FLAT, 'fold': FoldSpec(sector_angles=[1.0, 1.0, 1.0])},

@@ -11,7 +11,7 @@ Every plan is also published on ``~/trajectory`` (latched: TRANSIENT_LOCAL, dept
 import threading
 import time
 import traceback
-from typing import Sequence, Tuple
+from typing import Tuple
 
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import CallbackGroup, MutuallyExclusiveCallbackGroup
@@ -19,12 +19,12 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory
 
-from fold_planner import planning
+from fold_planner import planning, timing
 from fold_planner.errors import FoldInputError
 from fold_planner.ros import conversions
 from fold_planner.vertex_fold import Deformations, SingleVertexFold
 from fold_planner_interfaces.action import ExecutePath
-from fold_planner_interfaces.msg import Deformation, FoldGoal
+from fold_planner_interfaces.msg import Deformation
 from fold_planner_interfaces.srv import PlanPath
 
 #: QoS of ``~/trajectory``: the latest plan, kept for subscribers that join later.
@@ -66,16 +66,19 @@ class PathInterface:
 
     # --- planning ---------------------------------------------------------------------
 
-    def _plan(self, fold: SingleVertexFold, start, goal: FoldGoal, method: str,
-              max_velocity: Sequence[float], max_acceleration: Sequence[float],
+    def _plan(self, fold: SingleVertexFold, start, request,
               header: Header) -> Tuple[planning.Plan, JointTrajectory]:
-        """Plan with the node's default limits, and publish the plan on ``~/trajectory``."""
+        """Plan a PlanPath request or ExecutePath goal (its goal, method, limits and
+        resolution; empty fields take the node's defaults), and publish it on
+        ``~/trajectory``."""
         node = self._node
         result = planning.plan(
-            fold, start, conversions.goal_of(goal), method=method or 'auto',
-            max_velocity=list(max_velocity) or node.get_parameter('max_velocity').value,
-            max_acceleration=list(max_acceleration)
+            fold, start, conversions.goal_of(request.goal), method=request.method or 'auto',
+            max_velocity=list(request.max_velocity)
+            or node.get_parameter('max_velocity').value,
+            max_acceleration=list(request.max_acceleration)
             or node.get_parameter('max_acceleration').value,
+            resolution=request.resolution or timing.RESOLUTION,
             joint_names=node.joint_names(fold))
         header.frame_id = node.current.config.frame_id
         message = conversions.trajectory_msg(result.trajectory, header)
@@ -95,9 +98,7 @@ class PathInterface:
         else:
             start = list(request.start.diagonals), list(request.start.signs)
         # stamp 0: a JointTrajectory that starts when it is received
-        result, response.trajectory = self._plan(fold, start, request.goal, request.method,
-                                                 request.max_velocity,
-                                                 request.max_acceleration, Header())
+        result, response.trajectory = self._plan(fold, start, request, Header())
         response.waypoints, _ = node.messages(fold, fold.forward(result.waypoints,
                                                                  result.waypoint_signs))
         response.segments = conversions.segment_msgs(result.segments)
@@ -152,8 +153,7 @@ class PathInterface:
         request = goal_handle.request
         current = node.current
         fold = current.fold
-        result, _ = self._plan(fold, current.deformation, request.goal, request.method,
-                               request.max_velocity, request.max_acceleration,
+        result, _ = self._plan(fold, current.deformation, request,
                                Header(stamp=node.get_clock().now().to_msg()))
         trajectory = result.trajectory
         duration = trajectory.duration
