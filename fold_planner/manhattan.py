@@ -58,6 +58,14 @@ def moves(stretch: DStretch, start: np.ndarray, goal: np.ndarray,
         No order of single-diagonal moves stays inside DStretch, even after
         splitting; the message names the triangles that block it.
     """
+    points = _split_moves(stretch, start, goal, splits)
+    if points is None:
+        raise NoPathError(_why(stretch, start, goal, splits))
+    return points
+
+
+def _split_moves(stretch: DStretch, start: np.ndarray, goal: np.ndarray,
+                 splits: int) -> Optional[List[np.ndarray]]:
     order = _order(stretch, start, goal)
     if order is not None:
         points, here = [], start.copy()
@@ -67,10 +75,12 @@ def moves(stretch: DStretch, start: np.ndarray, goal: np.ndarray,
             points.append(here)
         return points
     if splits == 0:
-        raise NoPathError(_why(stretch, start, goal))
+        return None
     mid = 0.5 * (start + goal)
     mid = mid + 0.5 * (stretch.chebyshev_center[0] - mid)
-    return moves(stretch, start, mid, splits - 1) + moves(stretch, mid, goal, splits - 1)
+    first = _split_moves(stretch, start, mid, splits - 1)
+    second = _split_moves(stretch, mid, goal, splits - 1) if first is not None else None
+    return None if second is None else first + second
 
 
 def _edges(stretch: DStretch) -> np.ndarray:
@@ -123,8 +133,8 @@ def _order(stretch: DStretch, start: np.ndarray, goal: np.ndarray) -> Optional[L
     return order
 
 
-def _why(stretch: DStretch, start: np.ndarray, goal: np.ndarray) -> str:
-    """Message: which triangles no order of single-diagonal moves keeps valid."""
+def _why(stretch: DStretch, start: np.ndarray, goal: np.ndarray, splits: int) -> str:
+    """Message: which triangles no order of direct single-diagonal moves keeps valid."""
     tree = stretch.tree
     blocked = np.flatnonzero(~np.any(local_orders(stretch, start, goal), axis=1))
     moving = np.abs(goal - start) > SAME
@@ -134,7 +144,8 @@ def _why(stretch: DStretch, start: np.ndarray, goal: np.ndarray) -> str:
         own = [int(d) for d in diagonal[t] if d >= 0 and moving[d]]
         reasons.append(f'triangle {t} {tree.triangles[t].tolist()} breaks in every order '
                        f'of moving its diagonals {own}')
+    split = f', nor after splitting the segment {splits} times' if splits else ''
     return ('no Manhattan path: no order of single-diagonal moves from '
             f'{np.round(np.degrees(start), 6).tolist()} deg to '
             f'{np.round(np.degrees(goal), 6).tolist()} deg stays in DStretch '
-            f"({'; '.join(reasons)}); use method linear or auto")
+            f"({'; '.join(reasons)}){split}; use method linear or auto")

@@ -58,8 +58,7 @@ def _crossing_lp(stretch: DStretch, here: np.ndarray, goal: np.ndarray,
     s, g = stretch.slack_system
     a, b = stretch.matrix
     d = stretch.dimension
-    b = b.copy()
-    b[-2 * d:] -= margin            # rows beta <= pi and -beta <= 0
+    b = np.concatenate([b[:-2 * d], b[-2 * d:] - margin])      # beta <= pi, -beta <= 0
     eye = scipy.sparse.identity(d, format='csr')
     zero = scipy.sparse.csr_matrix((d, d))
     a_ub = scipy.sparse.bmat([[a, None, None], [eye, -eye, zero], [-eye, -eye, zero],
@@ -124,11 +123,13 @@ def _rows(stretch: DStretch, here: np.ndarray, triangles: np.ndarray) -> np.ndar
 def _single_crossing(stretch: DStretch, here: np.ndarray, goal: np.ndarray,
                      t: int) -> Tuple[np.ndarray, np.ndarray]:
     """A singular deformation for triangle ``t`` alone, trying its faces and margins."""
-    for margin in MARGINS + (0.0,):
+    for margin in MARGINS:
         for k in np.argsort(stretch.least_slacks[t]):
             w = _crossing_lp(stretch, here, goal, np.array([4 * t + k]), margin)
             singular = stretch.singular(w)
             if stretch.contains(w) and singular[t]:
                 return w, singular
-    raise NoPathError(f'no path: no singular deformation of triangle {t} '
-                      f'{stretch.tree.triangles[t].tolist()} was found in DStretch')
+    raise NoPathError(f'no path: triangle {t} {stretch.tree.triangles[t].tolist()} is singular '
+                      f'only where a diagonal is within {MARGINS[-1]:g} rad of 0 or pi (two '
+                      'creases coincide or oppose, and the fold angles jump there), so its '
+                      'sign cannot change along a continuous motion')

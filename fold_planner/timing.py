@@ -83,14 +83,15 @@ class Trajectory:
     def state_at(self, t: float) -> Tuple[np.ndarray, np.ndarray]:
         """Shape parameters (n - 3,) and signs (n - 2,) at time ``t`` (s), clamped.
 
-        Between two points of one segment the shape parameters are
-        interpolated linearly in time, which stays on the straight segment.
+        Between two points the shape parameters are interpolated linearly in
+        time, which stays on the straight segment of the later point (a
+        waypoint also starts the next segment), with that segment's signs:
+        triangles that flip at the waypoint are singular there.
         """
         times = self.time_from_start
+        if len(times) == 1 or t <= 0.0:
+            return self.diagonals[0], self.signs[0]
         j = int(np.clip(np.searchsorted(times, t, side='right'), 1, len(times) - 1))
-        if self.segment[j] != self.segment[j - 1] or t <= times[j - 1]:
-            k = j - 1 if t < times[j] else j
-            return self.diagonals[k], self.signs[k]
         w = min(1.0, (t - times[j - 1]) / (times[j] - times[j - 1]))
         beta = (1 - w) * self.diagonals[j - 1] + w * self.diagonals[j]
         return beta, self.signs[j]

@@ -83,6 +83,20 @@ def test_paper_manhattan_path_to_flat_has_three_segments(paper_fold):
     assert closure_error(paper_fold.sector_angles, result.trajectory.positions[-1]) < 1e-9
 
 
+def test_state_at_moves_continuously_through_waypoints(paper_fold):
+    result = plan(paper_fold, QUERY_1, QUERY_2, method='manhattan')
+    traj = result.trajectory
+    dt = 1e-3
+    times = np.arange(0.0, traj.duration + dt, dt)
+    states = [traj.state_at(t) for t in times]
+    angles = paper_fold.forward(np.array([b for b, _ in states]),
+                                np.array([s for _, s in states])).fold_angles
+    steps = np.abs(np.angle(np.exp(1j * np.diff(angles, axis=0)))).max(axis=1)
+    assert steps.max() <= 1.5 * 1.0 * dt            # max_velocity 1 rad/s
+    assert np.allclose(states[0][0], QUERY_1[0]) and np.allclose(states[-1][0], QUERY_2[0])
+    assert states[-1][1].tolist() == QUERY_2[1]
+
+
 def test_paper_query_1_to_query_2_flips_at_singular_deformations(paper_fold):
     for method in ('linear', 'manhattan', 'auto'):
         result = plan(paper_fold, QUERY_1, QUERY_2, method=method)

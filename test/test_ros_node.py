@@ -306,3 +306,20 @@ def test_plan_path_from_the_current_deformation_to_fold_angles_and_across_strata
         assert set(flipped) <= set(corner.singular_triangles)
     assert list(res.segments[0].signs) == [1, -1, -1, -1]
     assert list(res.segments[-1].signs) == [1, 1, 1, 1]
+
+
+def test_the_current_deformation_survives_a_full_fold_cache(ros):
+    node, probe = ros
+    assert probe.call(SetDeformation, SRV + 'set_deformation', SetDeformation.Request(
+        diagonals=[1.2, 1.6, 1.5], signs=[1, -1, 1, 1])).success
+    before = node.current.deformation
+    for k in range(40):                   # more distinct folds than the cache holds
+        spec = FoldSpec(sector_angles=np.radians([90, 80, 90, 100 + 0.01 * k]).tolist())
+        assert probe.call(DescribeFold, SRV + 'describe_fold',
+                          DescribeFold.Request(fold=spec)).success
+    assert node.set_parameters([Parameter('frame_id', value='cell')])[0].successful
+    assert node.current.deformation is before
+    assert np.allclose(node.current.deformation.diagonals, [1.2, 1.6, 1.5])
+    res = probe.call(PlanPath, SRV + 'plan_path', PlanPath.Request(fold=paper_spec(),
+                                                                   goal=FLAT))
+    assert res.success, res.message           # the empty start is the node's own fold's

@@ -4,6 +4,7 @@ import os
 import pathlib
 import signal
 import subprocess
+import time
 
 from ament_index_python.packages import get_package_prefix
 import numpy as np
@@ -200,6 +201,19 @@ def test_cancel_midway_and_bad_goals_leave_the_node_serving(probe):
         assert 'method' in probe.result(handle).result.message
         res = probe.call(DescribeFold, NODE + '/describe_fold', DescribeFold.Request())
         assert res.success and res.n == 6
+        # a cancel is served promptly even when feedback is slow (here every 2 s)
+        value = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=0.5)
+        res = probe.call(SetParameters, NODE + '/set_parameters', SetParameters.Request(
+            parameters=[ParameterMsg(name='publish_rate', value=value)]))
+        assert res.results[0].successful
+        feedback = []
+        handle = probe.send_goal(ExecutePath, NODE + '/execute_path', ExecutePath.Goal(
+            goal=goal, max_velocity=[0.2], max_acceleration=[0.5]), feedback)
+        probe.wait_for(lambda: len(feedback) > 0)
+        began = time.monotonic()
+        probe.cancel(handle)
+        assert probe.result(handle).status == GoalStatus.STATUS_CANCELED
+        assert time.monotonic() - began < 1.0
         # Ctrl-C in the middle of an execution still exits cleanly
         feedback = []
         handle = probe.send_goal(ExecutePath, NODE + '/execute_path', ExecutePath.Goal(

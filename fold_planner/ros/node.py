@@ -80,6 +80,12 @@ def _in_base_frame(deformations: Deformations, base_panel: int) -> np.ndarray:
     return points if base_panel == 0 else kinematics.to_base_frame(points, base_panel)
 
 
+def _same_fold(a: SingleVertexFold, b: SingleVertexFold) -> bool:
+    """Same sector angles and triangles (the fold cache may hold several equal objects)."""
+    return a is b or (np.array_equal(a.sector_angles, b.sector_angles)
+                      and np.array_equal(a.tree.triangles, b.tree.triangles))
+
+
 def _joint_names(prefix: str, n: int) -> Tuple[str, ...]:
     return tuple(f'{prefix}{i}' for i in range(n))
 
@@ -135,7 +141,7 @@ class FoldPlannerNode(Node):
                 (SetDeformation, '~/set_deformation', self._set_deformation)):
             self.create_service(srv_type, name, self.guarded(name, srv_type, handler),
                                 callback_group=service_group)
-        self.paths = PathInterface(self, service_group)
+        self.paths = PathInterface(self, service_group, self._lock)
         fold = self._current.fold
         self.get_logger().info(
             f'fold of {fold.n} creases ({fold.dof} dof, tree {fold.tree.spec}), publishing at '
@@ -157,8 +163,8 @@ class FoldPlannerNode(Node):
             raise FoldInputError('frame_id: must not be empty')
         config = _Config(values['base_panel'], values['frame_id'],
                          _joint_names(values['joint_name_prefix'], fold.n))
-        if keep is not None and keep.fold is fold:
-            deformation = keep.deformation
+        if keep is not None and _same_fold(keep.fold, fold):
+            fold, deformation = keep.fold, keep.deformation
         else:
             seed = values['seed']
             deformation = fold.sample(1, rng=None if seed == -1 else seed)[0]
@@ -208,8 +214,9 @@ class FoldPlannerNode(Node):
 
     def joint_names(self, fold: SingleVertexFold) -> Tuple[str, ...]:
         """Joint names of the creases of ``fold``: ``<joint_name_prefix>i``."""
-        if fold is self._current.fold:
-            return self._current.config.joint_names
+        current = self._current
+        if fold is current.fold:
+            return current.config.joint_names
         return _joint_names(self.get_parameter('joint_name_prefix').value, fold.n)
 
     # --- topics -----------------------------------------------------------------------
@@ -243,9 +250,12 @@ class FoldPlannerNode(Node):
         return callback
 
     def fold_of(self, spec: FoldSpec) -> SingleVertexFold:
+        """The fold of a FoldSpec: the node's own fold object when it is the same fold."""
+        own = self._current.fold
         if len(spec.sector_angles) == 0:
-            return self._current.fold
-        return _cached_fold(tuple(spec.sector_angles), conversions.tree_of(spec))
+            return own
+        fold = _cached_fold(tuple(spec.sector_angles), conversions.tree_of(spec))
+        return own if _same_fold(fold, own) else fold
 
     def _base_panel(self, fold: SingleVertexFold) -> int:
         base = self._current.config.base_panel
@@ -307,10 +317,10 @@ class FoldPlannerNode(Node):
         response.strata_log2 = fold.n - 2
 
     def _set_deformation(self, request, response) -> None:
-        if self.paths.executing:
-            raise FoldInputError('set_deformation: a path is executing; cancel execute_path '
-                                 'first')
         with self._lock:
+            if self.paths.executing:
+                raise FoldInputError('set_deformation: a path is executing; cancel '
+                                     'execute_path first')
             current = self._current
             fold = current.fold
             if request.sample:

@@ -30,6 +30,8 @@ from fold_planner_interfaces.srv import PlanPath
 #: QoS of ``~/trajectory``: the latest plan, kept for subscribers that join later.
 TRAJECTORY_QOS = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                             reliability=ReliabilityPolicy.RELIABLE)
+#: Longest time between checks for cancel and shutdown while a path executes, s.
+CHECK_PERIOD = 0.05
 
 
 class PathInterface:
@@ -43,11 +45,14 @@ class PathInterface:
         Reentrant group of the service.  The action server gets a mutually exclusive
         group of its own (its waitable is not reentrant); executions run as executor
         tasks outside it, so cancel requests are served while a path executes.
+    lock : threading.Lock
+        The node's state lock; it guards ``executing`` too, so that the node can refuse
+        changes to its state while a path executes.
     """
 
-    def __init__(self, node, group: CallbackGroup) -> None:
+    def __init__(self, node, group: CallbackGroup, lock: threading.Lock) -> None:
         self._node = node
-        self._lock = threading.Lock()
+        self._lock = lock
         self._executing = False
         self._trajectory_pub = node.create_publisher(JointTrajectory, '~/trajectory',
                                                      TRAJECTORY_QOS)
@@ -56,12 +61,13 @@ class PathInterface:
                             callback_group=group)
         self._action = ActionServer(node, ExecutePath, '~/execute_path', self._execute,
                                     goal_callback=self._on_goal,
+                                    handle_accepted_callback=self._on_accepted,
                                     cancel_callback=lambda _: CancelResponse.ACCEPT,
                                     callback_group=MutuallyExclusiveCallbackGroup())
 
     @property
     def executing(self) -> bool:
-        """Whether an ExecutePath goal is running (or accepted and about to)."""
+        """Whether an ExecutePath goal is running (read it under the node's lock)."""
         return self._executing
 
     # --- planning ---------------------------------------------------------------------
@@ -110,81 +116,102 @@ class PathInterface:
     # --- execution --------------------------------------------------------------------
 
     def _on_goal(self, _goal) -> GoalResponse:
-        with self._lock:
-            if self._executing:
-                self._node.get_logger().warning('execute_path: rejected: a path is already '
-                                                'executing')
-                return GoalResponse.REJECT
-            self._executing = True
+        if self._executing:
+            self._node.get_logger().warning('execute_path: rejected: a path is already '
+                                            'executing')
+            return GoalResponse.REJECT
         return GoalResponse.ACCEPT
+
+    def _on_accepted(self, goal_handle) -> None:
+        # runs right after _on_goal in the action server's exclusive group: no other goal
+        # can be accepted in between
+        with self._lock:
+            self._executing = True
+        goal_handle.execute()
 
     def _execute(self, goal_handle) -> ExecutePath.Result:
         try:
             return self._run(goal_handle)
         except ValueError as err:
             self._node.get_logger().warning(f'execute_path: aborted: {err}')
-            goal_handle.abort()
-            return ExecutePath.Result(success=False, message=str(err))
+            return self._end(goal_handle, goal_handle.abort, success=False, message=str(err))
         except Exception as err:  # noqa: B902 -- the client always gets a result
-            if not self._node.context.ok():
-                return self._shut_down(goal_handle)
-            self._node.get_logger().error(f'execute_path: {traceback.format_exc()}')
-            goal_handle.abort()
-            return ExecutePath.Result(success=False, message=f'internal error: {err!r}')
+            if self._node.context.ok():
+                self._node.get_logger().error(f'execute_path: {traceback.format_exc()}')
+            return self._end(goal_handle, goal_handle.abort, success=False,
+                             message=f'internal error: {err!r}')
         finally:
             with self._lock:
                 self._executing = False
 
-    def _shut_down(self, goal_handle) -> ExecutePath.Result:
-        """End a goal when the context shuts down under it (Ctrl-C): nothing can be sent."""
-        try:
-            goal_handle.abort()         # updates the state, then fails to publish it
-        except RuntimeError:
-            pass
-        return ExecutePath.Result(success=False, message='the node shut down')
+    def _end(self, goal_handle, transition, **result) -> ExecutePath.Result:
+        """Put the goal in a terminal state (once) and return its result.
+
+        After Ctrl-C the context is gone and nothing can be published: the state still
+        changes, only its announcement fails.
+        """
+        if goal_handle.is_active:
+            try:
+                transition()
+            except RuntimeError:
+                if self._node.context.ok():
+                    raise
+        return ExecutePath.Result(**result)
 
     def _message(self, deformation: Deformations) -> Deformation:
         messages, _ = self._node.messages(deformation.fold, deformation[None])
         return messages[0]
 
+    def _stopped(self, goal_handle, t: float, duration: float, deformation: Deformations):
+        """The result when a cancel or a shutdown stops the execution at ``t``, else None."""
+        if not self._node.context.ok():
+            return self._end(goal_handle, goal_handle.abort, success=False,
+                             message='the node shut down', duration=t)
+        if not goal_handle.is_cancel_requested:
+            return None
+        self._node.follow(deformation)
+        message = f'canceled at {t:.3f} s of {duration:.3f} s'
+        self._node.get_logger().info(f'execute_path: {message}')
+        return self._end(goal_handle, goal_handle.canceled, success=False, message=message,
+                         duration=t, final=self._message(deformation))
+
     def _run(self, goal_handle) -> ExecutePath.Result:
-        """Plan from the current deformation, then play the trajectory at the publish rate."""
+        """Plan from the current deformation, then play the trajectory at the publish rate,
+        checking for cancel and shutdown every ``CHECK_PERIOD`` at least."""
         node = self._node
-        request = goal_handle.request
         current = node.current
         fold = current.fold
-        result, _ = self._plan(fold, current.deformation, request,
+        stopped = self._stopped(goal_handle, 0.0, 0.0, current.deformation)
+        if stopped is not None:
+            return stopped
+        result, _ = self._plan(fold, current.deformation, goal_handle.request,
                                Header(stamp=node.get_clock().now().to_msg()))
         trajectory = result.trajectory
         duration = trajectory.duration
         node.get_logger().info(f'execute_path: {_summary(result)}')
         period = 1.0 / node.get_parameter('publish_rate').value
         t0 = time.monotonic()
-        tick = 0
+        due = t0
         while True:
             t = min(time.monotonic() - t0, duration)
             if t >= duration:
                 break
             deformation = fold.forward(*trajectory.state_at(t))
-            node.follow(deformation)
-            if not node.context.ok():
-                return self._shut_down(goal_handle)
-            if goal_handle.is_cancel_requested:
-                goal_handle.canceled()
-                node.get_logger().info(f'execute_path: canceled at {t:.3f} s of '
-                                       f'{duration:.3f} s')
-                return ExecutePath.Result(
-                    success=False, message=f'canceled at {t:.3f} s of {duration:.3f} s',
-                    duration=t, final=self._message(deformation))
-            goal_handle.publish_feedback(ExecutePath.Feedback(
-                time_from_start=t, fraction=t / duration, current=self._message(deformation)))
-            tick += 1
-            time.sleep(max(0.0, t0 + tick * period - time.monotonic()))
+            stopped = self._stopped(goal_handle, t, duration, deformation)
+            if stopped is not None:
+                return stopped
+            if time.monotonic() >= due:
+                node.follow(deformation)
+                goal_handle.publish_feedback(ExecutePath.Feedback(
+                    time_from_start=t, fraction=t / duration,
+                    current=self._message(deformation)))
+                due += period
+            time.sleep(max(0.0, min(due - time.monotonic(), CHECK_PERIOD)))
         final = fold.forward(result.waypoints[-1], result.waypoint_signs[-1])
         node.follow(final)
-        goal_handle.succeed()
-        return ExecutePath.Result(success=True, message=f'reached the goal in {duration:.3f} s',
-                                  duration=duration, final=self._message(final))
+        return self._end(goal_handle, goal_handle.succeed, success=True,
+                         message=f'reached the goal in {duration:.3f} s', duration=duration,
+                         final=self._message(final))
 
 
 def _summary(result: planning.Plan) -> str:
