@@ -6,6 +6,7 @@
 * joint_states at 100 Hz for 10 s: messages received and the largest gap between stamps.
 """
 
+import gc
 import os
 import pathlib
 import signal
@@ -74,6 +75,7 @@ def _stats(times: List[float]) -> Dict[str, float]:
 
 
 def _joint_stream(node, executor, seconds: float) -> Dict[str, float]:
+    gc.collect()            # a collector pause in this client would stall the reader
     stamps = []
     node.create_subscription(JointState, '/bench/joint_states',
                              lambda m: stamps.append(m.header.stamp.sec

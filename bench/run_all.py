@@ -5,7 +5,7 @@ Every figure is a ratio to its baseline with the absolute times beside it:
 
 * fast sampler vs the HiGHS LP baseline (``method='lp'``), per valid sample;
 * fast sampler vs joint angles: random crease angles closed with
-  ``scipy.optimize.least_squares`` on the closure equation (1);
+  ``scipy.optimize.least_squares`` on the closure equation (1), analytic Jacobian;
 * forward kinematics, one deformation and a batch of 1000;
 * path planning vs crease-angle interpolation re-closed by least squares
   (``plan_bench.py``);
@@ -58,10 +58,9 @@ def main() -> None:
                'lp_per_sample_s': lp, 'lp_over_fast_single': lp / fast_1,
                'lp_over_fast_batch': lp / fast_batch, 'fk_single_s': fk_1,
                'fk_batch_1000_s': fk_batch}
-        if n <= 100:
-            rate, per_valid = joint_angle_baseline(fold, {10: 40, 100: 4}[n], rng)
-            row.update(newton_success_rate=rate, newton_per_valid_s=per_valid,
-                       newton_over_fast_single=per_valid / fast_1)
+        rate, per_valid = joint_angle_baseline(fold, {10: 40, 100: 10, 1000: 4}[n], rng)
+        row.update(newton_success_rate=rate, newton_per_valid_s=per_valid,
+                   newton_over_fast_single=per_valid / fast_1)
         rows.append(row)
         print(f'n = {n} done', flush=True)
     us = 1e6
@@ -71,8 +70,7 @@ def main() -> None:
     print('|---|---|---|---|---|---|---|---|---|')
     for r in rows:
         newton = (f"{r['newton_per_valid_s'] * 1e3:.1f} ms ({r['newton_success_rate']:.0%}) | "
-                  f"{r['newton_over_fast_single']:.0f}x" if 'newton_per_valid_s' in r
-                  else 'not run (too slow) | -')
+                  f"{r['newton_over_fast_single']:.0f}x")
         print(f"| {r['n']} | {r['fast_single_s'] * us:.0f} us | "
               f"{r['fast_batch_per_sample_s'] * us:.1f} us | {r['lp_per_sample_s'] * 1e3:.2f} ms |"
               f" {r['lp_over_fast_single']:.0f}x, {r['lp_over_fast_batch']:.0f}x | {newton} | "
