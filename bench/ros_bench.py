@@ -1,5 +1,9 @@
 """Across-process benchmarks of fold_planner_node (started as ``ros2 run`` would).
 
+``run_all.py`` runs this file in a process of its own (its last line of output is the JSON of
+the figures), so that nothing left over from the solver benchmarks (threads, memory) competes
+with the node for the two cores.
+
 * SampleDeformations round trip, median and p99, count 1 and 1000, n = 6 and n = 100;
 * PlanPath round trip, n = 6 (the node's default fold), between random deformations in
   random strata, with the in-process plan time of the same requests beside it;
@@ -7,10 +11,12 @@
 """
 
 import gc
+import json
 import os
 import pathlib
 import signal
 import subprocess
+import sys
 import time
 from typing import Dict, List
 
@@ -115,12 +121,12 @@ def run() -> Dict[str, object]:
                             for k in range(calls)]
                 results[f'sample_n{n}_count{count}'] = _stats(_round_trips(
                     node, executor, SampleDeformations, '/sample_deformations', requests))
-                print(f'SampleDeformations n = {n}, count = {count} done', flush=True)
+                print(f'SampleDeformations n = {n}, count = {count} done', file=sys.stderr)
         requests, local = _plan_requests(50, rng)
         results['plan_path_n6'] = {**_stats(_round_trips(node, executor, PlanPath,
                                                          '/plan_path', requests)),
                                    'in_process_median_s': float(np.median(local))}
-        print('PlanPath n = 6 done', flush=True)
+        print('PlanPath n = 6 done', file=sys.stderr)
         _stop(proc)
         proc = _node_process(100.0)
         results['joint_states_100hz_10s'] = _joint_stream(node, executor, 10.0)
@@ -153,3 +159,7 @@ def table(results: Dict[str, object]) -> str:
     lines.append(f"\njoint_states at 100 Hz for 10 s: {j['received']} of {j['expected']} "
                  f"received, largest gap between stamps {j['max_gap_s'] * 1e3:.1f} ms")
     return '\n'.join(lines)
+
+
+if __name__ == '__main__':
+    print(json.dumps(run()))

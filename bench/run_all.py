@@ -14,6 +14,8 @@ Every figure is a ratio to its baseline with the absolute times beside it:
 
 import json
 import pathlib
+import subprocess
+import sys
 import time
 
 import numpy as np
@@ -77,7 +79,10 @@ def main() -> None:
               f"{r['fk_single_s'] * us:.0f} us | {r['fk_batch_1000_s'] * 1e3:.1f} ms |")
     paths = plan_bench.run(rng)
     print('\n' + plan_bench.table(paths))
-    node = ros_bench.run()
+    print('node benchmarks (a fresh process)', flush=True)
+    out = subprocess.run([sys.executable, str(pathlib.Path(__file__).with_name('ros_bench.py'))],
+                         check=True, stdout=subprocess.PIPE, text=True).stdout
+    node = json.loads(out.strip().splitlines()[-1])
     print('\n' + ros_bench.table(node))
     baseline = paths['plan_n6_across']['projection']['median_s']
     print(f"PlanPath round trip against the n = 6 joint-angle baseline: "

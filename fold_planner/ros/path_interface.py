@@ -127,7 +127,12 @@ class PathInterface:
         # can be accepted in between
         with self._lock:
             self._executing = True
-        goal_handle.execute()
+        try:
+            goal_handle.execute()
+        except Exception:  # noqa: B902 -- never leave the node refusing every change
+            with self._lock:
+                self._executing = False
+            raise
 
     def _execute(self, goal_handle) -> ExecutePath.Result:
         try:
