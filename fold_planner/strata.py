@@ -10,6 +10,7 @@ the graph of strata greedily: each step is one computed singular deformation
 together, so the walk ends after at most one step per triangle to flip.
 """
 
+from functools import lru_cache
 from typing import List, Tuple
 
 import numpy as np
@@ -47,6 +48,17 @@ def check_connected(stretch: DStretch, start_signs: np.ndarray, goal_signs: np.n
             'cannot change: start and goal lie in different components of DSpace')
 
 
+@lru_cache(maxsize=32)
+def _crossing_matrix(stretch: DStretch) -> scipy.sparse.csr_matrix:
+    """Constraint matrix of the crossing LP in ``(beta, u, v)``; it depends on the fold only."""
+    a, _ = stretch.matrix
+    d = stretch.dimension
+    eye = scipy.sparse.identity(d, format='csr')
+    zero = scipy.sparse.csr_matrix((d, d))
+    return scipy.sparse.bmat([[a, None, None], [eye, -eye, zero], [-eye, -eye, zero],
+                              [eye, zero, -eye], [-eye, zero, -eye]], format='csr')
+
+
 def _crossing_lp(stretch: DStretch, here: np.ndarray, goal: np.ndarray,
                  rows: np.ndarray, margin: float) -> np.ndarray:
     """A vertex of DStretch minimising the slack sum of ``rows``, near ``here`` and ``goal``,
@@ -55,19 +67,15 @@ def _crossing_lp(stretch: DStretch, here: np.ndarray, goal: np.ndarray,
     Variables are ``beta`` and L1 auxiliaries ``u >= |beta - here|``,
     ``v >= |beta - goal|``.
     """
-    s, g = stretch.slack_system
-    a, b = stretch.matrix
+    s, _ = stretch.slack_system
+    _, b = stretch.matrix
     d = stretch.dimension
     b = np.concatenate([b[:-2 * d], b[-2 * d:] - margin])      # beta <= pi, -beta <= 0
-    eye = scipy.sparse.identity(d, format='csr')
-    zero = scipy.sparse.csr_matrix((d, d))
-    a_ub = scipy.sparse.bmat([[a, None, None], [eye, -eye, zero], [-eye, -eye, zero],
-                              [eye, zero, -eye], [-eye, zero, -eye]], format='csr')
     b_ub = np.concatenate([b, here, -here, goal, -goal])
     cost = np.concatenate([np.asarray(s[rows].sum(axis=0)).ravel(),
                            np.full(2 * d, _LENGTH_WEIGHT)])
-    res = scipy.optimize.linprog(cost, A_ub=a_ub, b_ub=b_ub, bounds=(None, None),
-                                 method='highs-ds')
+    res = scipy.optimize.linprog(cost, A_ub=_crossing_matrix(stretch), b_ub=b_ub,
+                                 bounds=(None, None), method='highs-ds')
     if res.status != 0:
         return here
     return np.clip(res.x[:d], 0.0, np.pi)
