@@ -4,15 +4,18 @@ Fold-angle goals are solved as constrained least squares in the shape
 parameters: minimise ``|wrap(rho_C(beta, s) - target)|^2`` over ``beta`` in
 DStretch, for the named creases ``C`` and a fixed stratum ``s``.  Each
 iteration of the SQP linearises the fold angles (central differences, one
-batched forward-kinematics call) and solves a trust-region QP with OSQP on the
-linear DStretch constraints.  A first phase adds ``mu |beta - beta_start|^2``
+batched forward-kinematics call) and takes the damped Gauss-Newton step when it
+stays inside the trust region and DStretch; otherwise it solves the trust-region QP
+with OSQP on the linear DStretch constraints (a few hundred ADMM iterations: an
+inexact step is fine, the trust region accepts only steps that lower the cost).
+A first phase adds ``mu |beta - beta_start|^2``
 so that, among many solutions, one near the start is found; a second phase
 drops it.  Candidate strata are the start's, then those of the best of a batch
 of samples; the first that meets the tolerance wins (else the least error).
 """
 
 from dataclasses import dataclass
-from typing import Dict, Tuple
+from typing import Dict, Optional, Tuple
 
 import numpy as np
 import osqp
@@ -30,6 +33,10 @@ EXTRA_STRATA = 3
 _STEP = 1e-7
 _PULL = 1e-3
 _ITERATIONS = 40
+#: ADMM iterations of one QP.
+_QP_ITERATIONS = 400
+#: Levenberg-Marquardt damping of the Gauss-Newton Hessian (keeps it regular).
+_DAMPING = 1e-6
 
 
 @dataclass(frozen=True)
@@ -75,8 +82,8 @@ class _LeastSquares:
         pattern = scipy.sparse.triu(np.ones((d, d)), format='csc')
         constraints = scipy.sparse.vstack([a, scipy.sparse.identity(d)], format='csc')
         self.solver.setup(pattern, np.zeros(d), constraints, np.full(constraints.shape[0], -1.0),
-                          np.ones(constraints.shape[0]), verbose=False, eps_abs=1e-8,
-                          eps_rel=1e-8, max_iter=4000, polishing=False)
+                          np.ones(constraints.shape[0]), verbose=False, eps_abs=1e-6,
+                          eps_rel=1e-6, max_iter=_QP_ITERATIONS, polishing=False)
 
     def angles(self, beta: np.ndarray) -> np.ndarray:
         fold = self.fold
@@ -108,14 +115,17 @@ class _LeastSquares:
             if np.max(np.abs(r)) < 1e-3 * IK_TOLERANCE or radius < 1e-12:
                 break
             jac = self.jacobian(beta)
-            hess = 2 * (jac.T @ jac + pull * np.eye(d))
+            hess = 2 * (jac.T @ jac + (pull + _DAMPING) * np.eye(d))
             grad = 2 * (jac.T @ r + pull * (beta - self.reference))
             room = self.b - self.a @ beta
-            self.solver.update(Px=hess[self.triu], q=grad,
-                               l=np.concatenate([np.full(len(room), -np.inf),
-                                                 np.full(d, -radius)]),
-                               u=np.concatenate([room, np.full(d, radius)]))
-            step = self.solver.solve(raise_error=False).x
+            step = _newton_step(hess, grad)
+            if step is None or np.max(np.abs(step)) > radius or np.any(self.a @ step > room):
+                # a constraint or the trust region is active: the QP
+                self.solver.update(Px=hess[self.triu], q=grad,
+                                   l=np.concatenate([np.full(len(room), -np.inf),
+                                                     np.full(d, -radius)]),
+                                   u=np.concatenate([room, np.full(d, radius)]))
+                step = self.solver.solve(raise_error=False).x
             if step is None or not np.all(np.isfinite(step)):
                 radius *= 0.25
                 continue
@@ -128,6 +138,15 @@ class _LeastSquares:
             else:
                 radius *= 0.25
         return beta
+
+
+def _newton_step(hess: np.ndarray, grad: np.ndarray) -> Optional[np.ndarray]:
+    """The unconstrained minimiser of the local model, or None when it is not finite."""
+    try:
+        step = np.linalg.solve(hess, -grad)
+    except np.linalg.LinAlgError:
+        return None
+    return step if np.all(np.isfinite(step)) else None
 
 
 def solve_fold_angles(fold, goal: FoldAngleGoal, start_beta: np.ndarray,
