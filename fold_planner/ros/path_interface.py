@@ -210,7 +210,7 @@ class PathInterface:
                 goal_handle.publish_feedback(ExecutePath.Feedback(
                     time_from_start=t, fraction=t / duration,
                     current=self._message(deformation)))
-                due += period
+                due = max(due + period, time.monotonic())      # no burst after a stall
             time.sleep(max(0.0, min(due - time.monotonic(), CHECK_PERIOD)))
         final = fold.forward(result.waypoints[-1], result.waypoint_signs[-1])
         node.follow(final)
