@@ -86,6 +86,11 @@ class Plan:
         return [np.flatnonzero(s == 0).tolist() for s in self.waypoint_signs]
 
 
+def default_joint_names(n: int, prefix: str = 'crease_') -> Tuple[str, ...]:
+    """Joint names of ``n`` creases: ``<prefix>0 .. <prefix>{n-1}``."""
+    return tuple(f'{prefix}{i}' for i in range(n))
+
+
 def _deformation(fold: SingleVertexFold, value, name: str) -> Tuple[np.ndarray, np.ndarray]:
     """Shape parameters and signs (0 at singular) of a given deformation, validated."""
     try:
@@ -150,8 +155,7 @@ def plan(fold: SingleVertexFold, start, goal: Goal, method: str = 'auto',
         raise FoldInputError(f"method: {method!r} is not one of {', '.join(METHODS)}")
     vmax = timing.limits(max_velocity, fold.n, 'max_velocity')
     amax = timing.limits(max_acceleration, fold.n, 'max_acceleration')
-    names = tuple(joint_names) if joint_names is not None else \
-        tuple(f'crease_{i}' for i in range(fold.n))
+    names = tuple(joint_names) if joint_names is not None else default_joint_names(fold.n)
     if len(names) != fold.n:
         raise FoldInputError(f'joint_names: need {fold.n} names, got {len(names)}')
     start_beta, start_signs = _deformation(fold, start, 'start')
@@ -174,12 +178,12 @@ def plan(fold: SingleVertexFold, start, goal: Goal, method: str = 'auto',
     legs.append((here, goal_beta, signs))
     points, segments = _segments(fold, start_beta, legs, method)
     waypoints = np.array(points)
-    stratum = np.array([s.signs for s in segments[:1]] + [s.signs for s in segments]) \
-        if segments else first[None]
+    segment_signs = np.array([s.signs for s in segments]).reshape(-1, fold.n - 2)
+    stratum = np.concatenate([segment_signs[:1], segment_signs]) if segments else first[None]
     waypoint_signs = np.where(fold.stretch.singular(waypoints), 0, stratum).astype(np.int8)
     if segments:
-        trajectory = timing.parametrise(fold, waypoints, np.array([s.signs for s in segments]),
-                                        vmax, amax, names, resolution)
+        trajectory = timing.parametrise(fold, waypoints, segment_signs, vmax, amax, names,
+                                        resolution)
     else:
         trajectory = timing.at_rest(fold, start_beta, first, names)
     return Plan(fold, waypoints, waypoint_signs, tuple(segments), trajectory, residual)

@@ -21,8 +21,8 @@ import numpy as np
 import osqp
 import scipy.sparse
 
-from fold_planner import kinematics
 from fold_planner.errors import FoldInputError, GoalUnreachableError
+from fold_planner.vertex_fold import Deformations
 
 #: Largest fold-angle error of a solved fold-angle goal, rad.
 IK_TOLERANCE = 1e-6
@@ -86,11 +86,8 @@ class _LeastSquares:
                           eps_rel=1e-6, max_iter=_QP_ITERATIONS, polishing=False)
 
     def angles(self, beta: np.ndarray) -> np.ndarray:
-        fold = self.fold
-        points = kinematics.crease_directions(fold.tree, fold.stretch.lengths(beta),
-                                              np.broadcast_to(self.signs, beta.shape[:-1]
-                                                              + self.signs.shape))
-        return kinematics.fold_angles(points)[..., self.creases]
+        signs = np.broadcast_to(self.signs, beta.shape[:-1] + self.signs.shape)
+        return Deformations(self.fold, beta, signs).fold_angles[..., self.creases]
 
     def residual(self, beta: np.ndarray) -> np.ndarray:
         return _wrap(self.angles(beta) - self.target)

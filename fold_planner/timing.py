@@ -25,8 +25,8 @@ from typing import Sequence, Tuple
 
 import numpy as np
 
-from fold_planner import kinematics
 from fold_planner.errors import FoldInputError
+from fold_planner.vertex_fold import Deformations
 
 #: Share of the acceleration limit reserved for the curvature term ``q'' x``.
 CURVATURE_SHARE = 0.5
@@ -170,15 +170,13 @@ def parametrise(fold, waypoints: np.ndarray, signs: np.ndarray, max_velocity: np
     """
     if not (np.isfinite(resolution) and 1e-6 <= resolution <= 0.5):
         raise FoldInputError(f'resolution: {resolution!r} rad must be in [1e-6, 0.5]')
-    stretch = fold.stretch
 
     def evaluate(grids):
         counts = [len(v) for v in grids]
         u = _warp(np.concatenate(grids))
         seg = np.repeat(np.arange(len(grids)), counts)
         beta = (1 - u)[:, None] * waypoints[seg] + u[:, None] * waypoints[seg + 1]
-        points = kinematics.crease_directions(fold.tree, stretch.lengths(beta), signs[seg])
-        q = np.unwrap(kinematics.fold_angles(points), axis=0)
+        q = np.unwrap(Deformations(fold, beta, signs[seg]).fold_angles, axis=0)
         steps = np.abs(np.diff(q, axis=0)).max(axis=-1)
         per_segment = np.split(steps, np.cumsum(counts)[:-1])     # drops the joins below
         return seg, beta, q, [s[:len(v) - 1] for s, v in zip(per_segment, grids)]
@@ -223,8 +221,8 @@ def parametrise(fold, waypoints: np.ndarray, signs: np.ndarray, max_velocity: np
 
 def at_rest(fold, beta: np.ndarray, signs: np.ndarray, joint_names: Sequence[str]) -> Trajectory:
     """The one-point trajectory of a plan whose start is its goal."""
-    points = kinematics.crease_directions(fold.tree, fold.stretch.lengths(beta), signs)
     zero = np.zeros((1, fold.n))
-    return Trajectory(tuple(joint_names), np.zeros(1), kinematics.fold_angles(points)[None],
+    return Trajectory(tuple(joint_names), np.zeros(1),
+                      Deformations(fold, beta, signs).fold_angles[None],
                       zero, zero, beta[None], signs[None].astype(np.int8),
                       np.zeros(1, dtype=int), 0.0)

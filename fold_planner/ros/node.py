@@ -26,11 +26,12 @@ from visualization_msgs.msg import MarkerArray
 
 from fold_planner import DEFAULT_SECTOR_ANGLES_DEG, kinematics
 from fold_planner.errors import FoldInputError
-from fold_planner.planning import DEFAULT_MAX_ACCELERATION, DEFAULT_MAX_VELOCITY
+from fold_planner.planning import (DEFAULT_MAX_ACCELERATION, DEFAULT_MAX_VELOCITY,
+                                   default_joint_names)
 from fold_planner.ros import conversions
 from fold_planner.ros.path_interface import PathInterface
 from fold_planner.vertex_fold import Deformations, SingleVertexFold
-from fold_planner_interfaces.msg import FoldSpec
+from fold_planner_interfaces.msg import Deformation, FoldSpec
 from fold_planner_interfaces.srv import (DescribeFold, ForwardKinematics, SampleDeformations,
                                          SetDeformation)
 
@@ -84,10 +85,6 @@ def _same_fold(a: SingleVertexFold, b: SingleVertexFold) -> bool:
     """Same sector angles and triangles (the fold cache may hold several equal objects)."""
     return a is b or (np.array_equal(a.sector_angles, b.sector_angles)
                       and np.array_equal(a.tree.triangles, b.tree.triangles))
-
-
-def _joint_names(prefix: str, n: int) -> Tuple[str, ...]:
-    return tuple(f'{prefix}{i}' for i in range(n))
 
 
 def _descriptor(description: str, **kwargs) -> ParameterDescriptor:
@@ -162,7 +159,7 @@ class FoldPlannerNode(Node):
         if not values['frame_id']:
             raise FoldInputError('frame_id: must not be empty')
         config = _Config(values['base_panel'], values['frame_id'],
-                         _joint_names(values['joint_name_prefix'], fold.n))
+                         default_joint_names(fold.n, values['joint_name_prefix']))
         if keep is not None and _same_fold(keep.fold, fold):
             fold, deformation = keep.fold, keep.deformation
         else:
@@ -217,7 +214,7 @@ class FoldPlannerNode(Node):
         current = self._current
         if fold is current.fold:
             return current.config.joint_names
-        return _joint_names(self.get_parameter('joint_name_prefix').value, fold.n)
+        return default_joint_names(fold.n, self.get_parameter('joint_name_prefix').value)
 
     # --- topics -----------------------------------------------------------------------
 
@@ -264,15 +261,20 @@ class FoldPlannerNode(Node):
                                  f'{fold.n}-crease fold')
         return base
 
-    def messages(self, fold: SingleVertexFold, batch: Deformations):
+    def messages(self, batch: Deformations) -> Tuple[List[Deformation], List[PoseArray]]:
         """Deformation messages and panel PoseArrays of a batch (leading dimension)."""
-        points = _in_base_frame(batch, self._base_panel(fold))
+        points = _in_base_frame(batch, self._base_panel(batch.fold))
         frames = kinematics.panel_frames(points)
         header = Header(stamp=self.get_clock().now().to_msg(),
                         frame_id=self._current.config.frame_id)
         deformations = [conversions.deformation_msg(d, s, r, p, m) for d, s, r, p, m in zip(
             batch.diagonals, batch.signs, batch.fold_angles, points, batch.singular)]
         return deformations, [conversions.pose_array(f, header) for f in frames]
+
+    def message(self, deformation: Deformations) -> Tuple[Deformation, PoseArray]:
+        """The Deformation message and panel PoseArray of one deformation."""
+        deformations, poses = self.messages(deformation[None])
+        return deformations[0], poses[0]
 
     @staticmethod
     def _draw(fold: SingleVertexFold, count: int, seed: int, method: str,
@@ -290,13 +292,12 @@ class FoldPlannerNode(Node):
             raise FoldInputError(f'count: {request.count} must be in [1, {MAX_SERVICE_COUNT}]')
         fold = self.fold_of(request.fold)
         batch = self._draw(fold, request.count, request.seed, request.method, request.signs)
-        response.deformations, response.panel_poses = self.messages(fold, batch)
+        response.deformations, response.panel_poses = self.messages(batch)
 
     def _forward(self, request, response) -> None:
         fold = self.fold_of(request.fold)
-        result = fold.forward(list(request.diagonals), list(request.signs))
-        deformations, poses = self.messages(fold, result[None])
-        response.deformation, response.panel_poses = deformations[0], poses[0]
+        response.deformation, response.panel_poses = self.message(
+            fold.forward(list(request.diagonals), list(request.signs)))
 
     def _describe(self, request, response) -> None:
         fold = self.fold_of(request.fold)
@@ -329,8 +330,7 @@ class FoldPlannerNode(Node):
             else:
                 deformation = fold.forward(list(request.diagonals), list(request.signs))
             self._current = self._current_of(fold, current.config, deformation)
-        deformations, _ = self.messages(fold, deformation[None])
-        response.deformation = deformations[0]
+        response.deformation, _ = self.message(deformation)
 
 
 def main(args: Optional[List[str]] = None) -> int:

@@ -24,7 +24,6 @@ from fold_planner.errors import FoldInputError
 from fold_planner.ros import conversions
 from fold_planner.vertex_fold import Deformations, SingleVertexFold
 from fold_planner_interfaces.action import ExecutePath
-from fold_planner_interfaces.msg import Deformation
 from fold_planner_interfaces.srv import PlanPath
 
 #: QoS of ``~/trajectory``: the latest plan, kept for subscribers that join later.
@@ -105,8 +104,8 @@ class PathInterface:
             start = list(request.start.diagonals), list(request.start.signs)
         # stamp 0: a JointTrajectory that starts when it is received
         result, response.trajectory = self._plan(fold, start, request, Header())
-        response.waypoints, _ = node.messages(fold, fold.forward(result.waypoints,
-                                                                 result.waypoint_signs))
+        response.waypoints, _ = node.messages(fold.forward(result.waypoints,
+                                                           result.waypoint_signs))
         response.segments = conversions.segment_msgs(result.segments)
         response.duration = result.trajectory.duration
         response.time_optimal_bound = result.trajectory.time_optimal_bound
@@ -163,10 +162,6 @@ class PathInterface:
                     raise
         return ExecutePath.Result(**result)
 
-    def _message(self, deformation: Deformations) -> Deformation:
-        messages, _ = self._node.messages(deformation.fold, deformation[None])
-        return messages[0]
-
     def _stopped(self, goal_handle, t: float, duration: float, deformation: Deformations):
         """The result when a cancel or a shutdown stops the execution at ``t``, else None."""
         if not self._node.context.ok():
@@ -178,7 +173,7 @@ class PathInterface:
         message = f'canceled at {t:.3f} s of {duration:.3f} s'
         self._node.get_logger().info(f'execute_path: {message}')
         return self._end(goal_handle, goal_handle.canceled, success=False, message=message,
-                         duration=t, final=self._message(deformation))
+                         duration=t, final=self._node.message(deformation)[0])
 
     def _run(self, goal_handle) -> ExecutePath.Result:
         """Plan from the current deformation, then play the trajectory at the publish rate,
@@ -209,14 +204,14 @@ class PathInterface:
                 node.follow(deformation)
                 goal_handle.publish_feedback(ExecutePath.Feedback(
                     time_from_start=t, fraction=t / duration,
-                    current=self._message(deformation)))
+                    current=self._node.message(deformation)[0]))
                 due = max(due + period, time.monotonic())      # no burst after a stall
             time.sleep(max(0.0, min(due - time.monotonic(), CHECK_PERIOD)))
         final = fold.forward(result.waypoints[-1], result.waypoint_signs[-1])
         node.follow(final)
         return self._end(goal_handle, goal_handle.succeed, success=True,
                          message=f'reached the goal in {duration:.3f} s', duration=duration,
-                         final=self._message(final))
+                         final=self._node.message(final)[0])
 
 
 def _summary(result: planning.Plan) -> str:
