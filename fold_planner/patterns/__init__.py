@@ -1,0 +1,1 @@
+"""Crease patterns: FOLD files in and out, assignments, collision tests of folded states."""
