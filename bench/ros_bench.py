@@ -61,18 +61,18 @@ def _round_trips(node, executor, srv_type, name: str, requests: List) -> List[fl
 
 def _plan_requests(calls: int, rng: np.random.Generator):
     """PlanPath requests between random deformations of the default fold, and the same
-    plans in process, s each."""
+    plans in process, s each (as a linkage: half the samples penetrate)."""
     fold = SingleVertexFold(np.radians(DEFAULT_SECTOR_ANGLES_DEG))
     batch = fold.sample(2 * calls, rng=rng)
     requests, local = [], []
     for start, goal in zip(batch[::2], batch[1::2]):
         began = time.perf_counter()
-        planning.plan(fold, start, goal)
+        planning.plan(fold, start, goal, physical=False)
         local.append(time.perf_counter() - began)
         requests.append(PlanPath.Request(
             start=Deformation(diagonals=start.diagonals.tolist(), signs=start.signs.tolist()),
             goal=FoldGoal(type=FoldGoal.TYPE_DEFORMATION, deformation=Deformation(
-                diagonals=goal.diagonals.tolist(), signs=goal.signs.tolist()))))
+                diagonals=goal.diagonals.tolist(), signs=goal.signs.tolist())), linkage=True))
     return requests, local
 
 

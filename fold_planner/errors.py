@@ -1,4 +1,9 @@
-"""Errors of fold_planner: every one is a :class:`ValueError` naming the offending field."""
+"""Errors of fold_planner: every one is a :class:`ValueError` whose message names the field
+or the reason.
+
+:class:`FoldInputError` is the caller's mistake (a bad value); :class:`PlanningError` is an
+outcome of a well-posed request (no path, an unreachable goal).  A bug is neither.
+"""
 
 
 class FoldInputError(ValueError):
@@ -9,9 +14,22 @@ class EmptyStretchError(FoldInputError):
     """The fold's DStretch is empty: it has no deformation at all."""
 
 
-class NoPathError(FoldInputError):
+class SuperSingularError(FoldInputError):
+    """Shape parameters and signs that do not determine the deformation.
+
+    A diagonal at 0 or pi makes its two creases coincide or oppose: the two halves of the
+    vertex on either side of it turn freely about that line, so ``(beta, s)`` of this tree
+    stands for a whole circle of deformations (DESIGN.md section 3).
+    """
+
+
+class PlanningError(ValueError):
+    """A well-posed planning request without a solution; the message says why."""
+
+
+class NoPathError(PlanningError):
     """No path joins the start and the goal; the message says why."""
 
 
-class GoalUnreachableError(FoldInputError):
+class GoalUnreachableError(PlanningError):
     """No deformation meets the goal (e.g. target fold angles out of reach)."""

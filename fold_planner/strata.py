@@ -11,7 +11,8 @@ together, so the walk ends after at most one step per triangle to flip.
 """
 
 from functools import lru_cache
-from typing import List, Tuple
+from itertools import combinations, islice
+from typing import Iterator, List, Tuple
 
 import numpy as np
 import scipy.optimize
@@ -26,6 +27,44 @@ _LENGTH_WEIGHT = 1e-3
 #: of length 0 or pi makes two crease directions coincide or oppose; the fold angles are
 #: not continuous there, so a path must not pass through such a point.
 MARGINS = (0.05, 1e-3)
+#: Most sign choices tried for the triangles singular at the start or the goal.
+MAX_SIGN_CHOICES = 64
+
+
+def sign_choices(start_signs: np.ndarray, goal_signs: np.ndarray,
+                 limit: int = MAX_SIGN_CHOICES) -> Iterator[Tuple[np.ndarray, np.ndarray]]:
+    """Stratum signs (+1 / -1) for the first and the last leg of a path, fewest changes first.
+
+    A triangle singular at the start (sign 0) may leave it with either sign, one singular
+    at the goal may arrive with either; one singular at both ends keeps one sign between
+    them.  The first choice takes the other end's sign where there is one, else +1, so
+    that no triangle flips needlessly; the next ones flip one free triangle, then two, ...
+
+    Parameters
+    ----------
+    start_signs, goal_signs : ndarray of int, shape (n - 2,)
+        Signs of the start and the goal, 0 at singular triangles.
+    limit : int
+        Most choices yielded.
+
+    Yields
+    ------
+    first, last : ndarray of int8, shape (n - 2,)
+    """
+    first = np.where(start_signs != 0, start_signs,
+                     np.where(goal_signs != 0, goal_signs, 1)).astype(np.int8)
+    last = np.where(goal_signs != 0, goal_signs, first).astype(np.int8)
+    free_start, free_goal = start_signs == 0, goal_signs == 0
+    free = np.flatnonzero(free_start | free_goal)
+
+    def choices():
+        for count in range(len(free) + 1):
+            for flips in combinations(free.tolist(), count):
+                a, b = first.copy(), last.copy()
+                a[list(flips)] *= np.where(free_start[list(flips)], -1, 1).astype(np.int8)
+                b[list(flips)] *= np.where(free_goal[list(flips)], -1, 1).astype(np.int8)
+                yield a, b
+    return islice(choices(), limit)
 
 
 def check_connected(stretch: DStretch, start_signs: np.ndarray, goal_signs: np.ndarray) -> None:

@@ -22,9 +22,7 @@ import scipy.sparse
 
 from fold_planner.construction_tree import balanced, ConstructionTree
 from fold_planner.spherical import third_side_interval, TWO_PI, triangle_slacks
-
-#: Default tolerance of feasibility and singularity tests, rad.
-TOLERANCE = 1e-9
+from fold_planner.tolerances import TOLERANCE
 
 # slack = SLACK_SIGNS @ (l1, l2, l3) + SLACK_OFFSET, see triangle_slacks
 _SLACK_SIGNS = np.array([[-1, 1, 1], [1, -1, 1], [1, 1, -1], [-1, -1, -1]], dtype=float)

@@ -54,11 +54,13 @@ class Trajectory:
     positions, velocities, accelerations : ndarray, shape (N, n)
         Fold angles (rad, unwrapped along the trajectory), rad/s, rad/s^2.
     diagonals : ndarray, shape (N, n - 3)
-        Shape parameters of every point, rad.
+        Shape parameters of every point in the plan's chart, rad.
     signs : ndarray of int8, shape (N, n - 2)
         Stratum signs (+1 / -1) of the segment each point belongs to.
     segment : ndarray of int, shape (N,)
         Segment index of every point (a waypoint belongs to the segment it ends).
+    crease_directions : ndarray, shape (N, n, 3)
+        Unit crease directions of every point in the base panel's frame.
     time_optimal_bound : float
         Lower bound on the duration of any trajectory along this path within
         the limits, s: per segment, the rest-to-rest bang-bang time of the
@@ -73,6 +75,7 @@ class Trajectory:
     diagonals: np.ndarray
     signs: np.ndarray
     segment: np.ndarray
+    crease_directions: np.ndarray
     time_optimal_bound: float
 
     @property
@@ -105,6 +108,12 @@ def limits(value, n: int, name: str) -> np.ndarray:
     if not np.all(np.isfinite(arr) & (arr > 0)):
         raise FoldInputError(f'{name}: every limit must be finite and > 0, got {arr.tolist()}')
     return np.broadcast_to(arr, (n,)).astype(float)
+
+
+def check_resolution(resolution: float) -> None:
+    """Raise FoldInputError unless ``resolution`` is a finite angle in [1e-6, 0.5] rad."""
+    if not (np.isfinite(resolution) and 1e-6 <= resolution <= 0.5):
+        raise FoldInputError(f'resolution: {resolution!r} rad must be in [1e-6, 0.5]')
 
 
 def _warp(v: np.ndarray) -> np.ndarray:
@@ -146,9 +155,33 @@ def _speed_profile(v: np.ndarray, dq: np.ndarray, ddq: np.ndarray, vmax: np.ndar
     return back + np.minimum.accumulate((forward - back)[::-1])[::-1]
 
 
+def _evaluator(fold, waypoints: np.ndarray, signs: np.ndarray, ends: Tuple[Deformations, ...]):
+    """Fold angles (unwrapped) and crease directions at grid points of the segments.
+
+    The path's first and last points take the exact states ``ends`` (start, goal): there
+    the chart may be super-singular, and a crease at +-pi keeps the side it folded from.
+    """
+    def evaluate(grids):
+        counts = [len(v) for v in grids]
+        u = _warp(np.concatenate(grids))
+        seg = np.repeat(np.arange(len(grids)), counts)
+        beta = (1 - u)[:, None] * waypoints[seg] + u[:, None] * waypoints[seg + 1]
+        batch = Deformations(fold, beta, signs[seg])
+        with np.errstate(invalid='ignore', divide='ignore'):   # super-singular ends
+            points, rho = batch.crease_directions.copy(), batch.fold_angles.copy()
+        for row, end in zip((0, -1), ends):
+            points[row], rho[row] = end.crease_directions, end.fold_angles
+        q = np.unwrap(rho, axis=0)
+        steps = np.abs(np.diff(q, axis=0)).max(axis=-1)
+        per_segment = np.split(steps, np.cumsum(counts)[:-1])     # drops the joins below
+        return seg, beta, q, points, [s[:len(v) - 1] for s, v in zip(per_segment, grids)]
+    return evaluate
+
+
 def parametrise(fold, waypoints: np.ndarray, signs: np.ndarray, max_velocity: np.ndarray,
                 max_acceleration: np.ndarray, joint_names: Sequence[str],
-                resolution: float = RESOLUTION) -> Trajectory:
+                resolution: float = RESOLUTION, ends: Tuple[Deformations, ...] = ()
+                ) -> Trajectory:
     """Crease-angle trajectory along straight segments between waypoints.
 
     Parameters
@@ -163,26 +196,17 @@ def parametrise(fold, waypoints: np.ndarray, signs: np.ndarray, max_velocity: np
     joint_names : sequence of str, length n
     resolution : float
         Largest fold-angle change between consecutive points, rad.
+    ends : tuple of Deformations, optional
+        The exact start and goal states, used at the path's first and last points.
 
     Returns
     -------
     Trajectory
     """
-    if not (np.isfinite(resolution) and 1e-6 <= resolution <= 0.5):
-        raise FoldInputError(f'resolution: {resolution!r} rad must be in [1e-6, 0.5]')
-
-    def evaluate(grids):
-        counts = [len(v) for v in grids]
-        u = _warp(np.concatenate(grids))
-        seg = np.repeat(np.arange(len(grids)), counts)
-        beta = (1 - u)[:, None] * waypoints[seg] + u[:, None] * waypoints[seg + 1]
-        q = np.unwrap(Deformations(fold, beta, signs[seg]).fold_angles, axis=0)
-        steps = np.abs(np.diff(q, axis=0)).max(axis=-1)
-        per_segment = np.split(steps, np.cumsum(counts)[:-1])     # drops the joins below
-        return seg, beta, q, [s[:len(v) - 1] for s, v in zip(per_segment, grids)]
-
+    check_resolution(resolution)
+    evaluate = _evaluator(fold, waypoints, signs, ends)
     grids = [np.linspace(0.0, 1.0, _COARSE)] * len(signs)
-    seg, beta, q, steps = evaluate(grids)
+    seg, beta, q, points, steps = evaluate(grids)
     for first in [True] + [False] * (_PASSES - 1):
         # first pass: equidistribute every segment; then refine the ones still too coarse
         coarse = [first or s.max() > resolution for s in steps]
@@ -190,7 +214,7 @@ def parametrise(fold, waypoints: np.ndarray, signs: np.ndarray, max_velocity: np
             break
         grids = [_regrid(v, s, resolution) if c else v
                  for v, s, c in zip(grids, steps, coarse)]
-        seg, beta, q, steps = evaluate(grids)
+        seg, beta, q, points, steps = evaluate(grids)
     counts = np.array([len(v) for v in grids])
 
     times, vel, acc, bound = [], [], [], 0.0
@@ -216,13 +240,12 @@ def parametrise(fold, waypoints: np.ndarray, signs: np.ndarray, max_velocity: np
     keep[np.cumsum(counts)[:-1]] = False
     return Trajectory(tuple(joint_names), np.concatenate(times)[keep], q[keep],
                       np.concatenate(vel)[keep], np.concatenate(acc)[keep], beta[keep],
-                      signs[seg][keep].astype(np.int8), seg[keep], bound)
+                      signs[seg][keep].astype(np.int8), seg[keep], points[keep], bound)
 
 
-def at_rest(fold, beta: np.ndarray, signs: np.ndarray, joint_names: Sequence[str]) -> Trajectory:
-    """The one-point trajectory of a plan whose start is its goal."""
-    zero = np.zeros((1, fold.n))
-    return Trajectory(tuple(joint_names), np.zeros(1),
-                      Deformations(fold, beta, signs).fold_angles[None],
-                      zero, zero, beta[None], signs[None].astype(np.int8),
-                      np.zeros(1, dtype=int), 0.0)
+def at_rest(state: Deformations, signs: np.ndarray, joint_names: Sequence[str]) -> Trajectory:
+    """The one-point trajectory of a plan whose start is its goal (stratum ``signs``)."""
+    zero = np.zeros((1, state.fold.n))
+    return Trajectory(tuple(joint_names), np.zeros(1), state.fold_angles[None], zero, zero,
+                      state.diagonals[None], signs[None].astype(np.int8),
+                      np.zeros(1, dtype=int), state.crease_directions[None], 0.0)

@@ -6,61 +6,16 @@ from typing import Optional, Sequence, Tuple
 import numpy as np
 
 from fold_planner import kinematics, sampling
+from fold_planner.assignment import validate_assignment
 from fold_planner.construction_tree import make_tree, TreeSpec
-from fold_planner.errors import EmptyStretchError, FoldInputError
-from fold_planner.stretch import DStretch, TOLERANCE
+from fold_planner.errors import EmptyStretchError, FoldInputError, SuperSingularError
+from fold_planner.inputs import as_batch, validate_sector_angles
+from fold_planner.spherical import unit
+from fold_planner.stretch import DStretch
+from fold_planner.tolerances import ROUNDING, TOLERANCE
 
 #: Largest count one ``sample`` call accepts.
 MAX_SAMPLES = 1_000_000
-
-
-def validate_sector_angles(sector_angles) -> np.ndarray:
-    """Check sector angles (rad) and return them as a float array of shape (n,).
-
-    Raises
-    ------
-    FoldInputError
-        Not 1-D, fewer than 3, not finite, ``<= 0``, or ``>= pi``.  At exactly
-        ``pi`` the two creases of the panel are antipodal and do not fix the
-        panel's plane (its normal is undefined), so such folds are rejected.
-    """
-    try:
-        alpha = np.asarray(sector_angles, dtype=float)
-    except (TypeError, ValueError):
-        raise FoldInputError(f'sector_angles: {sector_angles!r} is not a list of numbers') \
-            from None
-    if alpha.ndim != 1 or alpha.size < 3:
-        raise FoldInputError(f'sector_angles: need n >= 3 angles in a flat list, got shape '
-                             f'{alpha.shape}')
-    bad = np.flatnonzero(~np.isfinite(alpha))
-    if bad.size:
-        raise FoldInputError(f'sector_angles[{bad[0]}] = {float(alpha[bad[0]])} is not finite')
-    bad = np.flatnonzero(alpha < TOLERANCE)
-    if bad.size:
-        raise FoldInputError(f'sector_angles[{bad[0]}] = {float(alpha[bad[0]])} rad must be > 0 '
-                             f'(at least {TOLERANCE} rad, so that the panel has a plane)')
-    bad = np.flatnonzero(alpha >= np.pi - TOLERANCE)
-    if bad.size:
-        i = bad[0]
-        reason = ('is pi: its two creases are antipodal and do not fix the plane of panel '
-                  f'{i}' if alpha[i] <= np.pi + TOLERANCE else 'exceeds pi (a major panel)')
-        raise FoldInputError(f'sector_angles[{i}] = {float(alpha[i])} rad {reason}; sector angles '
-                             'must lie in (0, pi)')
-    return alpha
-
-
-def _as_batch(values, width: int, name: str) -> np.ndarray:
-    """Array of shape (..., width) from user input, or a FoldInputError naming ``name``."""
-    try:
-        arr = np.asarray(values, dtype=float)
-    except (TypeError, ValueError):
-        raise FoldInputError(f'{name}: {values!r} is not numeric') from None
-    if arr.ndim == 0 or arr.shape[-1] != width:
-        raise FoldInputError(f'{name}: expected {width} values per deformation, got shape '
-                             f'{arr.shape}')
-    if not np.all(np.isfinite(arr)):
-        raise FoldInputError(f'{name}: values must be finite')
-    return arr
 
 
 class Deformations:
@@ -75,13 +30,25 @@ class Deformations:
     fold : SingleVertexFold
     diagonals : ndarray, shape (..., n - 3)
         Shape parameters ``beta``, rad.
+
+    Notes
+    -----
+    A deformation made from crease directions (:meth:`SingleVertexFold.configuration`,
+    the flat state, fully folded states) carries them, and its fold angles, as given:
+    they stay exact where the tree's placement is not determined (a diagonal at 0 or pi)
+    and where a fold angle of exactly +pi or -pi says which side a crease folded from.
     """
 
-    def __init__(self, fold: 'SingleVertexFold', diagonals: np.ndarray,
-                 signs: np.ndarray) -> None:
+    def __init__(self, fold: 'SingleVertexFold', diagonals: np.ndarray, signs: np.ndarray,
+                 crease_directions: Optional[np.ndarray] = None,
+                 fold_angles: Optional[np.ndarray] = None) -> None:
         self.fold = fold
         self.diagonals = diagonals
         self._signs = signs
+        for name, value in (('crease_directions', crease_directions),
+                            ('fold_angles', fold_angles)):
+            if value is not None:
+                self.__dict__[name] = value      # the cached_property's value
 
     @cached_property
     def singular(self) -> np.ndarray:
@@ -117,8 +84,15 @@ class Deformations:
         """Panel rotations in the base panel frame, shape (..., n, 3, 3)."""
         return kinematics.panel_frames(self.crease_directions)
 
+    @cached_property
+    def super_singular(self) -> np.ndarray:
+        """Which diagonals are at 0 or pi (within TOLERANCE), shape (..., n - 3), bool."""
+        return (self.diagonals <= TOLERANCE) | (self.diagonals >= np.pi - TOLERANCE)
+
     def __getitem__(self, index) -> 'Deformations':
-        return Deformations(self.fold, self.diagonals[index], self._signs[index])
+        given = {name: self.__dict__[name][index] for name in ('crease_directions', 'fold_angles')
+                 if name in self.__dict__}
+        return Deformations(self.fold, self.diagonals[index], self._signs[index], **given)
 
 
 class SingleVertexFold:
@@ -128,21 +102,33 @@ class SingleVertexFold:
     ----------
     sector_angles : array_like, shape (n,)
         Panel angles at the apex, rad, each in ``(0, pi)``; panel ``i`` lies
-        between creases ``i`` and ``i + 1``.
+        between creases ``i`` and ``i + 1``.  Angles summing to ``2 pi`` within
+        ``ROUNDING`` (1e-6 rad, rounded input) are scaled to sum to exactly
+        ``2 pi``; ``closure_snap`` says by how much they missed.
     tree : str or sequence of triples or ConstructionTree
         ``'fan:K'`` (default ``'fan:0'``), ``'i,j,k;...'`` or a triangle list.
+    assignment : str or sequence of str, optional
+        One of ``M`` (mountain, fold angle <= 0), ``V`` (valley, >= 0), ``F`` (stays
+        flat) or ``U`` (free) per crease; all ``U`` by default.
 
     Raises
     ------
     FoldInputError
-        Bad sector angles or tree.
+        Bad sector angles, tree or assignment.
     EmptyStretchError
         The spherical polygon cannot close: the fold has no deformation at all.
     """
 
-    def __init__(self, sector_angles, tree: TreeSpec = 'fan:0') -> None:
-        self.sector_angles = validate_sector_angles(sector_angles)
-        self.n = len(self.sector_angles)
+    def __init__(self, sector_angles, tree: TreeSpec = 'fan:0', assignment=None) -> None:
+        alpha = validate_sector_angles(sector_angles)
+        self.closure_snap = float(alpha.sum() - 2 * np.pi)
+        if abs(self.closure_snap) <= ROUNDING:
+            alpha = alpha * (2 * np.pi / alpha.sum())
+        else:
+            self.closure_snap = 0.0
+        self.sector_angles = alpha
+        self.n = len(alpha)
+        self.assignment = validate_assignment(assignment, self.n)
         self.tree = make_tree(tree, self.n)
         self.stretch = DStretch(self.sector_angles, self.tree)
         if self.stretch.is_empty:
@@ -150,6 +136,19 @@ class SingleVertexFold:
                 'sector_angles ' + ', '.join(f'{a:.6g}' for a in np.degrees(self.sector_angles))
                 + ' deg: DStretch is empty, the fold has no deformation at all (the spherical '
                 'polygon of its panels cannot close)')
+        self._charts = {self.tree.spec: self}
+
+    def with_tree(self, tree: TreeSpec) -> 'SingleVertexFold':
+        """The same fold (sector angles, assignment) over another construction tree (cached)."""
+        new = make_tree(tree, self.n)
+        same = {tuple(t) for t in new.triangles.tolist()} == \
+            {tuple(t) for t in self.tree.triangles.tolist()}
+        spec = self.tree.spec if same else new.spec
+        if spec not in self._charts:
+            chart = SingleVertexFold(self.sector_angles, spec, self.assignment)
+            chart._charts = self._charts
+            self._charts[spec] = chart
+        return self._charts[spec]
 
     @property
     def dof(self) -> int:
@@ -163,19 +162,19 @@ class SingleVertexFold:
 
     @property
     def developable(self) -> bool:
-        """Whether the sector angles sum to ``2 pi`` (to 1e-9): the fold has a flat state."""
+        """Whether the sector angles sum to ``2 pi`` (input within 1e-6 rad snapped)."""
         return bool(abs(self.sector_angles.sum() - 2 * np.pi) <= TOLERANCE)
 
     @property
     def flat_foldable(self) -> bool:
-        """Kawasaki: developable, even n and alternating sum of sector angles 0."""
+        """Kawasaki: developable, even n and alternating sum of sector angles 0 (to 1e-6)."""
         alternating = self.sector_angles[0::2].sum() - self.sector_angles[1::2].sum()
-        return bool(self.developable and self.n % 2 == 0 and abs(alternating) <= TOLERANCE)
+        return bool(self.developable and self.n % 2 == 0 and abs(alternating) <= ROUNDING)
 
     def validate_signs(self, signs) -> np.ndarray:
         """Signs as an int8 array of shape (..., n - 2) with values in {-1, 0, +1}."""
         m = self.n - 2
-        arr = _as_batch(signs, m, 'signs')
+        arr = as_batch(signs, m, 'signs')
         if not np.all(np.isin(arr, (-1, 0, 1))):
             raise FoldInputError(f'signs: every sign must be -1, 0 or +1, got {arr.tolist()}')
         return arr.astype(np.int8)
@@ -243,15 +242,22 @@ class SingleVertexFold:
         Deformations
             With ``crease_directions`` (..., n, 3), ``fold_angles`` (..., n)
             and ``singular_triangles``.
+
+        Raises
+        ------
+        SuperSingularError
+            A diagonal is at 0 or pi: this tree does not determine the deformation there
+            (see :meth:`configuration` for deformations given by crease directions).
         """
         sign_arr = self.validate_signs(signs)
         if self.n == 3 and np.size(diagonals) == 0:     # no diagonals: one per sign vector
             diagonals = np.empty(sign_arr.shape[:-1] + (0,))
-        beta = _as_batch(diagonals, self.n - 3, 'diagonals')
+        beta = as_batch(diagonals, self.n - 3, 'diagonals')
         if beta.shape[:-1] != sign_arr.shape[:-1]:
             raise FoldInputError(f'signs: batch shape {sign_arr.shape[:-1]} does not match '
                                  f'diagonals {beta.shape[:-1]}')
         self._check_inside(beta)
+        self._check_determined(beta)
         result = Deformations(self, beta, sign_arr)
         loose = (sign_arr == 0) & ~result.singular
         if np.any(loose):
@@ -260,6 +266,21 @@ class SingleVertexFold:
                                  f'{self.tree.triangles[t].tolist()} is not singular at these '
                                  'diagonals: give +1 or -1')
         return result
+
+    def _check_determined(self, beta: np.ndarray) -> None:
+        """Raise SuperSingularError where a diagonal is at 0 or pi (within TOLERANCE)."""
+        near = (beta <= TOLERANCE) | (beta >= np.pi - TOLERANCE)
+        if not np.any(near):
+            return
+        d = int(np.argwhere(near)[0][-1])
+        i, k = self.tree.diagonals[d].tolist()
+        value = float(beta[tuple(np.argwhere(near)[0])])
+        end = 'coincide' if value < 1.0 else 'are opposite'
+        raise SuperSingularError(
+            f'diagonals[{d}] ({i},{k}) = {np.degrees(value):.6g} deg is super-singular: creases '
+            f'{i} and {k} {end}, so the two halves of the vertex turn freely about them and '
+            f'(diagonals, signs) of tree {self.tree.spec} do not determine the deformation; '
+            'give it in another tree, or as crease directions or fold angles')
 
     def _check_inside(self, beta: np.ndarray) -> None:
         inside = self.stretch.contains(beta)
@@ -313,3 +334,42 @@ class SingleVertexFold:
         beta = lengths[..., self.n:]
         signs = np.sign(kinematics.triangle_determinants(self.tree, points)).astype(np.int8)
         return beta, np.where(self.stretch.singular(beta), 0, signs).astype(np.int8)
+
+    def configuration(self, crease_directions, fold_angles=None) -> Deformations:
+        """The deformation with given crease directions, exact even where this tree is not.
+
+        Parameters
+        ----------
+        crease_directions : array_like, shape (..., n, 3)
+            Any rigid placement; normalised and expressed in the base panel's frame.
+        fold_angles : array_like, shape (..., n), optional
+            Fold angles, rad, when the directions leave their sign open: a crease at
+            exactly +-pi (stacked panels) is +pi or -pi only by the side it folded from.
+
+        Returns
+        -------
+        Deformations
+            Diagonals and signs of this tree (0 at singular triangles), with the given
+            directions and fold angles.
+        """
+        beta, signs = self.inverse(crease_directions)
+        points = kinematics.to_base_frame(unit(np.asarray(crease_directions, dtype=float)))
+        angles = kinematics.fold_angles(points) if fold_angles is None \
+            else np.asarray(fold_angles, dtype=float)
+        return Deformations(self, beta, signs, points, angles)
+
+    def flat(self) -> Deformations:
+        """The unfolded state of a developable fold: every crease in the base panel's plane.
+
+        Raises
+        ------
+        FoldInputError
+            The sector angles do not sum to ``2 pi`` (within 1e-6 rad).
+        """
+        if not self.developable:
+            total = np.degrees(self.sector_angles.sum())
+            raise FoldInputError(f'goal: flat needs a developable fold (sector angles summing to '
+                                 f'360 deg within {ROUNDING:g} rad), these sum to {total:.9g} deg')
+        phi = np.concatenate([[0.0], np.cumsum(self.sector_angles[:-1])])
+        points = np.stack([np.cos(phi), np.sin(phi), np.zeros(self.n)], axis=-1)
+        return self.configuration(points, np.zeros(self.n))

@@ -1,5 +1,12 @@
-"""Planning: paper example, invariants of every trajectory point, strata, goals, bad input."""
+"""Planning: paper example, invariants of every trajectory point, strata, goals, bad input.
 
+These plans treat the fold as the paper does, as a spherical linkage (``physical=False``):
+the paper's query 1 is a deformation whose panels 2 and 4 intersect, and random samples
+penetrate about half the time.  Physical plans (assignments, no +-pi passage, no
+penetration) are tested in test_physical_plans.py.
+"""
+
+import functools
 import itertools
 
 import numpy as np
@@ -10,9 +17,11 @@ from conftest import (chain_closure_error, closure_error, PAPER_DEG, random_sect
 from fold_planner import kinematics, SingleVertexFold, timing
 from fold_planner.errors import FoldInputError, GoalUnreachableError, NoPathError
 from fold_planner.manhattan import moves
-from fold_planner.planning import plan
+from fold_planner import planning
 from fold_planner.spherical import central_angle
 from fold_planner.targets import FoldAngleGoal
+
+plan = functools.partial(planning.plan, physical=False)
 
 # The paper lists the signs of Fig. 6 with Tri(1,3,5) last; ours follow the tree's order,
 # Tri(1,3,5) first: the paper's (a, b, c, d) is our (d, a, b, c).
@@ -272,7 +281,7 @@ def test_start_equal_to_goal_is_a_plan_at_rest(paper_fold):
     ({"goal": FoldAngleGoal({})}, "goal.fold_angles"),
     ({'goal': (np.radians([10, 10, 10]), [1, 1, 1, 1])}, 'goal: diagonals'),
     ({'start': (np.radians([60, 60]), [1, 1, 1, 1])}, 'start: diagonals'),
-    ({'start': 'flat'}, 'start'),
+    ({'start': 'folded'}, 'start'),
 ])
 def test_bad_input_names_the_field(paper_fold, kwargs, field):
     args = {'start': QUERY_1, 'goal': 'flat', **kwargs}

@@ -257,7 +257,7 @@ def test_plan_path_paper_manhattan_to_flat_and_the_latched_trajectory(ros):
     fold = SingleVertexFold(np.radians(PAPER_DEG), PAPER_TREE)
     res = probe.call(PlanPath, SRV + 'plan_path', PlanPath.Request(
         fold=paper_spec(tree=PAPER_TREE), start=QUERY_1, goal=FLAT, method='manhattan',
-        max_velocity=[1.5], max_acceleration=[3.0]))
+        max_velocity=[1.5], max_acceleration=[3.0], linkage=True))
     assert res.success, res.message
     assert [s.type for s in res.segments] == ['manhattan'] * 3
     assert [list(s.moving_creases) for s in res.segments] == [[1, 2, 3, 5], [1, 3, 4, 5],
@@ -297,7 +297,7 @@ def test_plan_path_from_the_current_deformation_to_fold_angles_and_across_strata
     # across strata: the flipped triangles are singular at the waypoint between
     goal = Deformation(diagonals=QUERY_1.diagonals, signs=[1, 1, 1, 1])
     res = probe.call(PlanPath, SRV + 'plan_path', PlanPath.Request(
-        fold=paper_spec(tree=PAPER_TREE), start=QUERY_1, method='linear',
+        fold=paper_spec(tree=PAPER_TREE), start=QUERY_1, method='linear', linkage=True,
         goal=FoldGoal(type=FoldGoal.TYPE_DEFORMATION, deformation=goal)))
     assert res.success, res.message
     assert {s.type for s in res.segments} == {'linear'}
@@ -321,5 +321,5 @@ def test_the_current_deformation_survives_a_full_fold_cache(ros):
     assert node.current.deformation is before
     assert np.allclose(node.current.deformation.diagonals, [1.2, 1.6, 1.5])
     res = probe.call(PlanPath, SRV + 'plan_path', PlanPath.Request(fold=paper_spec(),
-                                                                   goal=FLAT))
+                                                                   goal=FLAT, linkage=True))
     assert res.success, res.message           # the empty start is the node's own fold's

@@ -174,7 +174,7 @@ def test_cancel_midway_and_bad_goals_leave_the_node_serving(probe):
         goal = FoldGoal(type=FoldGoal.TYPE_DEFORMATION, deformation=sample.deformations[0])
         feedback = []
         handle = probe.send_goal(ExecutePath, NODE + '/execute_path', ExecutePath.Goal(
-            goal=goal, max_velocity=[0.2], max_acceleration=[0.5]), feedback)
+            goal=goal, max_velocity=[0.2], max_acceleration=[0.5], linkage=True), feedback)
         assert handle.accepted
         probe.wait_for(lambda: len(feedback) > 0 and feedback[-1].fraction > 0.2)
         assert probe.cancel(handle).goals_canceling
@@ -208,7 +208,7 @@ def test_cancel_midway_and_bad_goals_leave_the_node_serving(probe):
         assert res.results[0].successful
         feedback = []
         handle = probe.send_goal(ExecutePath, NODE + '/execute_path', ExecutePath.Goal(
-            goal=goal, max_velocity=[0.2], max_acceleration=[0.5]), feedback)
+            goal=goal, max_velocity=[0.2], max_acceleration=[0.5], linkage=True), feedback)
         probe.wait_for(lambda: len(feedback) > 0)
         began = time.monotonic()
         probe.cancel(handle)
@@ -217,7 +217,7 @@ def test_cancel_midway_and_bad_goals_leave_the_node_serving(probe):
         # Ctrl-C in the middle of an execution still exits cleanly
         feedback = []
         handle = probe.send_goal(ExecutePath, NODE + '/execute_path', ExecutePath.Goal(
-            goal=goal, max_velocity=[0.2], max_acceleration=[0.5]), feedback)
+            goal=goal, max_velocity=[0.2], max_acceleration=[0.5], linkage=True), feedback)
         probe.wait_for(lambda: len(feedback) > 3)
     finally:
         stop(proc)

@@ -26,6 +26,7 @@ from visualization_msgs.msg import MarkerArray
 
 from fold_planner import DEFAULT_SECTOR_ANGLES_DEG, kinematics
 from fold_planner.errors import FoldInputError
+from fold_planner.physical_states import physical_sample
 from fold_planner.planning import (DEFAULT_MAX_ACCELERATION, DEFAULT_MAX_VELOCITY,
                                    default_joint_names)
 from fold_planner.ros import conversions
@@ -164,7 +165,7 @@ class FoldPlannerNode(Node):
             fold, deformation = keep.fold, keep.deformation
         else:
             seed = values['seed']
-            deformation = fold.sample(1, rng=None if seed == -1 else seed)[0]
+            deformation = physical_sample(fold, rng=None if seed == -1 else seed)
         return self._current_of(fold, config, deformation)
 
     @staticmethod
@@ -202,12 +203,17 @@ class FoldPlannerNode(Node):
         return self._current
 
     def follow(self, deformation: Deformations) -> None:
-        """Make ``deformation`` (of the node's fold) the current one; the topics publish it."""
+        """Make ``deformation`` (of the node's fold, in any tree) the current one; the topics
+        publish it."""
         with self._lock:
             current = self._current
-            if deformation.fold is not current.fold:
+            fold = current.fold
+            if not np.array_equal(deformation.fold.sector_angles, fold.sector_angles):
                 raise FoldInputError('deformation: not of the node\'s current fold')
-            self._current = self._current_of(current.fold, current.config, deformation)
+            if deformation.fold is not fold:        # a plan's chart: the same vertex
+                deformation = fold.configuration(deformation.crease_directions,
+                                                 deformation.fold_angles)
+            self._current = self._current_of(fold, current.config, deformation)
 
     def joint_names(self, fold: SingleVertexFold) -> Tuple[str, ...]:
         """Joint names of the creases of ``fold``: ``<joint_name_prefix>i``."""

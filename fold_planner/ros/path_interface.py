@@ -84,7 +84,7 @@ class PathInterface:
             max_acceleration=list(request.max_acceleration)
             or node.get_parameter('max_acceleration').value,
             resolution=request.resolution or timing.RESOLUTION,
-            joint_names=node.joint_names(fold))
+            joint_names=node.joint_names(fold), physical=not request.linkage)
         header.frame_id = node.current.config.frame_id
         message = conversions.trajectory_msg(result.trajectory, header)
         self._trajectory_pub.publish(message)
@@ -104,8 +104,7 @@ class PathInterface:
             start = list(request.start.diagonals), list(request.start.signs)
         # stamp 0: a JointTrajectory that starts when it is received
         result, response.trajectory = self._plan(fold, start, request, Header())
-        response.waypoints, _ = node.messages(fold.forward(result.waypoints,
-                                                           result.waypoint_signs))
+        response.waypoints, _ = node.messages(result.waypoint_states)
         response.segments = conversions.segment_msgs(result.segments)
         response.duration = result.trajectory.duration
         response.time_optimal_bound = result.trajectory.time_optimal_bound
@@ -196,7 +195,7 @@ class PathInterface:
             t = min(time.monotonic() - t0, duration)
             if t >= duration:
                 break
-            deformation = fold.forward(*trajectory.state_at(t))
+            deformation = result.state_at(t)
             stopped = self._stopped(goal_handle, t, duration, deformation)
             if stopped is not None:
                 return stopped
@@ -207,7 +206,7 @@ class PathInterface:
                     current=self._node.message(deformation)[0]))
                 due = max(due + period, time.monotonic())      # no burst after a stall
             time.sleep(max(0.0, min(due - time.monotonic(), CHECK_PERIOD)))
-        final = fold.forward(result.waypoints[-1], result.waypoint_signs[-1])
+        final = result.goal
         node.follow(final)
         return self._end(goal_handle, goal_handle.succeed, success=True,
                          message=f'reached the goal in {duration:.3f} s', duration=duration,
