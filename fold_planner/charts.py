@@ -25,8 +25,8 @@ from fold_planner.tolerances import REGULAR
 MAX_DP = 300
 
 
-def pair_margins(points: np.ndarray) -> np.ndarray:
-    """Distance of every crease pair's central angle from 0 and pi, shape (n, n), rad.
+def pair_angles(points: np.ndarray) -> np.ndarray:
+    """Central angle of every crease pair, shape (n, n), rad.
 
     Parameters
     ----------
@@ -34,8 +34,27 @@ def pair_margins(points: np.ndarray) -> np.ndarray:
         Unit crease directions of one deformation.
     """
     sin = np.linalg.norm(cross(points[:, None, :], points[None, :, :]), axis=-1)
-    angle = np.arctan2(sin, points @ points.T)
+    return np.arctan2(sin, points @ points.T)
+
+
+def pair_margins(points: np.ndarray) -> np.ndarray:
+    """Distance of every crease pair's central angle from 0 and pi, shape (n, n), rad."""
+    angle = pair_angles(points)
     return np.minimum(angle, np.pi - angle)
+
+
+def inside_margins(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """How far every crease pair stays from 0 and pi inside a straight leg, shape (n, n).
+
+    A diagonal moving straight from its value at ``a`` to that at ``b`` (crease
+    directions, shape (n, 3) each) is at 0 or pi inside the leg only when it is at the
+    same one of them at both ends; the weight is the largest of its margins at the ends
+    and half the distance it moves, rad.
+    """
+    angle_a, angle_b = pair_angles(a), pair_angles(b)
+    return np.maximum.reduce([np.minimum(angle_a, np.pi - angle_a),
+                              np.minimum(angle_b, np.pi - angle_b),
+                              0.5 * np.abs(angle_a - angle_b)])
 
 
 def tree_margin(tree, points: np.ndarray) -> float:

@@ -150,8 +150,7 @@ def _chart(fold: SingleVertexFold, start: Deformations, goal: Deformations):
     chart, margin = charts.chart_for(fold, ends)
     if margin >= REGULAR:
         return chart
-    inside = np.maximum(*(charts.pair_margins(p) for p in ends))
-    chart, margin = charts.chart_for(fold, ends, weight=inside)
+    chart, margin = charts.chart_for(fold, ends, weight=charts.inside_margins(*ends))
     if margin < REGULAR:
         raise NoPathError('no path: in every construction tree some diagonal is at 0 or pi at '
                           'both the start and the goal, so no chart describes the motion '
