@@ -57,13 +57,15 @@ def inside_margins(a: np.ndarray, b: np.ndarray) -> np.ndarray:
                               0.5 * np.abs(angle_a - angle_b)])
 
 
-def tree_margin(tree, points: np.ndarray) -> float:
-    """Smallest distance of the tree's diagonals from 0 and pi at a deformation, rad.
+def tree_margin(tree, points: np.ndarray):
+    """Smallest distance of the tree's diagonals from 0 and pi at deformations, rad.
 
-    ``points`` has shape (n, 3); infinite for a tree without diagonals (n = 3).
+    ``points`` has shape (..., n, 3); the result has shape (...) (a float for one
+    deformation), infinite for a tree without diagonals (n = 3).
     """
-    beta = kinematics.edge_lengths(tree, points)[tree.n:]
-    return float(np.min(np.minimum(beta, np.pi - beta), initial=np.inf))
+    beta = kinematics.edge_lengths(tree, points)[..., tree.n:]
+    margin = np.min(np.minimum(beta, np.pi - beta), axis=-1, initial=np.inf)
+    return float(margin) if margin.ndim == 0 else margin
 
 
 def best_triangulation(weight: np.ndarray) -> Tuple[float, List[Tuple[int, int, int]]]:

@@ -189,13 +189,22 @@ def _cmd_plan(args) -> dict:
 
 
 def plan_json(plan: planning.Plan) -> dict:
-    """The JSON object of a plan: waypoints, segments and trajectory (rad, s)."""
+    """The JSON object of a plan: waypoints, segments and trajectory (rad, s).
+
+    Waypoints are given in the fold's own tree (at a super-singular waypoint its diagonals
+    do not determine it: its crease directions and fold angles do); each segment names
+    the tree (chart) it is straight in.
+    """
     traj = plan.trajectory
+    states = plan.waypoint_states
     return {
-        'waypoints': [{'diagonals': d.tolist(), 'signs': s.tolist(), 'singular_triangles': m}
-                      for d, s, m in zip(plan.waypoints, plan.waypoint_signs,
-                                         plan.singular_triangles)],
-        'segments': [{'type': seg.kind, 'moving_diagonals': list(seg.moving_diagonals),
+        'waypoints': [{'diagonals': d.tolist(), 'signs': s.tolist(), 'singular_triangles': m,
+                       'fold_angles': r.tolist(), 'crease_directions': p.tolist()}
+                      for d, s, m, r, p in zip(states.diagonals, states.signs,
+                                               states.singular_triangles, states.fold_angles,
+                                               states.crease_directions)],
+        'segments': [{'type': seg.kind, 'tree': seg.chart.tree.spec,
+                      'moving_diagonals': list(seg.moving_diagonals),
                       'moving_creases': list(seg.moving_creases)} for seg in plan.segments],
         'trajectory': {'joint_names': list(traj.joint_names), 'points': [
             {'positions': p.tolist(), 'velocities': v.tolist(), 'accelerations': a.tolist(),
@@ -207,11 +216,14 @@ def plan_json(plan: planning.Plan) -> dict:
 
 def _plan_table(plan: planning.Plan) -> List[str]:
     traj = plan.trajectory
-    lines = ['waypoints (diagonals in deg):']
-    lines += [f'  {k}: {_deg(d)}  signs {_signs_text(s)}  singular {m}' for k, (d, s, m)
-              in enumerate(zip(plan.waypoints, plan.waypoint_signs, plan.singular_triangles))]
-    lines += ['segments:'] + [f'  {k}: {seg.kind:9s} diagonals {list(seg.moving_diagonals)} '
-                              f'creases {list(seg.moving_creases)}'
+    states = plan.waypoint_states
+    lines = [f'waypoints (tree {plan.fold.tree.spec}; diagonals and fold angles in deg):']
+    lines += [f'  {k}: {_deg(d)}  signs {_signs_text(s)}  singular {m}\n'
+              f'     fold angles {_deg(r)}' for k, (d, s, m, r) in enumerate(zip(
+                  states.diagonals, states.signs, states.singular_triangles,
+                  states.fold_angles))]
+    lines += ['segments:'] + [f'  {k}: {seg.kind:9s} tree {seg.chart.tree.spec} diagonals '
+                              f'{list(seg.moving_diagonals)} creases {list(seg.moving_creases)}'
                               for k, seg in enumerate(plan.segments)]
     ratio = traj.duration / traj.time_optimal_bound if traj.time_optimal_bound else 1.0
     lines.append(f'trajectory: {len(traj.time_from_start)} points, {traj.duration:.3f} s '

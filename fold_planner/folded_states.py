@@ -55,7 +55,7 @@ def flat_folded(fold: SingleVertexFold, fold_angles) -> Deformations:
     steps = facing * fold.sector_angles
     phi = np.concatenate([[0.0], np.cumsum(steps[:-1])])
     gap = np.pi - np.mod(np.pi - steps.sum(), 2 * np.pi)            # wrapped to (-pi, pi]
-    if np.count_nonzero(folded) % 2 or abs(gap) > ROUNDING:
+    if np.count_nonzero(folded) % 2 or abs(gap) > ROUNDING * fold.n:
         shown = ', '.join(f'{c}: {np.degrees(a):+.0f}' for c, a in enumerate(exact))
         why = (f'an odd number ({np.count_nonzero(folded)}) of creases is folded'
                if np.count_nonzero(folded) % 2

@@ -13,12 +13,14 @@ target fold angles) in four steps:
    DStretch because DStretch is convex.
 4. The path is time-parametrised under per-crease limits (:mod:`fold_planner.timing`).
 
-The path is computed in a chart (:mod:`fold_planner.charts`): the construction tree of
-the fold, or another triangulation of the same vertex where that one is super-singular
-at the start or the goal.  Ends that are super-singular in every chart (the flat state of
-90-90-90-90, fully folded states) are reached as limits of a straight leg, and the
-triangles singular there may take either sign inside the leg: the planner tries these
-sign choices in turn.  Every candidate is checked on its own trajectory
+The path is computed in charts (:mod:`fold_planner.charts`): the construction tree of the
+fold, or another triangulation of the same vertex where that one is super-singular at the
+start or the goal.  When no chart is regular at both ends but each end has one, the path
+changes chart at a state regular in both (:mod:`fold_planner.path_pieces`).  Ends that are
+super-singular in every chart (the flat state of 90-90-90-90, some fully folded states)
+are reached as limits of a straight leg.  The triangles singular at an end may take
+either sign next to it: the planner tries these sign choices in turn.
+Every candidate is checked on its own trajectory
 (:mod:`fold_planner.path_checks`): it must end exactly at the goal, be continuous, keep
 the assignment, never pass +-pi and never penetrate; the first valid one is returned.
 
@@ -27,14 +29,17 @@ fold angles at their (at most four) vertices change: ``Segment.moving_creases``.
 """
 
 from dataclasses import dataclass
-from typing import List, Optional, Sequence, Tuple
+from itertools import islice, product
+from typing import Iterator, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from fold_planner import charts, manhattan, strata, timing
+from fold_planner import charts, strata, timing
 from fold_planner.errors import FoldInputError, NoPathError
 from fold_planner.goals import Goal, goal_state, state_of
 from fold_planner.path_checks import path_violation, state_violation
+from fold_planner.path_pieces import build_piece, Piece, Segment, Settings
+from fold_planner.physical_states import physical
 from fold_planner.tolerances import REGULAR
 from fold_planner.vertex_fold import Deformations, SingleVertexFold
 
@@ -43,27 +48,13 @@ METHODS = ('auto', 'linear', 'manhattan')
 #: Default per-crease limits: rad/s and rad/s^2.
 DEFAULT_MAX_VELOCITY = 1.0
 DEFAULT_MAX_ACCELERATION = 2.0
+#: Most candidate paths fully built and checked before the planner gives up.
+MAX_CANDIDATES = 96
+#: Most candidate pieces attempted (each a few LPs and a coarse look, about 10 ms at n = 8).
+MAX_ATTEMPTS = 256
+#: Samples searched for states where a path may change chart.
+CHANGE_SAMPLES = 512
 __all__ = ['default_joint_names', 'Goal', 'METHODS', 'Plan', 'plan', 'Segment']
-
-
-@dataclass(frozen=True)
-class Segment:
-    """One straight piece of a path.
-
-    Attributes
-    ----------
-    kind : str
-        ``'manhattan'`` (one diagonal moves) or ``'linear'``.
-    signs : ndarray of int8, shape (n - 2,)
-        Stratum signs along the segment, +1 / -1.
-    moving_diagonals, moving_creases : tuple of int
-        Diagonals that change, and creases whose fold angles change.
-    """
-
-    kind: str
-    signs: np.ndarray
-    moving_diagonals: Tuple[int, ...]
-    moving_creases: Tuple[int, ...]
 
 
 @dataclass(frozen=True)
@@ -73,14 +64,17 @@ class Plan:
     Attributes
     ----------
     fold : SingleVertexFold
-        The chart: the fold that was planned for, over the tree the waypoints use (its own,
-        or another triangulation of the same vertex where that one is super-singular).
+        The fold planned for.
     waypoints : ndarray, shape (K, n - 3)
-        Shape parameters of the start, every corner, and the goal, rad.
+        Shape parameters of the start, every corner, and the goal, rad, each in the chart of
+        the segment it ends (the start: of the first segment).
     waypoint_signs : ndarray of int8, shape (K, n - 2)
-        Their signs, 0 at singular triangles.
+        Their signs in that chart, 0 at singular triangles.
     segments : tuple of Segment, length K - 1
+        Each with its chart (``Segment.chart``): the fold's own tree, or another where the
+        fold's is super-singular.
     trajectory : Trajectory
+        Its diagonals and signs are in the chart of each point's segment.
     ik_residual : float or None
         Largest fold-angle error of a fold-angle goal, rad.
     start, goal : Deformations
@@ -103,59 +97,39 @@ class Plan:
 
     @property
     def waypoint_states(self) -> Deformations:
-        """The waypoints as a batch of states (K,), the two ends exact."""
-        batch = Deformations(self.fold, self.waypoints, self.waypoint_signs)
-        with np.errstate(invalid='ignore', divide='ignore'):     # super-singular ends
-            points, rho = batch.crease_directions.copy(), batch.fold_angles.copy()
-        for row, end in ((0, self.start), (-1, self.goal)):
-            points[row], rho[row] = end.crease_directions, end.fold_angles
-        return Deformations(self.fold, self.waypoints, self.waypoint_signs, points, rho)
+        """The waypoints as a batch of states of ``fold`` (K,), the two ends exact."""
+        traj = self.trajectory
+        rows = np.concatenate([[0], np.flatnonzero(np.diff(traj.segment)), [-1]]) \
+            if self.segments else np.zeros(1, dtype=int)
+        return self.fold.configuration(traj.crease_directions[rows], traj.positions[rows])
 
     def state_at(self, t: float) -> Deformations:
-        """The state at time ``t`` (s, clamped): exact at the ends, placed in between.
-
-        Fold angles are those of the placement, on the side of +-pi the trajectory is on.
-        """
+        """The state at time ``t`` (s, clamped), of ``fold``: exact at the ends, placed by
+        the segment's chart in between, on the side of +-pi the trajectory is on."""
         traj = self.trajectory
         if t <= 0.0 or len(traj.time_from_start) == 1:
             return self.start
         if t >= traj.duration:
             return self.goal
-        beta, signs = traj.state_at(t)
-        state = Deformations(self.fold, beta, signs)
-        j = int(np.argmin(np.abs(traj.time_from_start - t)))
-        if np.any(state.super_singular):              # next to a super-singular end
-            return Deformations(self.fold, traj.diagonals[j], traj.signs[j],
-                                traj.crease_directions[j], traj.positions[j])
+        times = traj.time_from_start
+        j = int(np.clip(np.searchsorted(times, t, side='right'), 1, len(times) - 1))
+        chart = self.segments[int(traj.segment[j])].chart
+        before = traj.diagonals[j - 1]
+        if self.segments[int(traj.segment[j - 1])].chart is not chart:     # chart change
+            before = chart.inverse(traj.crease_directions[j - 1])[0]
+        w = min(1.0, (t - times[j - 1]) / (times[j] - times[j - 1]))
+        state = Deformations(chart, (1 - w) * before + w * traj.diagonals[j], traj.signs[j])
+        k = j if w > 0.5 else j - 1
+        if np.any(state.super_singular):                  # next to a super-singular end
+            return self.fold.configuration(traj.crease_directions[k], traj.positions[k])
         rho = state.fold_angles
-        rho = rho + 2 * np.pi * np.round((traj.positions[j] - rho) / (2 * np.pi))
-        return Deformations(self.fold, beta, signs, state.crease_directions, rho)
+        rho = rho + 2 * np.pi * np.round((traj.positions[k] - rho) / (2 * np.pi))
+        return self.fold.configuration(state.crease_directions, rho)
 
 
 def default_joint_names(n: int, prefix: str = 'crease_') -> Tuple[str, ...]:
     """Joint names of ``n`` creases: ``<prefix>0 .. <prefix>{n-1}``."""
     return tuple(f'{prefix}{i}' for i in range(n))
-
-
-def _quads(fold: SingleVertexFold) -> List[Tuple[int, ...]]:
-    """Per diagonal, the vertices of its two triangles: the creases it moves."""
-    tri = fold.tree.triangles
-    return [tuple(sorted(set(tri[a].tolist()) | set(tri[b].tolist())))
-            for a, b in fold.tree.diagonal_triangles]
-
-
-def _chart(fold: SingleVertexFold, start: Deformations, goal: Deformations):
-    """The chart of a plan: regular at both ends if one is, else regular inside."""
-    ends = [start.crease_directions, goal.crease_directions]
-    chart, margin = charts.chart_for(fold, ends)
-    if margin >= REGULAR:
-        return chart
-    chart, margin = charts.chart_for(fold, ends, weight=charts.inside_margins(*ends))
-    if margin < REGULAR:
-        raise NoPathError('no path: in every construction tree some diagonal is at 0 or pi at '
-                          'both the start and the goal, so no chart describes the motion '
-                          'between them')
-    return chart
 
 
 def plan(fold: SingleVertexFold, start, goal: Goal, method: str = 'auto',
@@ -201,116 +175,132 @@ def plan(fold: SingleVertexFold, start, goal: Goal, method: str = 'auto',
     """
     if method not in METHODS:
         raise FoldInputError(f"method: {method!r} is not one of {', '.join(METHODS)}")
-    vmax = timing.limits(max_velocity, fold.n, 'max_velocity')
-    amax = timing.limits(max_acceleration, fold.n, 'max_acceleration')
     names = tuple(joint_names) if joint_names is not None else default_joint_names(fold.n)
     if len(names) != fold.n:
         raise FoldInputError(f'joint_names: need {fold.n} names, got {len(names)}')
     timing.check_resolution(resolution)
-    start_state = state_of(fold, start, 'start')
-    goal_state_, residual = goal_state(fold, goal, start_state, rng)
-    fixed = (start_state.signs != 0) & (goal_state_.signs != 0)
-    strata.check_connected(fold.stretch, np.where(fixed, start_state.signs, 1),
-                           np.where(fixed, goal_state_.signs, 1))
-    for name, state in (('start', start_state), ('goal', goal_state_)):
+    settings = Settings(timing.limits(max_velocity, fold.n, 'max_velocity'),
+                        timing.limits(max_acceleration, fold.n, 'max_acceleration'),
+                        names, resolution, physical)
+    a = state_of(fold, start, 'start')
+    b, residual = goal_state(fold, goal, a, rng)
+    fixed = (a.signs != 0) & (b.signs != 0)
+    strata.check_connected(fold.stretch, np.where(fixed, a.signs, 1),
+                           np.where(fixed, b.signs, 1))
+    for name, state in (('start', a), ('goal', b)):
         why = state_violation(fold, state.fold_angles, state.crease_directions, physical)
         if why is not None:
             raise FoldInputError(f'{name}: {why}')
-    chart = _chart(fold, start_state, goal_state_)
-    a = chart.configuration(start_state.crease_directions, start_state.fold_angles)
-    b = chart.configuration(goal_state_.crease_directions, goal_state_.fold_angles)
     if np.array_equal(a.fold_angles, b.fold_angles) \
             and np.allclose(a.crease_directions, b.crease_directions, atol=1e-12, rtol=0):
         trajectory = timing.at_rest(a, np.where(a.signs == 0, 1, a.signs), names)
-        return Plan(chart, a.diagonals[None], a.signs[None], (), trajectory, residual, a, b)
-    attempt = _Attempt(chart, a, b, vmax, amax, names, resolution, physical)
-    return attempt.run(method, residual)
+        return Plan(fold, a.diagonals[None], a.signs[None], (), trajectory, residual, a, b)
+    reasons: List[str] = []
+    for pieces in islice(_candidates(fold, a, b, method, settings, reasons), MAX_CANDIDATES):
+        result = _assemble(fold, pieces, residual, a, b)
+        why = path_violation(fold, result.trajectory, b, resolution, physical)
+        if why is None:
+            return result
+        reasons.append(f'no valid path: {why}')
+    raise NoPathError(_summary(reasons))
 
 
-class _Attempt:
-    """Candidate paths between two exact states of one chart, tried until one is valid.
-
-    A candidate is a choice of signs for the triangles singular at the ends
-    (:func:`strata.sign_choices`) and a path type; ``auto`` also tries straight legs when
-    its Manhattan moves break the assignment or collide.
-    """
-
-    def __init__(self, chart: SingleVertexFold, start: Deformations, goal: Deformations,
-                 vmax: np.ndarray, amax: np.ndarray, names: Tuple[str, ...],
-                 resolution: float, physical: bool) -> None:
-        self.chart, self.start, self.goal = chart, start, goal
-        self.vmax, self.amax, self.names = vmax, amax, names
-        self.resolution, self.physical = resolution, physical
-
-    def run(self, method: str, residual: Optional[float]) -> Plan:
-        """The first valid candidate, or NoPathError with the reasons the others failed."""
-        variants = ('auto', 'linear') if method == 'auto' else (method,)
-        reasons: List[str] = []
-        for first, last in strata.sign_choices(self.start.signs, self.goal.signs):
-            for variant in variants:
-                try:
-                    result = self._candidate(first, last, variant, residual)
-                except NoPathError as err:
-                    reasons.append(str(err))
-                    continue
-                why = path_violation(self.chart, result.trajectory, self.goal,
-                                     self.resolution, self.physical)
-                if why is None:
-                    return result
-                reasons.append(f'no valid path: {why}')
-        distinct = list(dict.fromkeys(reasons))
-        more = f' ({len(reasons)} candidate paths tried' + (
-            f"; others: {'; '.join(distinct[1:3])})" if len(distinct) > 1 else ')')
-        raise NoPathError(distinct[0] + (more if len(reasons) > 1 else ''))
-
-    def _candidate(self, first: np.ndarray, last: np.ndarray, method: str,
-                   residual: Optional[float]) -> Plan:
-        chart, a, b = self.chart, self.start, self.goal
-        legs, here, signs = [], a.diagonals, first
-        for corner, flipped in strata.crossings(chart.stretch, a.diagonals, b.diagonals,
-                                                first, last):
-            legs.append((here, corner, signs))
-            here, signs = corner, np.where(flipped, last, signs).astype(np.int8)
-        legs.append((here, b.diagonals, signs))
-        points, segments = _segments(chart, legs, method, (np.any(a.super_singular),
-                                                           np.any(b.super_singular)))
-        if not segments:
-            raise NoPathError('no path: start and goal have the same shape parameters in '
-                              f'tree {chart.tree.spec} but are different states')
-        waypoints = np.array(points)
-        segment_signs = np.array([s.signs for s in segments])
-        stratum = np.concatenate([segment_signs[:1], segment_signs])
-        waypoint_signs = np.where(chart.stretch.singular(waypoints), 0, stratum).astype(np.int8)
-        trajectory = timing.parametrise(chart, waypoints, segment_signs, self.vmax, self.amax,
-                                        self.names, self.resolution, ends=(a, b))
-        return Plan(chart, waypoints, waypoint_signs, tuple(segments), trajectory, residual,
-                    a, b)
+def _summary(reasons: List[str]) -> str:
+    """The first reason no candidate path was valid, and how many were tried."""
+    if not reasons:
+        return 'no path: no candidate path could be built'
+    distinct = list(dict.fromkeys(reasons))
+    if len(reasons) == 1:
+        return distinct[0]
+    others = f"; others: {'; '.join(distinct[1:3])}" if len(distinct) > 1 else ''
+    return f'{distinct[0]} ({len(reasons)} candidate paths tried{others})'
 
 
-def _segments(fold: SingleVertexFold, legs, method: str, super_singular: Tuple[bool, bool]):
-    """Waypoints and segments of the legs, each straight or split into Manhattan moves.
+def _assemble(fold: SingleVertexFold, pieces: Sequence[Piece], residual, a, b) -> Plan:
+    waypoints = np.concatenate([pieces[0].waypoints[:1]] + [p.waypoints[1:] for p in pieces])
+    signs = np.concatenate([pieces[0].waypoint_signs[:1]]
+                           + [p.waypoint_signs[1:] for p in pieces])
+    segments = tuple(s for p in pieces for s in p.segments)
+    trajectory = timing.concatenate([p.trajectory for p in pieces])
+    return Plan(fold, waypoints, signs, segments, trajectory, residual, a, b)
 
-    A leg from or to a super-singular end stays straight: a Manhattan move would hold the
-    diagonal at 0 or pi while others move, where the chart does not determine the state.
-    """
-    quads = _quads(fold)
-    points, segments = [legs[0][0]], []
-    for k, (a, b, signs) in enumerate(legs):
-        if np.max(np.abs(b - a), initial=0.0) <= manhattan.SAME:
+
+def _variants(method: str) -> Tuple[str, ...]:
+    """Path types to try: ``auto`` also tries straight legs."""
+    return ('auto', 'linear') if method == 'auto' else (method,)
+
+
+def _pieces(chart, a: Deformations, b: Deformations, method: str, settings: Settings,
+            reasons: List[str]) -> Iterator[Piece]:
+    """Pieces from ``a`` to ``b`` (states of ``chart``), one per sign choice and path type
+    that can be built; the reasons of the others go to ``reasons``."""
+    for (first, last), variant in product(strata.sign_choices(a.signs, b.signs),
+                                          _variants(method)):
+        if len(reasons) >= MAX_ATTEMPTS:
+            return
+        try:
+            yield build_piece(chart, a, b, first, last, variant, settings)
+        except NoPathError as err:
+            reasons.append(str(err))
+
+
+def _candidates(fold: SingleVertexFold, a: Deformations, b: Deformations, method: str,
+                settings: Settings, reasons: List[str]) -> Iterator[List[Piece]]:
+    """Candidate paths as lists of pieces: in one chart regular at both ends if there is
+    one; else through a change of chart if each end has a regular chart; else in the chart
+    regular inside (super-singular ends reached as limits)."""
+    ends = [a.crease_directions, b.crease_directions]
+    chart, margin = charts.chart_for(fold, ends)
+    if margin < REGULAR:
+        chart_a, margin_a = charts.chart_for(fold, ends[:1])
+        chart_b, margin_b = charts.chart_for(fold, ends[1:])
+        if margin_a >= REGULAR and margin_b >= REGULAR:
+            yield from _through_change(chart_a, chart_b, a, b, method, settings, reasons)
+        chart, margin = charts.chart_for(fold, ends, weight=charts.inside_margins(*ends))
+        if margin < REGULAR:
+            reasons.append('no path: in every construction tree some diagonal is at 0 or pi '
+                           'at both the start and the goal, so no chart describes a straight '
+                           'motion between them')
+            return
+    in_chart = [chart.configuration(s.crease_directions, s.fold_angles) for s in (a, b)]
+    for piece in _pieces(chart, *in_chart, method, settings, reasons):
+        yield [piece]
+
+
+def _through_change(chart_a, chart_b, a: Deformations, b: Deformations, method: str,
+                    settings: Settings, reasons: List[str]) -> Iterator[List[Piece]]:
+    """Paths that leave ``a`` straight in ``chart_a`` (regular at ``a``) and reach ``b`` in
+    ``chart_b`` (regular at ``b``), changing chart at a state regular in both."""
+    a_in = chart_a.configuration(a.crease_directions, a.fold_angles)
+    goal = chart_b.configuration(b.crease_directions, b.fold_angles)
+    for change in _changes(chart_a, chart_b, a_in, b):
+        if len(reasons) >= MAX_ATTEMPTS:
+            return
+        try:
+            leg = build_piece(chart_a, a_in, change, change.signs, change.signs, 'linear',
+                              settings)
+        except NoPathError as err:
+            reasons.append(str(err))
             continue
-        kind, corners = 'linear', [b]
-        straight = (k == 0 and super_singular[0]) or (k == len(legs) - 1 and super_singular[1])
-        if method != 'linear' and not straight:
-            try:
-                corners, kind = manhattan.moves(fold.stretch, a, b), 'manhattan'
-            except NoPathError:
-                if method == 'manhattan':
-                    raise
-        for corner in corners:
-            moved = np.flatnonzero(np.abs(corner - points[-1]) > manhattan.SAME)
-            if moved.size == 0:
-                continue
-            creases = sorted(set().union(*(quads[j] for j in moved)))
-            segments.append(Segment(kind, signs, tuple(moved.tolist()), tuple(creases)))
-            points.append(corner)
-    return points, segments
+        reached = chart_b.configuration(leg.trajectory.crease_directions[-1],
+                                        leg.trajectory.positions[-1])
+        for rest in _pieces(chart_b, reached, goal, method, settings, reasons):
+            yield [leg, rest]
+
+
+def _changes(chart_a, chart_b, a: Deformations, b: Deformations) -> Iterator[Deformations]:
+    """States of ``chart_a`` to change chart at, all regular in ``chart_b``: halfway from
+    ``a`` towards ``b`` in each sign choice, then physical samples (assignment kept, no
+    penetration), those halfway between ``a`` and ``b`` in fold angles first."""
+    towards = chart_a.configuration(b.crease_directions, b.fold_angles)
+    for first, _ in strata.sign_choices(a.signs, towards.signs):
+        middle = Deformations(chart_a, 0.5 * (a.diagonals + towards.diagonals), first)
+        if charts.tree_margin(chart_b.tree, middle.crease_directions) >= REGULAR:
+            yield middle
+    batch = chart_a.sample(CHANGE_SAMPLES, rng=0)
+    keep = physical(batch) & (charts.tree_margin(chart_b.tree, batch.crease_directions)
+                              >= REGULAR)
+    halfway = 0.5 * (a.fold_angles + b.fold_angles)
+    distance = np.max(np.abs(batch.fold_angles - halfway), axis=-1)
+    for k in np.flatnonzero(keep)[np.argsort(distance[keep], kind='stable')]:
+        yield batch[int(k)]

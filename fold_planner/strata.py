@@ -33,12 +33,14 @@ MAX_SIGN_CHOICES = 64
 
 def sign_choices(start_signs: np.ndarray, goal_signs: np.ndarray,
                  limit: int = MAX_SIGN_CHOICES) -> Iterator[Tuple[np.ndarray, np.ndarray]]:
-    """Stratum signs (+1 / -1) for the first and the last leg of a path, fewest changes first.
+    """Stratum signs (+1 / -1) for the first and the last leg of a path, simplest first.
 
     A triangle singular at the start (sign 0) may leave it with either sign, one singular
     at the goal may arrive with either; one singular at both ends keeps one sign between
     them.  The first choice takes the other end's sign where there is one, else +1, so
-    that no triangle flips needlessly; the next ones flip one free triangle, then two, ...
+    that no triangle flips needlessly.  Then come the choices that flip triangles singular
+    at both ends (no crossing needed), fewest first, then those that also flip triangles
+    singular at one end only (each costs a crossing).
 
     Parameters
     ----------
@@ -55,14 +57,19 @@ def sign_choices(start_signs: np.ndarray, goal_signs: np.ndarray,
                      np.where(goal_signs != 0, goal_signs, 1)).astype(np.int8)
     last = np.where(goal_signs != 0, goal_signs, first).astype(np.int8)
     free_start, free_goal = start_signs == 0, goal_signs == 0
-    free = np.flatnonzero(free_start | free_goal)
+    both = np.flatnonzero(free_start & free_goal).tolist()
+    one = np.flatnonzero(free_start ^ free_goal).tolist()
+
+    def subsets(items):
+        return (list(c) for k in range(len(items) + 1) for c in combinations(items, k))
 
     def choices():
-        for count in range(len(free) + 1):
-            for flips in combinations(free.tolist(), count):
+        for flips_one in subsets(one):
+            for flips_both in subsets(both):
+                flips = flips_one + flips_both
                 a, b = first.copy(), last.copy()
-                a[list(flips)] *= np.where(free_start[list(flips)], -1, 1).astype(np.int8)
-                b[list(flips)] *= np.where(free_goal[list(flips)], -1, 1).astype(np.int8)
+                a[flips] *= np.where(free_start[flips], -1, 1).astype(np.int8)
+                b[flips] *= np.where(free_goal[flips], -1, 1).astype(np.int8)
                 yield a, b
     return islice(choices(), limit)
 

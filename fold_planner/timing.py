@@ -172,10 +172,41 @@ def _evaluator(fold, waypoints: np.ndarray, signs: np.ndarray, ends: Tuple[Defor
         for row, end in zip((0, -1), ends):
             points[row], rho[row] = end.crease_directions, end.fold_angles
         q = np.unwrap(rho, axis=0)
+        if ends:        # exact end values, on the side of +-pi the unwrapping puts them
+            q[-1] = rho[-1] + 2 * np.pi * np.round((q[-1] - rho[-1]) / (2 * np.pi))
         steps = np.abs(np.diff(q, axis=0)).max(axis=-1)
         per_segment = np.split(steps, np.cumsum(counts)[:-1])     # drops the joins below
         return seg, beta, q, points, [s[:len(v) - 1] for s, v in zip(per_segment, grids)]
     return evaluate
+
+
+def sample_path(fold, waypoints: np.ndarray, signs: np.ndarray, ends: Tuple[Deformations, ...],
+                count: int = _COARSE) -> Tuple[np.ndarray, np.ndarray]:
+    """Unwrapped fold angles (N, n) and crease directions (N, n, 3) at ``count`` evenly
+    spaced (warped) points per segment, the ends exact: a cheap look at a path."""
+    _, _, q, points, _ = _evaluator(fold, waypoints, signs, ends)(
+        [np.linspace(0.0, 1.0, count)] * len(signs))
+    return q, points
+
+
+def concatenate(parts: Sequence[Trajectory]) -> Trajectory:
+    """One trajectory of consecutive ones, each starting where (and when) the last ended.
+
+    The joint points, at rest in both, are kept once; segment indices run on.
+    """
+    offsets = np.cumsum([0.0] + [p.duration for p in parts[:-1]])
+    segments = np.cumsum([0] + [int(p.segment[-1]) + 1 for p in parts[:-1]])
+    cut = [slice(None)] + [slice(1, None)] * (len(parts) - 1)
+
+    def joined(name):
+        return np.concatenate([getattr(p, name)[c] for p, c in zip(parts, cut)])
+    return Trajectory(
+        parts[0].joint_names,
+        np.concatenate([p.time_from_start[c] + o for p, c, o in zip(parts, cut, offsets)]),
+        joined('positions'), joined('velocities'), joined('accelerations'),
+        joined('diagonals'), joined('signs'),
+        np.concatenate([p.segment[c] + s for p, c, s in zip(parts, cut, segments)]),
+        joined('crease_directions'), float(sum(p.time_optimal_bound for p in parts)))
 
 
 def parametrise(fold, waypoints: np.ndarray, signs: np.ndarray, max_velocity: np.ndarray,

@@ -5,9 +5,9 @@
 #: anything a folding cell can resolve.
 TOLERANCE = 1e-9
 
-#: rad.  Sector angles summing to ``2 pi`` within this are developable (user input arrives
-#: rounded to about 6 decimals); the fold then snaps them to sum to exactly ``2 pi``.  The
-#: same for the alternating sum of Kawasaki's theorem.
+#: rad per sector angle.  User input arrives rounded to about 6 decimals: sector angles
+#: summing to ``2 pi`` within ``n * ROUNDING`` are developable, and the fold snaps them to
+#: sum to exactly ``2 pi``.  The same for the alternating sum of Kawasaki's theorem.
 ROUNDING = 1e-6
 
 #: rad.  A diagonal this far from 0 and pi is regular: its placement loses at most about

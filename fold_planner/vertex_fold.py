@@ -103,7 +103,7 @@ class SingleVertexFold:
     sector_angles : array_like, shape (n,)
         Panel angles at the apex, rad, each in ``(0, pi)``; panel ``i`` lies
         between creases ``i`` and ``i + 1``.  Angles summing to ``2 pi`` within
-        ``ROUNDING`` (1e-6 rad, rounded input) are scaled to sum to exactly
+        ``n * ROUNDING`` (1e-6 rad per angle, rounded input) are scaled to sum to exactly
         ``2 pi``; ``closure_snap`` says by how much they missed.
     tree : str or sequence of triples or ConstructionTree
         ``'fan:K'`` (default ``'fan:0'``), ``'i,j,k;...'`` or a triangle list.
@@ -122,7 +122,7 @@ class SingleVertexFold:
     def __init__(self, sector_angles, tree: TreeSpec = 'fan:0', assignment=None) -> None:
         alpha = validate_sector_angles(sector_angles)
         self.closure_snap = float(alpha.sum() - 2 * np.pi)
-        if abs(self.closure_snap) <= ROUNDING:
+        if abs(self.closure_snap) <= ROUNDING * len(alpha):
             alpha = alpha * (2 * np.pi / alpha.sum())
         else:
             self.closure_snap = 0.0
@@ -167,9 +167,11 @@ class SingleVertexFold:
 
     @property
     def flat_foldable(self) -> bool:
-        """Kawasaki: developable, even n and alternating sum of sector angles 0 (to 1e-6)."""
+        """Kawasaki: developable, even n and alternating sum of sector angles 0 (to 1e-6 rad
+        per angle)."""
         alternating = self.sector_angles[0::2].sum() - self.sector_angles[1::2].sum()
-        return bool(self.developable and self.n % 2 == 0 and abs(alternating) <= ROUNDING)
+        return bool(self.developable and self.n % 2 == 0
+                    and abs(alternating) <= ROUNDING * self.n)
 
     def validate_signs(self, signs) -> np.ndarray:
         """Signs as an int8 array of shape (..., n - 2) with values in {-1, 0, +1}."""
@@ -369,7 +371,8 @@ class SingleVertexFold:
         if not self.developable:
             total = np.degrees(self.sector_angles.sum())
             raise FoldInputError(f'goal: flat needs a developable fold (sector angles summing to '
-                                 f'360 deg within {ROUNDING:g} rad), these sum to {total:.9g} deg')
+                                 f'360 deg within {ROUNDING:g} rad per angle), these sum to '
+                                 f'{total:.9g} deg')
         phi = np.concatenate([[0.0], np.cumsum(self.sector_angles[:-1])])
         points = np.stack([np.cos(phi), np.sin(phi), np.zeros(self.n)], axis=-1)
         return self.configuration(points, np.zeros(self.n))

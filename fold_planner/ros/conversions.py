@@ -68,7 +68,8 @@ def goal_of(msg: FoldGoal) -> planning.Goal:
 
 def segment_msgs(segments: Sequence[planning.Segment]) -> List[PathSegment]:
     """PathSegment messages of a plan's segments."""
-    return [PathSegment(type=s.kind, moving_diagonals=list(s.moving_diagonals),
+    return [PathSegment(type=s.kind, tree=s.chart.tree.spec,
+                        moving_diagonals=list(s.moving_diagonals),
                         moving_creases=list(s.moving_creases), signs=s.signs.tolist())
             for s in segments]
 
