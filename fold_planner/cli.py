@@ -1,4 +1,4 @@
-"""Command line: ``python -m fold_planner sample|fk|stretch|plan``.
+"""Command line: ``python -m fold_planner sample|fk|stretch|plan|pattern``.
 
 Tables for people (angles in degrees, and said so), ``--json`` for tools
 (angles in radians).  Bad input exits with status 2 and one line
@@ -12,7 +12,7 @@ from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 
-from fold_planner import DEFAULT_SECTOR_ANGLES_DEG, planning, sampling, timing
+from fold_planner import cli_pattern, DEFAULT_SECTOR_ANGLES_DEG, planning, sampling, timing
 from fold_planner.errors import FoldInputError
 from fold_planner.targets import FoldAngleGoal
 from fold_planner.vertex_fold import Deformations, SingleVertexFold
@@ -298,6 +298,7 @@ def _parser() -> argparse.ArgumentParser:
                       help='per-crease limit, rad/s^2: one value or n comma-separated')
     plan.add_argument('--resolution', type=float, default=timing.RESOLUTION,
                       help='largest fold-angle step between trajectory points, rad')
+    cli_pattern.add_parser(sub, [common], parse_fold_angles, _floats)
     return parser
 
 
@@ -305,6 +306,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     """Run the CLI; returns the exit status (0, or 2 on bad input)."""
     try:
         args = _parser().parse_args(argv)
+        if args.command == 'pattern':
+            print(args.handler(args))
+            return 0
         commands = {'sample': _cmd_sample, 'fk': _cmd_fk, 'stretch': _cmd_stretch,
                     'plan': _cmd_plan}
         print(_render(args, commands[args.command](args)))

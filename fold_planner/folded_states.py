@@ -6,7 +6,8 @@ Panel ``i`` lies in the base plane facing up (``e[i] = +1``) or down (``-1``); a
 +-pi turns the next panel over, ``e[i] = -e[i-1]``, one at 0 keeps it.  Crease ``i`` then
 points at angle ``phi[i] = sum_{j < i} e[j] alpha[j]`` in the base plane, and the state
 exists iff the polygon closes: ``sum_j e[j] alpha[j] = 0 (mod 2 pi)`` and the crease count
-at +-pi is even.
+at +-pi is even.  Its panels can be stacked without penetrating only if the valleys and
+mountains among the folded creases differ by two (Maekawa's theorem).
 """
 
 import numpy as np
@@ -55,11 +56,17 @@ def flat_folded(fold: SingleVertexFold, fold_angles) -> Deformations:
     steps = facing * fold.sector_angles
     phi = np.concatenate([[0.0], np.cumsum(steps[:-1])])
     gap = np.pi - np.mod(np.pi - steps.sum(), 2 * np.pi)            # wrapped to (-pi, pi]
-    if np.count_nonzero(folded) % 2 or abs(gap) > ROUNDING * fold.n:
+    valleys, mountains = int(np.sum(exact > 0)), int(np.sum(exact < 0))
+    why = None
+    if (valleys + mountains) % 2:
+        why = f'an odd number ({valleys + mountains}) of creases is folded'
+    elif abs(gap) > ROUNDING * fold.n:
+        why = f'the folded sectors leave a gap of {np.degrees(gap):.6g} deg'
+    elif valleys + mountains and abs(valleys - mountains) != 2:
+        why = (f'{valleys} valleys and {mountains} mountains: a flat-folded vertex has two '
+               'more of one than of the other (Maekawa), else its panels penetrate')
+    if why is not None:
         shown = ', '.join(f'{c}: {np.degrees(a):+.0f}' for c, a in enumerate(exact))
-        why = (f'an odd number ({np.count_nonzero(folded)}) of creases is folded'
-               if np.count_nonzero(folded) % 2
-               else f'the folded sectors leave a gap of {np.degrees(gap):.6g} deg')
         raise GoalUnreachableError(f'goal: fold angles {shown} deg cannot all lie flat: {why}')
     points = np.stack([np.cos(phi), np.sin(phi), np.zeros(fold.n)], axis=-1)
     return fold.configuration(points, exact)

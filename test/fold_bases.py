@@ -117,8 +117,11 @@ def _mesh(angles: List[float], radius: float, triangulate: bool):
 
 
 def square_base(**options) -> dict:
-    """Preliminary fold (square base): 8 spokes at 45 deg, diagonals V +180, midlines M -180."""
-    return vertex_doc(range(0, 360, 45), 'MV' * 4, [-180, 180] * 4, **options)
+    """Preliminary fold (square base): 8 spokes at 45 deg.  Six fold fully: four valleys and
+    two mountains (Maekawa: |M - V| = 2); the diagonal half-creases 1 and 5, in the middle
+    of the base's front and back faces, end flat (U, 0 deg)."""
+    return vertex_doc(range(0, 360, 45), 'VUVMVUVM', [180, 0, 180, -180, 180, 0, 180, -180],
+                      **options)
 
 
 def waterbomb_base(reverse: bool = False, **options) -> dict:

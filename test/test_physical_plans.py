@@ -124,7 +124,7 @@ def test_90x4_folds_in_half_exactly(target, assignment):
 
 def test_90x4_half_folds_of_opposite_signs_do_not_exist():
     fold = SingleVertexFold(np.radians([90] * 4))
-    with pytest.raises(NoPathError, match='no valid path'):
+    with pytest.raises(GoalUnreachableError, match='Maekawa'):
         plan(fold, 'flat', goal((0, PI, 0, -PI)))
 
 

@@ -1,0 +1,99 @@
+"""``python -m fold_planner pattern info|plan FILE.fold``: one-vertex FOLD files.
+
+``info`` describes the interior vertex: its creases (with their FOLD edges), sector
+angles, assignment and target fold angles.  ``plan`` plans a fold path from flat to the
+file's fold angles (``--goal target``), to flat, or to ``--goal-fold-angles-deg
+EDGE:ANGLE,...`` (FOLD edge indices), and writes the animation as a FOLD file.
+"""
+
+import json
+from typing import List
+
+import numpy as np
+
+from fold_planner import planning, timing
+from fold_planner.errors import FoldInputError
+from fold_planner.patterns import pattern_plan
+from fold_planner.patterns.vertex_pattern import write_fold
+from fold_planner.targets import FoldAngleGoal
+
+
+def add_parser(sub, parents, parse_fold_angles, floats) -> None:
+    """Add the ``pattern`` command to the subparsers ``sub`` of the main parser."""
+    pattern = sub.add_parser('pattern', help='one-vertex FOLD crease patterns')
+    kinds = pattern.add_subparsers(dest='pattern_command', required=True,
+                                   parser_class=type(pattern))
+    for name, text in (('info', 'describe the interior vertex of a FOLD file'),
+                       ('plan', 'plan a fold path from flat and write it as a FOLD file')):
+        cmd = kinds.add_parser(name, help=text)
+        cmd.add_argument('file', help='a FOLD file (spec 1.1 or 1.2) with one interior vertex')
+        cmd.add_argument('--tree', default='fan:0', help="construction tree of the vertex")
+        cmd.add_argument('--json', action='store_true', help='machine-readable output (rad)')
+    plan = kinds.choices['plan']
+    plan.add_argument('--goal', choices=('target', 'flat'), default=None,
+                      help="'target': the file's edges_foldAngle; 'flat'")
+    plan.add_argument('--goal-fold-angles-deg',
+                      help="target fold angles of FOLD edges, deg: 'EDGE:ANGLE,...'")
+    plan.add_argument('--max-velocity', default=str(planning.DEFAULT_MAX_VELOCITY),
+                      help='per-crease limit, rad/s: one value or n comma-separated')
+    plan.add_argument('--max-acceleration', default=str(planning.DEFAULT_MAX_ACCELERATION),
+                      help='per-crease limit, rad/s^2: one value or n comma-separated')
+    plan.add_argument('--resolution', type=float, default=timing.RESOLUTION,
+                      help='largest fold-angle step between trajectory points, rad')
+    plan.add_argument('--out', help='the animation, a FOLD file (required)')
+    pattern.set_defaults(handler=lambda args: _run(args, parse_fold_angles, floats))
+
+
+def _run(args, parse_fold_angles, floats) -> str:
+    loaded = pattern_plan.load(args.file, args.tree)
+    if args.pattern_command == 'info':
+        return _info(loaded, args.json)
+    if (args.goal is None) == (args.goal_fold_angles_deg is None):
+        raise FoldInputError('goal: give exactly one of --goal target|flat or '
+                             '--goal-fold-angles-deg EDGE:ANGLE,...')
+    if not args.out:
+        raise FoldInputError('--out: give the FOLD file to write the animation to')
+    if args.goal == 'flat':
+        goal, wanted = 'flat', FoldAngleGoal(dict.fromkeys(range(loaded.fold.n), 0.0))
+    else:
+        wanted = loaded.target() if args.goal == 'target' else loaded.edge_goal(
+            parse_fold_angles(args.goal_fold_angles_deg, '--goal-fold-angles-deg', True))
+        goal = wanted
+    result = pattern_plan.plan_pattern(
+        loaded, goal, floats(args.max_velocity, '--max-velocity'),
+        floats(args.max_acceleration, '--max-acceleration'), args.resolution)
+    keep = pattern_plan.frame_points(result.trajectory.positions)
+    write_fold(args.out, pattern_plan.fold_animation(loaded, result, keep))
+    report = pattern_plan.summary(loaded, result, wanted, len(keep))
+    if args.json:
+        return json.dumps(report)
+    return '\n'.join([f"reached: {report['reached']} (largest target error "
+                      f"{report['target_error_deg']:.3g} deg)",
+                      f"trajectory: {report['points']} points, {report['duration']:.3f} s "
+                      f"(time-optimal bound {report['time_optimal_bound']:.3f} s), charts "
+                      f"{', '.join(report['charts'])}",
+                      f"wrote {args.out}: {report['frames']} frames"])
+
+
+def _info(loaded, as_json: bool) -> str:
+    pattern, fold = loaded.pattern, loaded.fold
+    info = {'apex': pattern.apex, 'n': fold.n, 'sector_angles': fold.sector_angles.tolist(),
+            'assignment': fold.assignment, 'crease_edges': pattern.crease_edges.tolist(),
+            'target_fold_angles': [None if np.isnan(a) else float(a)
+                                   for a in pattern.target_fold_angles],
+            'flat_edges': pattern.flat_edges, 'closure_error': pattern.closure_error,
+            'developable': fold.developable, 'flat_foldable': fold.flat_foldable}
+    if as_json:
+        return json.dumps(info)
+    lines: List[str] = [f'interior vertex {pattern.apex}: n = {fold.n} creases, '
+                        f'flat-foldable = {fold.flat_foldable}, closure error '
+                        f'{pattern.closure_error:.3g} rad (sectors rescaled to 360 deg)',
+                        'crease  FOLD edge  assignment  sector after (deg)  target (deg)']
+    for i, (edge, letter, alpha, rho) in enumerate(zip(
+            pattern.crease_edges, fold.assignment, np.degrees(fold.sector_angles),
+            np.degrees(pattern.target_fold_angles))):
+        target = '-' if np.isnan(rho) else f'{rho:+.4f}'
+        lines.append(f'{i:6d}  {edge:9d}  {letter:>10s}  {alpha:18.4f}  {target:>12s}')
+    if pattern.flat_edges:
+        lines.append(f'flat facet (F) edges, merged into panels: {pattern.flat_edges}')
+    return '\n'.join(lines)

@@ -1,0 +1,118 @@
+"""FOLD files through the CLI as a user runs it: pattern info, pattern plan, the animation.
+
+The bases are built from geometry in test/fold_bases.py; the animation written by
+``pattern plan`` is read back and checked frame by frame from its own 3D coordinates.
+"""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import fold_bases as fb
+from fold_planner.patterns.fold_format import read_fold
+
+
+def run(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, '-m', 'fold_planner', *args], capture_output=True,
+                          text=True, timeout=120)
+
+
+def write(tmp_path, doc: dict, name: str = 'in.fold') -> str:
+    path = tmp_path / name
+    path.write_text(json.dumps(doc))
+    return str(path)
+
+
+def test_info_lists_creases_edges_and_targets(tmp_path):
+    path = write(tmp_path, fb.waterbomb_base(plane='y0', noise=3e-6, seed=1))
+    out = run('pattern', 'info', path, '--json')
+    assert out.returncode == 0, out.stderr
+    info = json.loads(out.stdout)
+    assert info['n'] == 6 and info['assignment'] == 'VMMVMM' and info['flat_foldable']
+    assert np.allclose(np.degrees(info['sector_angles']), [45, 90, 45, 45, 90, 45], atol=1e-3)
+    assert np.allclose(np.degrees(info['target_fold_angles']), [180, -180, -180, 180, -180,
+                                                                -180])
+    table = run('pattern', 'info', path)
+    assert table.returncode == 0 and 'FOLD edge' in table.stdout
+
+
+@pytest.mark.parametrize('base, plane', [('waterbomb', 'xy'), ('square', 'y0'),
+                                         ('waterbomb_reverse', 'y0_flipped')])
+def test_plan_to_the_target_writes_a_valid_animation(tmp_path, base, plane):
+    build = {'waterbomb': fb.waterbomb_base, 'square': fb.square_base,
+             'waterbomb_reverse': lambda **k: fb.waterbomb_base(reverse=True, **k)}[base]
+    doc = build(plane=plane, triangulate=True)
+    path, out_path = write(tmp_path, doc), str(tmp_path / 'out.fold')
+    out = run('pattern', 'plan', path, '--goal', 'target', '--out', out_path, '--json')
+    assert out.returncode == 0, out.stderr
+    summary = json.loads(out.stdout)
+    assert summary['reached'] and summary['target_error_deg'] <= 1e-9
+    assert summary['duration'] <= 2 * summary['time_optimal_bound']
+    written = json.loads(open(out_path).read())
+    assert 'animation' in written['file_classes']
+    assert len(written['file_frames']) == summary['frames']
+    edges = np.array(doc['edges_vertices'])
+    flat = read_fold(out_path)
+    lengths = np.linalg.norm(np.diff(flat.vertices_coords[edges], axis=1), axis=-1)
+    letters = np.array(doc['edges_assignment'])
+    target = np.nan_to_num(np.array(doc['edges_foldAngle'], dtype=float))
+    previous = np.zeros(len(edges))
+    for k in range(1, summary['frames'] + 1):
+        frame = read_fold(out_path, frame=k)
+        xyz = frame.vertices_coords
+        assert written['file_frames'][k - 1]['frame_classes'] == ['foldedForm']
+        again = np.linalg.norm(np.diff(xyz[edges], axis=1), axis=-1)
+        assert np.abs(again - lengths).max() < 1e-9                       # rigid faces
+        angles = np.degrees(frame.edges_fold_angle)
+        measured = np.degrees(fb.dihedral_angles(xyz, edges.tolist(), doc['faces_vertices']))
+        inner = np.abs(np.abs(angles) - 180) > 1e-6
+        assert np.abs(angles - measured)[inner].max(initial=0) < 1e-6
+        assert np.all(angles[letters == 'M'] <= 1e-9) and np.all(angles[letters == 'V'] >= -1e-9)
+        assert np.all(angles[letters == 'F'] == 0) and np.abs(angles).max() <= 180
+        assert np.abs(angles - previous).max() <= np.degrees(0.05) + 1e-9
+        previous = angles
+    assert np.abs(previous - target).max() < 1e-9          # the last frame is the target
+
+
+def test_goal_by_fold_edge_and_flat(tmp_path):
+    doc = fb.vertex_90x4('UVUV', [0, 180, 0, 180])
+    path = write(tmp_path, doc)
+    out = run('pattern', 'plan', path, '--goal-fold-angles-deg', '0:0,1:180,2:0,3:180', '--out',
+              str(tmp_path / 'a.fold'), '--json')
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout)['reached']
+    out = run('pattern', 'plan', path, '--goal', 'flat', '--out', str(tmp_path / 'b.fold'))
+    assert out.returncode == 0 and 'reached: True' in out.stdout
+
+
+@pytest.mark.parametrize('args, text', [
+    (('--goal', 'target'), '--out'),
+    (('--out', 'x.fold'), 'goal: give exactly one'),
+    (('--goal-fold-angles-deg', '9:90', '--out', 'x.fold'), 'edge 9'),
+])
+def test_bad_pattern_requests_exit_2_with_one_line(tmp_path, args, text):
+    path = write(tmp_path, fb.vertex_90x4('UVUV', [0, 180, 0, 180]))
+    out = run('pattern', 'plan', path, *args)
+    assert out.returncode == 2 and out.stdout == ''
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith('error: ') and text in lines[0]
+
+
+def test_impossible_targets_say_why(tmp_path):
+    maekawa = write(tmp_path, fb.vertex_90x4('UVUM', [0, 180, 0, -180]), 'm.fold')
+    out = run('pattern', 'plan', maekawa, '--goal', 'target', '--out', str(tmp_path / 'o.fold'))
+    assert out.returncode == 2 and 'Maekawa' in out.stderr
+    missing = write(tmp_path, fb.vertex_90x4('UUUU'), 'n.fold')
+    out = run('pattern', 'plan', missing, '--goal', 'target', '--out', str(tmp_path / 'o.fold'))
+    assert out.returncode == 2 and 'edges_foldAngle' in out.stderr
+
+
+def test_fk_at_a_super_singular_diagonal_exits_2():
+    out = run('fk', '--sector-angles-deg', '90,90,90,90', '--diagonals-deg', '180',
+              '--signs=0,0')
+    lines = out.stderr.strip().splitlines()
+    assert out.returncode == 2 and len(lines) == 1 and 'super-singular' in lines[0]
+    assert 'diagonals[0] (0,2)' in lines[0]
