@@ -23,9 +23,12 @@ rosidl_generate_interfaces(${PROJECT_NAME}
 ament_export_dependencies(rosidl_default_runtime)
 
 if(BUILD_TESTING)
-  # ament_lint_auto has no PyPI wheel: used on real ROS installs only.
-  find_package(ament_lint_auto REQUIRED)
-  ament_lint_auto_find_test_dependencies()
+  # Lint the interfaces where ament_lint_auto is installed; it has no PyPI wheel and is not
+  # part of every ROS install, so a colcon build with testing on must not require it.
+  find_package(ament_lint_auto QUIET)
+  if(ament_lint_auto_FOUND)
+    ament_lint_auto_find_test_dependencies()
+  endif()
 endif()
 
 ament_package()
