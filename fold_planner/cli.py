@@ -184,7 +184,7 @@ def _cmd_plan(args) -> dict:
     result = planning.plan(fold, start, _plan_goal(args), method=args.method,
                            max_velocity=_floats(args.max_velocity, '--max-velocity'),
                            max_acceleration=_floats(args.max_acceleration, '--max-acceleration'),
-                           resolution=args.resolution)
+                           resolution=args.resolution, physical=not args.linkage)
     return {'fold': fold, 'plan': result}
 
 
@@ -298,6 +298,9 @@ def _parser() -> argparse.ArgumentParser:
                       help='per-crease limit, rad/s^2: one value or n comma-separated')
     plan.add_argument('--resolution', type=float, default=timing.RESOLUTION,
                       help='largest fold-angle step between trajectory points, rad')
+    plan.add_argument('--linkage', action='store_true',
+                      help='plan a spherical linkage, as the paper does: creases may pass '
+                           '+-180 deg and panels penetrate (default: a paper fold)')
     cli_pattern.add_parser(sub, [common], parse_fold_angles, _floats)
     return parser
 

@@ -71,3 +71,27 @@ def test_bad_input_exits_2_with_one_line(args):
     assert out.returncode == 2
     lines = out.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith('error: ') and 'Traceback' not in out.stderr
+
+
+def test_plan_the_paper_query_as_a_linkage_and_refuse_it_as_paper():
+    query = ('plan', '--tree', PAPER_TREE, '--start-diagonals-deg', '60,60,80',
+             '--start-signs=+,-,-,-', '--goal', 'flat', '--method', 'manhattan', '--json')
+    out = run(*query, '--linkage')
+    assert out.returncode == 0, out.stderr
+    data = json.loads(out.stdout)
+    assert [s['tree'] for s in data['segments']] == [data['fold']['tree']] * 3
+    assert np.abs(np.angle(np.exp(1j * np.array(data['waypoints'][-1]['fold_angles'])))).max() \
+        < 1e-9
+    refused = run(*query)
+    assert refused.returncode == 2 and 'start: panels 2 and 4 intersect' in refused.stderr
+
+
+def test_plan_of_a_90x4_vertex_to_flat_is_sane():
+    out = run('plan', '--sector-angles-deg', '90,90,90,90', '--start-diagonals-deg', '100',
+              '--start-signs=+,+', '--goal', 'flat', '--json')
+    assert out.returncode == 0, out.stderr
+    data = json.loads(out.stdout)
+    points = data['trajectory']['points']
+    assert points[-1]['positions'] == [0.0, 0.0, 0.0, 0.0]
+    steps = np.abs(np.diff([p['positions'] for p in points], axis=0))
+    assert steps.max() < 0.03 and data['duration'] <= 2 * data['time_optimal_bound']
