@@ -8,53 +8,20 @@ Tables for people (angles in degrees, and said so), ``--json`` for tools
 import argparse
 import json
 import sys
-from typing import Dict, List, Optional, Sequence
+from typing import List, Optional, Sequence
 
 import numpy as np
 
-from fold_planner import cli_pattern, DEFAULT_SECTOR_ANGLES_DEG, planning, sampling, timing
+from fold_planner import cli_pattern, DEFAULT_SECTOR_ANGLES_DEG, planning, sampling
+from fold_planner.cli_args import add_motion_arguments, floats, parse_fold_angles, parse_signs
 from fold_planner.errors import FoldInputError
 from fold_planner.targets import FoldAngleGoal
 from fold_planner.vertex_fold import Deformations, SingleVertexFold
-
-_SIGN_WORDS = {'+': 1, '+1': 1, '1': 1, '-': -1, '-1': -1, '0': 0}
 
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:
         raise FoldInputError(message)
-
-
-def _floats(text: str, field: str) -> List[float]:
-    try:
-        return [float(v) for v in text.split(',') if v.strip()]
-    except ValueError:
-        raise FoldInputError(f'{field}: {text!r} is not a comma-separated list of numbers') \
-            from None
-
-
-def parse_signs(text: str, flag: str = '--signs') -> List[int]:
-    """``'+,-,0'`` or ``'1,-1,0'`` to a list of ints."""
-    words = [w.strip() for w in text.split(',') if w.strip()]
-    bad = [w for w in words if w not in _SIGN_WORDS]
-    if bad:
-        raise FoldInputError(f'{flag}: {bad[0]!r} is not one of +, -, 0 (or 1, -1, 0)')
-    return [_SIGN_WORDS[w] for w in words]
-
-
-def parse_fold_angles(text: str, flag: str, degrees: bool) -> Dict[int, float]:
-    """``'2:0.5,3:-0.2'`` (crease:angle) to ``{crease: angle in rad}``."""
-    targets = {}
-    for item in (w.strip() for w in text.split(',') if w.strip()):
-        crease, sep, angle = item.partition(':')
-        try:
-            key, value = int(crease), float(angle)
-        except ValueError:
-            raise FoldInputError(f'{flag}: {item!r} is not crease:angle, e.g. 2:0.5') from None
-        if not sep or key in targets:
-            raise FoldInputError(f'{flag}: {item!r} is not crease:angle, or repeats a crease')
-        targets[key] = float(np.radians(value)) if degrees else value
-    return targets
 
 
 def _angles(args, name: str, default_deg: Optional[Sequence[float]] = None) -> Optional[list]:
@@ -63,9 +30,9 @@ def _angles(args, name: str, default_deg: Optional[Sequence[float]] = None) -> O
     if rad is not None and deg is not None:
         raise FoldInputError(f'{flag} and {flag}-deg: give only one')
     if rad is not None:
-        return _floats(rad, flag)
+        return floats(rad, flag)
     if deg is not None:
-        return np.radians(_floats(deg, flag + '-deg')).tolist()
+        return np.radians(floats(deg, flag + '-deg')).tolist()
     return None if default_deg is None else np.radians(default_deg).tolist()
 
 
@@ -182,8 +149,8 @@ def _cmd_plan(args) -> dict:
     if start is None:
         raise FoldInputError('start: --start-diagonals[-deg] and --start-signs are required')
     result = planning.plan(fold, start, _plan_goal(args), method=args.method,
-                           max_velocity=_floats(args.max_velocity, '--max-velocity'),
-                           max_acceleration=_floats(args.max_acceleration, '--max-acceleration'),
+                           max_velocity=floats(args.max_velocity, '--max-velocity'),
+                           max_acceleration=floats(args.max_acceleration, '--max-acceleration'),
                            resolution=args.resolution, physical=not args.linkage)
     return {'fold': fold, 'plan': result}
 
@@ -292,16 +259,11 @@ def _parser() -> argparse.ArgumentParser:
     plan.add_argument('--goal-fold-angles', help="target fold angles, rad: '2:0.5,3:-0.2'")
     plan.add_argument('--goal-fold-angles-deg', help="target fold angles, deg: '2:30,3:-10'")
     plan.add_argument('--method', default='auto', choices=planning.METHODS)
-    plan.add_argument('--max-velocity', default=str(planning.DEFAULT_MAX_VELOCITY),
-                      help='per-crease limit, rad/s: one value or n comma-separated')
-    plan.add_argument('--max-acceleration', default=str(planning.DEFAULT_MAX_ACCELERATION),
-                      help='per-crease limit, rad/s^2: one value or n comma-separated')
-    plan.add_argument('--resolution', type=float, default=timing.RESOLUTION,
-                      help='largest fold-angle step between trajectory points, rad')
+    add_motion_arguments(plan)
     plan.add_argument('--linkage', action='store_true',
                       help='plan a spherical linkage, as the paper does: creases may pass '
                            '+-180 deg and panels penetrate (default: a paper fold)')
-    cli_pattern.add_parser(sub, [common], parse_fold_angles, _floats)
+    cli_pattern.add_parser(sub)
     return parser
 
 

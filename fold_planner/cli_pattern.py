@@ -11,14 +11,14 @@ from typing import List
 
 import numpy as np
 
-from fold_planner import planning, timing
+from fold_planner.cli_args import add_motion_arguments, floats, parse_fold_angles
 from fold_planner.errors import FoldInputError
 from fold_planner.patterns import pattern_plan
 from fold_planner.patterns.vertex_pattern import write_fold
 from fold_planner.targets import FoldAngleGoal
 
 
-def add_parser(sub, parents, parse_fold_angles, floats) -> None:
+def add_parser(sub) -> None:
     """Add the ``pattern`` command to the subparsers ``sub`` of the main parser."""
     pattern = sub.add_parser('pattern', help='one-vertex FOLD crease patterns')
     kinds = pattern.add_subparsers(dest='pattern_command', required=True,
@@ -34,17 +34,12 @@ def add_parser(sub, parents, parse_fold_angles, floats) -> None:
                       help="'target': the file's edges_foldAngle; 'flat'")
     plan.add_argument('--goal-fold-angles-deg',
                       help="target fold angles of FOLD edges, deg: 'EDGE:ANGLE,...'")
-    plan.add_argument('--max-velocity', default=str(planning.DEFAULT_MAX_VELOCITY),
-                      help='per-crease limit, rad/s: one value or n comma-separated')
-    plan.add_argument('--max-acceleration', default=str(planning.DEFAULT_MAX_ACCELERATION),
-                      help='per-crease limit, rad/s^2: one value or n comma-separated')
-    plan.add_argument('--resolution', type=float, default=timing.RESOLUTION,
-                      help='largest fold-angle step between trajectory points, rad')
+    add_motion_arguments(plan)
     plan.add_argument('--out', help='the animation, a FOLD file (required)')
-    pattern.set_defaults(handler=lambda args: _run(args, parse_fold_angles, floats))
+    pattern.set_defaults(handler=_run)
 
 
-def _run(args, parse_fold_angles, floats) -> str:
+def _run(args) -> str:
     loaded = pattern_plan.load(args.file, args.tree)
     if args.pattern_command == 'info':
         return _info(loaded, args.json)

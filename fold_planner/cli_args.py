@@ -1,0 +1,52 @@
+"""Argument parsing shared by the CLI's commands: number lists, signs, fold angles, limits."""
+
+from typing import Dict, List
+
+import numpy as np
+
+from fold_planner import planning, timing
+from fold_planner.errors import FoldInputError
+
+_SIGN_WORDS = {'+': 1, '+1': 1, '1': 1, '-': -1, '-1': -1, '0': 0}
+
+
+def floats(text: str, field: str) -> List[float]:
+    try:
+        return [float(v) for v in text.split(',') if v.strip()]
+    except ValueError:
+        raise FoldInputError(f'{field}: {text!r} is not a comma-separated list of numbers') \
+            from None
+
+
+def parse_signs(text: str, flag: str = '--signs') -> List[int]:
+    """``'+,-,0'`` or ``'1,-1,0'`` to a list of ints."""
+    words = [w.strip() for w in text.split(',') if w.strip()]
+    bad = [w for w in words if w not in _SIGN_WORDS]
+    if bad:
+        raise FoldInputError(f'{flag}: {bad[0]!r} is not one of +, -, 0 (or 1, -1, 0)')
+    return [_SIGN_WORDS[w] for w in words]
+
+
+def parse_fold_angles(text: str, flag: str, degrees: bool) -> Dict[int, float]:
+    """``'2:0.5,3:-0.2'`` (crease:angle) to ``{crease: angle in rad}``."""
+    targets = {}
+    for item in (w.strip() for w in text.split(',') if w.strip()):
+        crease, sep, angle = item.partition(':')
+        try:
+            key, value = int(crease), float(angle)
+        except ValueError:
+            raise FoldInputError(f'{flag}: {item!r} is not crease:angle, e.g. 2:0.5') from None
+        if not sep or key in targets:
+            raise FoldInputError(f'{flag}: {item!r} is not crease:angle, or repeats a crease')
+        targets[key] = float(np.radians(value)) if degrees else value
+    return targets
+
+
+def add_motion_arguments(parser) -> None:
+    """``--max-velocity``, ``--max-acceleration`` and ``--resolution`` of a planning command."""
+    parser.add_argument('--max-velocity', default=str(planning.DEFAULT_MAX_VELOCITY),
+                        help='per-crease limit, rad/s: one value or n comma-separated')
+    parser.add_argument('--max-acceleration', default=str(planning.DEFAULT_MAX_ACCELERATION),
+                        help='per-crease limit, rad/s^2: one value or n comma-separated')
+    parser.add_argument('--resolution', type=float, default=timing.RESOLUTION,
+                        help='largest fold-angle step between trajectory points, rad')
