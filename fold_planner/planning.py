@@ -182,15 +182,7 @@ def plan(fold: SingleVertexFold, start, goal: Goal, method: str = 'auto',
     settings = Settings(timing.limits(max_velocity, fold.n, 'max_velocity'),
                         timing.limits(max_acceleration, fold.n, 'max_acceleration'),
                         names, resolution, physical)
-    a = state_of(fold, start, 'start')
-    b, residual = goal_state(fold, goal, a, rng)
-    fixed = (a.signs != 0) & (b.signs != 0)
-    strata.check_connected(fold.stretch, np.where(fixed, a.signs, 1),
-                           np.where(fixed, b.signs, 1))
-    for name, state in (('start', a), ('goal', b)):
-        why = state_violation(fold, state.fold_angles, state.crease_directions, physical)
-        if why is not None:
-            raise FoldInputError(f'{name}: {why}')
+    a, b, residual = _ends(fold, start, goal, rng, physical)
     if np.array_equal(a.fold_angles, b.fold_angles) \
             and np.allclose(a.crease_directions, b.crease_directions, atol=1e-12, rtol=0):
         trajectory = timing.at_rest(a, np.where(a.signs == 0, 1, a.signs), names)
@@ -203,6 +195,22 @@ def plan(fold: SingleVertexFold, start, goal: Goal, method: str = 'auto',
             return result
         reasons.append(f'no valid path: {why}')
     raise NoPathError(_summary(reasons))
+
+
+def _ends(fold: SingleVertexFold, start, goal: Goal, rng,
+          physical: bool) -> Tuple[Deformations, Deformations, Optional[float]]:
+    """The exact start and goal states and the IK residual, checked: in one component of
+    DSpace, and each keeping the assignment (and not penetrating when ``physical``)."""
+    a = state_of(fold, start, 'start')
+    b, residual = goal_state(fold, goal, a, rng)
+    fixed = (a.signs != 0) & (b.signs != 0)
+    strata.check_connected(fold.stretch, np.where(fixed, a.signs, 1),
+                           np.where(fixed, b.signs, 1))
+    for name, state in (('start', a), ('goal', b)):
+        why = state_violation(fold, state.fold_angles, state.crease_directions, physical)
+        if why is not None:
+            raise FoldInputError(f'{name}: {why}')
+    return a, b, residual
 
 
 def _summary(reasons: List[str]) -> str:
