@@ -10,8 +10,9 @@ at once.  Two triangles share at most one diagonal and the triangles form a
 tree, so local orders chosen independently never conflict; a topological sort
 of their union (lowest index first) is a valid global order.  The test is exact:
 when some triangle has no valid local order, no order of direct moves exists.
-Then the segment is split at a point pulled towards the Chebyshev centre and
-each half is tried again, which gives a short sequence with more moves.
+Then the path goes through intermediate points inside DStretch (a staircase along the
+segment pulled towards the Chebyshev centre, see ``_stairs``), taking the longest direct
+hop from each point that the exact test allows.
 """
 
 import heapq
@@ -26,8 +27,12 @@ from fold_planner.stretch import DStretch, TOLERANCE
 
 #: Shape parameters closer than this are equal, rad.
 SAME = 1e-12
-#: Splits of a segment before the search gives up.
+#: Splits of a segment before the search gives up (0: direct moves only).
 MAX_SPLITS = 3
+#: Most points of the staircase's straight part through the interior.
+MAX_STAIRS = 2000
+#: Share of the way from an end to the interior where the staircase's first step ends.
+_RAMP_START = 1e-9
 
 _ORDERS = np.array(list(permutations(range(3))))                # (6, 3) edge positions
 #: Edge subsets (bit masks) moved after the first and the second move of each order.
@@ -66,21 +71,80 @@ def moves(stretch: DStretch, start: np.ndarray, goal: np.ndarray,
 
 def _split_moves(stretch: DStretch, start: np.ndarray, goal: np.ndarray,
                  splits: int) -> Optional[List[np.ndarray]]:
+    direct = _direct(stretch, start, goal)
+    if direct is not None or splits == 0:
+        return direct
+    stairs = _stairs(stretch, start, goal)
+    points: List[np.ndarray] = []
+    here = 0
+    while here < len(stairs) - 1:              # the longest direct hop from here, greedily
+        step = len(stairs) - 1 - here
+        hop = _direct(stretch, stairs[here], stairs[here + step])
+        while hop is None and step > 1:
+            step = (step + 1) // 2 if step > 2 else 1
+            hop = _direct(stretch, stairs[here], stairs[here + step])
+        if hop is None:
+            return None
+        points += hop
+        here += step
+    return points
+
+
+def _direct(stretch: DStretch, start: np.ndarray, goal: np.ndarray
+            ) -> Optional[List[np.ndarray]]:
+    """Corners of direct single-diagonal moves from ``start`` to ``goal``, or None."""
     order = _order(stretch, start, goal)
-    if order is not None:
-        points, here = [], start.copy()
-        for j in order:
-            here = here.copy()
-            here[j] = goal[j]
-            points.append(here)
-        return points
-    if splits == 0:
+    if order is None:
         return None
-    mid = 0.5 * (start + goal)
-    mid = mid + 0.5 * (stretch.chebyshev_center[0] - mid)
-    first = _split_moves(stretch, start, mid, splits - 1)
-    second = _split_moves(stretch, mid, goal, splits - 1) if first is not None else None
-    return None if second is None else first + second
+    points, here = [], start.copy()
+    for j in order:
+        here = here.copy()
+        here[j] = goal[j]
+        points.append(here)
+    return points
+
+
+def _margin(stretch: DStretch, x: np.ndarray) -> float:
+    """Radius of the largest ball around ``x`` inside DStretch (0 on its boundary), rad."""
+    a, b = stretch.matrix
+    norms = np.sqrt(np.asarray(a.multiply(a).sum(axis=1))).ravel()
+    return max(0.0, float(np.min((b - a @ x) / np.where(norms > 0, norms, np.inf))))
+
+
+def _ramp(stretch: DStretch, end: np.ndarray, inner: np.ndarray, radius: float
+          ) -> List[np.ndarray]:
+    """Points from ``end`` towards ``inner`` (which has a ball of radius ``radius``), each
+    within the ball of the one before: at distances from ``end`` that grow geometrically,
+    from the first step that ``end``'s own margin allows (``_RAMP_START`` on the boundary)."""
+    span = float(np.linalg.norm(inner - end))
+    if span <= SAME:
+        return []
+    first = min(1.0, max(_margin(stretch, end) / span, _RAMP_START))
+    ratio = radius / span
+    count = int(np.ceil(np.log(1 / first) / np.log1p(ratio))) if first < 1 else 0
+    t = np.minimum(1.0, first * (1 + ratio) ** np.arange(count + 1))
+    return list(end + t[:, None] * (inner - end))
+
+
+def _stairs(stretch: DStretch, start: np.ndarray, goal: np.ndarray) -> List[np.ndarray]:
+    """Points from ``start`` to ``goal`` between which every box lies in DStretch.
+
+    With ``c`` the Chebyshev centre (radius ``R``), the point ``(1 - l) x + l c`` of any
+    ``x`` in DStretch carries a ball of radius ``l R`` inside it (convexity).  Along the
+    segment pulled halfway to ``c`` points ``R / 2`` apart are therefore close enough for
+    the box they span to be inside (any order of moves is valid); from each end to that
+    segment, points at geometrically growing distances do the same near the boundary.
+    """
+    centre, radius = stretch.chebyshev_center
+    radius = max(radius, 1e-12)
+    pull = 0.5
+    inner_a, inner_b = ((1 - pull) * x + pull * centre for x in (start, goal))
+    count = int(np.ceil(np.linalg.norm(goal - start) * (1 - pull) / (pull * radius))) + 1
+    t = np.linspace(0.0, 1.0, min(count, MAX_STAIRS) + 1)[:, None]
+    core = list((1 - t) * inner_a + t * inner_b)
+    ramp_a = _ramp(stretch, start, inner_a, pull * radius)
+    ramp_b = _ramp(stretch, goal, inner_b, pull * radius)
+    return [start] + ramp_a + core[1:-1] + ramp_b[::-1] + [goal]
 
 
 def _edges(stretch: DStretch) -> np.ndarray:

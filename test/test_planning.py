@@ -241,6 +241,27 @@ def test_manhattan_without_a_valid_order_reports_why():
     assert all(np.sum(np.abs(b - a) > 1e-12) == 1 for a, b in zip([start] + corners, corners))
 
 
+def test_manhattan_paths_exist_between_interior_points_of_large_folds():
+    # interior points of a convex polytope are always joined by axis-parallel moves; the
+    # staircase through the interior finds them where no direct order exists
+    rng = np.random.default_rng(8)
+    direct = 0
+    for _ in range(10):
+        n = int(rng.integers(14, 56))
+        fold = SingleVertexFold(random_sector_angles(rng, n, True))
+        start, goal = fold.sample(2, rng=rng).diagonals
+        try:
+            moves(fold.stretch, start, goal, splits=0)
+            direct += 1
+        except NoPathError:
+            pass
+        corners = np.array(moves(fold.stretch, start, goal))
+        assert np.all(fold.stretch.contains(corners)) and np.array_equal(corners[-1], goal)
+        steps = np.diff(np.concatenate([start[None], corners]), axis=0)
+        assert np.all(np.sum(steps != 0, axis=1) == 1)
+    assert direct < 10                 # most need the staircase
+
+
 def test_fold_angle_goal_reaches_the_targets(paper_fold):
     goal = FoldAngleGoal({2: 0.5, 3: -0.2})
     result = plan(paper_fold, QUERY_1, goal)
