@@ -145,6 +145,9 @@ def _quads(fold: SingleVertexFold) -> List[Tuple[int, ...]]:
 def _segments(fold: SingleVertexFold, legs, method: str, super_singular: Tuple[bool, bool]):
     """Waypoints and segments of the legs, each straight or split into Manhattan moves.
 
+    ``auto`` takes a direct order of single-diagonal moves where one exists and a straight
+    leg elsewhere; ``manhattan`` also goes through the interior when it must.
+
     A leg from or to a super-singular end stays straight: a Manhattan move would hold the
     diagonal at 0 or pi while others move, where the chart does not determine the state.
     """
@@ -157,7 +160,8 @@ def _segments(fold: SingleVertexFold, legs, method: str, super_singular: Tuple[b
         straight = (k == 0 and super_singular[0]) or (k == len(legs) - 1 and super_singular[1])
         if method != 'linear' and not straight:
             try:
-                corners, kind = manhattan.moves(fold.stretch, a, b), 'manhattan'
+                splits = 0 if method == 'auto' else manhattan.MAX_SPLITS
+                corners, kind = manhattan.moves(fold.stretch, a, b, splits), 'manhattan'
             except NoPathError:
                 if method == 'manhattan':
                     raise
