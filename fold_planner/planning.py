@@ -97,15 +97,18 @@ class Plan:
 
     @property
     def waypoint_states(self) -> Deformations:
-        """The waypoints as a batch of states of ``fold`` (K,), the two ends exact."""
+        """The waypoints as a batch of states of ``fold`` (K,), the two ends exact; fold
+        angles in [-pi, pi] (the trajectory's, wrapped: +pi and -pi are kept apart)."""
         traj = self.trajectory
         rows = np.concatenate([[0], np.flatnonzero(np.diff(traj.segment)), [-1]]) \
             if self.segments else np.zeros(1, dtype=int)
-        return self.fold.configuration(traj.crease_directions[rows], traj.positions[rows])
+        return self.fold.configuration(traj.crease_directions[rows],
+                                       _wrapped(traj.positions[rows]))
 
     def state_at(self, t: float) -> Deformations:
         """The state at time ``t`` (s, clamped), of ``fold``: exact at the ends, placed by
-        the segment's chart in between, on the side of +-pi the trajectory is on."""
+        the segment's chart in between, on the side of +-pi the trajectory is on (fold
+        angles wrapped to [-pi, pi])."""
         traj = self.trajectory
         if t <= 0.0 or len(traj.time_from_start) == 1:
             return self.start
@@ -121,10 +124,16 @@ class Plan:
         state = Deformations(chart, (1 - w) * before + w * traj.diagonals[j], traj.signs[j])
         k = j if w > 0.5 else j - 1
         if np.any(state.super_singular):                  # next to a super-singular end
-            return self.fold.configuration(traj.crease_directions[k], traj.positions[k])
+            return self.fold.configuration(traj.crease_directions[k],
+                                           _wrapped(traj.positions[k]))
         rho = state.fold_angles
         rho = rho + 2 * np.pi * np.round((traj.positions[k] - rho) / (2 * np.pi))
-        return self.fold.configuration(state.crease_directions, rho)
+        return self.fold.configuration(state.crease_directions, _wrapped(rho))
+
+
+def _wrapped(angles: np.ndarray) -> np.ndarray:
+    """Angles (rad) wrapped to [-pi, pi], exactly +pi and -pi left as they are."""
+    return angles - 2 * np.pi * np.round(angles / (2 * np.pi))
 
 
 def default_joint_names(n: int, prefix: str = 'crease_') -> Tuple[str, ...]:
