@@ -6,6 +6,7 @@ super-singular (the flat state of 90-90-90-90, fully folded states) and where a 
 +-pi needs the side it folded from.
 """
 
+from itertools import product
 from typing import Optional, Sequence, Tuple, Union
 
 import numpy as np
@@ -14,6 +15,9 @@ from fold_planner.errors import FoldInputError
 from fold_planner.folded_states import flat_folded, is_flat_folded
 from fold_planner.targets import FoldAngleGoal, solve_fold_angles
 from fold_planner.vertex_fold import Deformations, SingleVertexFold
+
+#: Most creases left free by a flat-folded goal whose completions are searched.
+_MAX_FREE = 8
 
 Goal = Union[str, FoldAngleGoal, Deformations, Tuple[Sequence[float], Sequence[int]]]
 
@@ -60,7 +64,8 @@ def goal_state(fold: SingleVertexFold, goal: Goal, start: Deformations,
 
     A FoldAngleGoal naming every crease at 0 or +-pi is a flat-folded state, built in
     closed form (error 0); other fold-angle goals are solved by inverse kinematics in the
-    stratum of the start first.
+    stratum of the start first, and when that fails a goal of creases at 0 or +-pi is
+    completed to a flat-folded state (the other creases at 0 or +-pi).
     """
     if not isinstance(goal, FoldAngleGoal):
         return state_of(fold, goal, 'goal'), None
@@ -69,5 +74,36 @@ def goal_state(fold: SingleVertexFold, goal: Goal, start: Deformations,
             and is_flat_folded(np.array([angles[i] for i in range(fold.n)], dtype=float)):
         return flat_folded(fold, [angles[i] for i in range(fold.n)]), 0.0
     own = np.where(start.signs == 0, 1, start.signs).astype(np.int8)
-    beta, signs, residual = solve_fold_angles(fold, goal, start.diagonals, own, rng)
-    return fold.forward(beta, signs), residual
+    try:
+        beta, signs, residual = solve_fold_angles(fold, goal, start.diagonals, own, rng)
+        return fold.forward(beta, signs), residual
+    except ValueError:
+        completed = _flat_folded_completion(fold, angles)
+        if completed is None:
+            raise
+        return completed, 0.0
+
+
+def _flat_folded_completion(fold: SingleVertexFold, angles: dict) -> Optional[Deformations]:
+    """A flat-folded state with the given creases at their 0 / +-pi targets and the others
+    at 0 or +-pi as the assignment allows (fewest folded first), or None.
+
+    Inverse kinematics cannot reach such states where every construction tree is
+    super-singular there (e.g. 90-90-90-90 folded in half); at most ``3 ** 8`` completions
+    are tried.
+    """
+    given = np.array(list(angles.values()), dtype=float)
+    free = [i for i in range(fold.n) if i not in angles]
+    if not is_flat_folded(given) or len(free) > _MAX_FREE:
+        return None
+    options = [[0.0] + [a for a in (np.pi, -np.pi)
+                        if fold.assignment[i] in ('U', 'V' if a > 0 else 'M')] for i in free]
+    for values in sorted(product(*options), key=lambda v: np.count_nonzero(v)):
+        rho = np.zeros(fold.n)
+        rho[list(angles)] = given
+        rho[free] = values
+        try:
+            return flat_folded(fold, rho)
+        except ValueError:
+            continue
+    return None

@@ -122,6 +122,13 @@ def test_90x4_folds_in_half_exactly(target, assignment):
     assert np.array_equal(result.trajectory.positions[-1], target)
 
 
+def test_a_partial_fully_folded_goal_is_completed_flat_folded():
+    fold = SingleVertexFold(np.radians([90] * 4), assignment='UVUV')
+    result = plan(fold, 'flat', FoldAngleGoal({1: PI, 3: PI}))
+    check_physical_plan(result, 'UVUV')
+    assert np.array_equal(result.trajectory.positions[-1], [0, PI, 0, PI])
+
+
 def test_90x4_half_folds_of_opposite_signs_do_not_exist():
     fold = SingleVertexFold(np.radians([90] * 4))
     with pytest.raises(GoalUnreachableError, match='Maekawa'):
