@@ -9,6 +9,7 @@ Every figure is a ratio to its baseline with the absolute times beside it:
 * forward kinematics, one deformation and a batch of 1000;
 * path planning vs crease-angle interpolation re-closed by least squares
   (``plan_bench.py``), and flat to classic bases with their assignments (``base_bench.py``);
+* fold-angle inverse kinematics against the previous SQP solver (``ik_bench.py``);
 * the node across processes (``ros_bench.py``).
 """
 
@@ -24,6 +25,7 @@ from baselines import close, CLOSED, closure_residual, flat_axes
 from common import developable_fold, seconds
 from fold_planner import SingleVertexFold
 import base_bench
+import ik_bench
 import plan_bench
 import ros_bench
 
@@ -82,6 +84,8 @@ def main() -> None:
     print('\n' + plan_bench.table(paths))
     bases = base_bench.run()
     print('\n' + base_bench.table(bases))
+    ik = ik_bench.run(rng)
+    print('\n' + ik_bench.table(ik))
     print('node benchmarks (a fresh process)', flush=True)
     out = subprocess.run([sys.executable, str(pathlib.Path(__file__).with_name('ros_bench.py'))],
                          check=True, stdout=subprocess.PIPE, text=True).stdout
@@ -90,7 +94,7 @@ def main() -> None:
     baseline = paths['plan_n6_across']['projection']['median_s']
     print(f"PlanPath round trip against the n = 6 joint-angle baseline: "
           f"{baseline / node['plan_path_n6']['median_s']:.0f}x faster")
-    results = {'solver': rows, 'planning': paths, 'bases': bases, 'node': node}
+    results = {'solver': rows, 'planning': paths, 'bases': bases, 'ik': ik, 'node': node}
     RESULTS.write_text(json.dumps(results, indent=2))
     print(f'\nJSON: {RESULTS}')
     print(json.dumps(results))

@@ -11,9 +11,10 @@ from typing import Optional, Sequence, Tuple, Union
 
 import numpy as np
 
-from fold_planner.errors import FoldInputError
+from fold_planner.errors import FoldInputError, PlanningError, SuperSingularError
 from fold_planner.folded_states import flat_folded, is_flat_folded
 from fold_planner.targets import FoldAngleGoal, solve_fold_angles
+from fold_planner.tolerances import ANGLE_ROUNDING
 from fold_planner.vertex_fold import Deformations, SingleVertexFold
 
 #: Most creases left free by a flat-folded goal whose completions are searched.
@@ -58,30 +59,53 @@ def state_of(fold: SingleVertexFold, value, name: str) -> Deformations:
     return result
 
 
-def goal_state(fold: SingleVertexFold, goal: Goal, start: Deformations,
-               rng=0) -> Tuple[Deformations, Optional[float]]:
-    """The exact goal state and, for fold-angle goals, the largest fold-angle error (rad).
+def goal_state(fold: SingleVertexFold, goal: Goal, start: Deformations, rng=0
+               ) -> Tuple[Deformations, Optional[float], np.ndarray]:
+    """The exact goal state, for fold-angle goals the largest fold-angle error (rad), and
+    which creases the goal has fully folded without saying from which side (bool (n,)).
 
     A FoldAngleGoal naming every crease at 0 or +-pi is a flat-folded state, built in
     closed form (error 0); other fold-angle goals are solved by inverse kinematics in the
     stratum of the start first, and when that fails a goal of creases at 0 or +-pi is
-    completed to a flat-folded state (the other creases at 0 or +-pi).
+    completed to a flat-folded state (the other creases at 0 or +-pi).  A crease at +-pi
+    that the goal does not name (or that a deformation goal gives by its diagonals) may be
+    reached from either side.
     """
     if not isinstance(goal, FoldAngleGoal):
-        return state_of(fold, goal, 'goal'), None
+        state = state_of(fold, goal, 'goal')
+        named = np.zeros(fold.n, dtype=bool) if not isinstance(goal, str) \
+            else np.ones(fold.n, dtype=bool)
+        return state, None, _fully_folded(state) & ~named
     angles = goal.fold_angles
-    if len(angles) == fold.n and set(angles) == set(range(fold.n)) \
+    named = np.isin(np.arange(fold.n), list(angles))
+    if np.all(named) and len(angles) == fold.n \
             and is_flat_folded(np.array([angles[i] for i in range(fold.n)], dtype=float)):
-        return flat_folded(fold, [angles[i] for i in range(fold.n)]), 0.0
+        return flat_folded(fold, [angles[i] for i in range(fold.n)]), 0.0, ~named
     own = np.where(start.signs == 0, 1, start.signs).astype(np.int8)
     try:
         beta, signs, residual = solve_fold_angles(fold, goal, start.diagonals, own, rng)
-        return fold.forward(beta, signs), residual
-    except ValueError:
-        completed = _flat_folded_completion(fold, angles)
-        if completed is None:
+        state = _with_target_sides(fold.forward(beta, signs), angles)
+    except (PlanningError, SuperSingularError):
+        state, residual = _flat_folded_completion(fold, angles), 0.0
+        if state is None:
             raise
-        return completed, 0.0
+    return state, residual, _fully_folded(state) & ~named
+
+
+def _fully_folded(state: Deformations) -> np.ndarray:
+    """Which creases of a state are at +-pi (within ANGLE_ROUNDING), bool (n,)."""
+    return np.abs(np.abs(state.fold_angles) - np.pi) <= ANGLE_ROUNDING
+
+
+def _with_target_sides(state: Deformations, angles: dict) -> Deformations:
+    """``state`` with the fold angle of every crease the goal puts at +-pi set to the goal's
+    sign: at +-pi the crease directions are the same, and the goal says which side it is."""
+    rho = state.fold_angles.copy()
+    for crease, angle in angles.items():
+        if abs(abs(angle) - np.pi) <= ANGLE_ROUNDING and abs(abs(rho[crease]) - np.pi) \
+                <= ANGLE_ROUNDING:
+            rho[crease] = np.copysign(np.pi, angle)
+    return state.fold.configuration(state.crease_directions, rho)
 
 
 def _flat_folded_completion(fold: SingleVertexFold, angles: dict) -> Optional[Deformations]:
@@ -94,7 +118,7 @@ def _flat_folded_completion(fold: SingleVertexFold, angles: dict) -> Optional[De
     """
     given = np.array(list(angles.values()), dtype=float)
     free = [i for i in range(fold.n) if i not in angles]
-    if not is_flat_folded(given) or len(free) > _MAX_FREE:
+    if not angles or not is_flat_folded(given) or len(free) > _MAX_FREE:
         return None
     options = [[0.0] + [a for a in (np.pi, -np.pi)
                         if fold.assignment[i] in ('U', 'V' if a > 0 else 'M')] for i in free]

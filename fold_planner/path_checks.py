@@ -37,8 +37,19 @@ def state_violation(fold, fold_angles: np.ndarray, crease_directions: np.ndarray
     return None
 
 
-def path_violation(fold, trajectory, goal, resolution: float,
-                   physical: bool = True) -> Optional[str]:
+def arrival_miss(last: np.ndarray, goal: np.ndarray,
+                 free_side: Optional[np.ndarray] = None) -> np.ndarray:
+    """How far the last fold angles (n,) are from the goal's, rad; creases in
+    ``free_side`` (bool (n,)) are fully folded in the goal from either side."""
+    miss = np.abs(last - goal)
+    if free_side is not None:
+        either = free_side & (np.abs(np.abs(goal) - np.pi) <= TOLERANCE)
+        miss = np.where(either, np.minimum(miss, np.abs(last + goal)), miss)
+    return miss
+
+
+def path_violation(fold, trajectory, goal, resolution: float, physical: bool = True,
+                   free_side: Optional[np.ndarray] = None) -> Optional[str]:
     """Why a trajectory is not a valid fold path from its start to ``goal``, or None.
 
     Parameters
@@ -54,12 +65,13 @@ def path_violation(fold, trajectory, goal, resolution: float,
         Largest planned fold-angle step, rad; steps over ``JUMP_FACTOR`` times it are jumps.
     physical : bool
         Also forbid passing +-pi and penetration (False: a spherical linkage).
+    free_side : ndarray of bool, shape (n,), optional
+        Creases the goal has fully folded without saying from which side.
     """
     q = trajectory.positions
-    miss = q[-1] - goal.fold_angles
+    miss = arrival_miss(q[-1], goal.fold_angles, free_side)
     if not physical:                      # a linkage may wind around: modulo 2 pi
-        miss = np.angle(np.exp(1j * miss))
-    miss = np.abs(miss)
+        miss = np.abs(np.angle(np.exp(1j * (q[-1] - goal.fold_angles))))
     if miss.max() > TOLERANCE:
         k = int(np.argmax(miss))
         return (f'the path reaches crease {k} at {np.degrees(q[-1, k]):+.6g} deg, not at the '

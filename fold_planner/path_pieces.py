@@ -16,6 +16,7 @@ import numpy as np
 from fold_planner import manhattan, strata, timing
 from fold_planner.assignment import violations
 from fold_planner.errors import NoPathError
+from fold_planner.path_checks import arrival_miss
 from fold_planner.patterns.collision import path_collision
 from fold_planner.tolerances import TOLERANCE
 from fold_planner.vertex_fold import Deformations, SingleVertexFold
@@ -52,13 +53,15 @@ class Segment:
 
 @dataclass(frozen=True)
 class Settings:
-    """What every piece of one plan shares: limits (n,), joint names, resolution, rules."""
+    """What every piece of one plan shares: limits (n,), joint names, resolution, rules,
+    and the creases the goal has fully folded from either side (bool (n,))."""
 
     max_velocity: np.ndarray
     max_acceleration: np.ndarray
     joint_names: Tuple[str, ...]
     resolution: float
     physical: bool
+    free_side: Optional[np.ndarray] = None
 
 
 @dataclass(frozen=True)
@@ -94,7 +97,7 @@ def build_piece(chart: SingleVertexFold, a: Deformations, b: Deformations, first
                           f'{chart.tree.spec} but are different states')
     waypoints = np.array(points)
     segment_signs = np.array([s.signs for s in segments])
-    why = _coarse_violation(chart, waypoints, segment_signs, (a, b), settings.physical)
+    why = _coarse_violation(chart, waypoints, segment_signs, (a, b), settings)
     if why is not None:
         raise NoPathError(f'no valid path: {why}')
     stratum = np.concatenate([segment_signs[:1], segment_signs])
@@ -115,7 +118,8 @@ def _limit_miss(chart: SingleVertexFold, end: Deformations, near: np.ndarray,
 
 
 def _coarse_violation(chart: SingleVertexFold, waypoints: np.ndarray, signs: np.ndarray,
-                      ends: Tuple[Deformations, Deformations], physical: bool) -> Optional[str]:
+                      ends: Tuple[Deformations, Deformations],
+                      settings: Settings) -> Optional[str]:
     """Why a piece is invalid on a coarse look, or None (the full check comes later)."""
     for end, near, sign in ((ends[0], waypoints[1], signs[0]),
                             (ends[1], waypoints[-2], signs[-1])):
@@ -123,7 +127,8 @@ def _coarse_violation(chart: SingleVertexFold, waypoints: np.ndarray, signs: np.
             return (f'in tree {chart.tree.spec} the straight approach to a super-singular end '
                     'leads to another state')
     q, points = timing.sample_path(chart, waypoints, signs, ends)
-    side = np.abs(q[-1] - ends[1].fold_angles)
+    physical = settings.physical
+    side = arrival_miss(q[-1], ends[1].fold_angles, settings.free_side)
     if physical and side.max() > TOLERANCE:
         k = int(np.argmax(side))
         return (f'crease {k} arrives at {np.degrees(q[-1, k]):+.6g} deg instead of '

@@ -188,10 +188,10 @@ def plan(fold: SingleVertexFold, start, goal: Goal, method: str = 'auto',
     if len(names) != fold.n:
         raise FoldInputError(f'joint_names: need {fold.n} names, got {len(names)}')
     timing.check_resolution(resolution)
+    a, b, residual, free_side = _ends(fold, start, goal, rng, physical)
     settings = Settings(timing.limits(max_velocity, fold.n, 'max_velocity'),
                         timing.limits(max_acceleration, fold.n, 'max_acceleration'),
-                        names, resolution, physical)
-    a, b, residual = _ends(fold, start, goal, rng, physical)
+                        names, resolution, physical, free_side)
     if np.array_equal(a.fold_angles, b.fold_angles) \
             and np.allclose(a.crease_directions, b.crease_directions, atol=1e-12, rtol=0):
         trajectory = timing.at_rest(a, np.where(a.signs == 0, 1, a.signs), names)
@@ -199,19 +199,19 @@ def plan(fold: SingleVertexFold, start, goal: Goal, method: str = 'auto',
     reasons: List[str] = []
     for pieces in islice(_candidates(fold, a, b, method, settings, reasons), MAX_CANDIDATES):
         result = _assemble(fold, pieces, residual, a, b)
-        why = path_violation(fold, result.trajectory, b, resolution, physical)
+        why = path_violation(fold, result.trajectory, b, resolution, physical, free_side)
         if why is None:
             return result
         reasons.append(f'no valid path: {why}')
     raise NoPathError(_summary(reasons))
 
 
-def _ends(fold: SingleVertexFold, start, goal: Goal, rng,
-          physical: bool) -> Tuple[Deformations, Deformations, Optional[float]]:
-    """The exact start and goal states and the IK residual, checked: in one component of
-    DSpace, and each keeping the assignment (and not penetrating when ``physical``)."""
+def _ends(fold: SingleVertexFold, start, goal: Goal, rng, physical: bool):
+    """The exact start and goal states, the IK residual and the goal's creases fully folded
+    from either side (see ``goal_state``), checked: in one component of DSpace, and each
+    keeping the assignment (and not penetrating when ``physical``)."""
     a = state_of(fold, start, 'start')
-    b, residual = goal_state(fold, goal, a, rng)
+    b, residual, free_side = goal_state(fold, goal, a, rng)
     fixed = (a.signs != 0) & (b.signs != 0)
     strata.check_connected(fold.stretch, np.where(fixed, a.signs, 1),
                            np.where(fixed, b.signs, 1))
@@ -219,7 +219,7 @@ def _ends(fold: SingleVertexFold, start, goal: Goal, rng,
         why = state_violation(fold, state.fold_angles, state.crease_directions, physical)
         if why is not None:
             raise FoldInputError(f'{name}: {why}')
-    return a, b, residual
+    return a, b, residual, free_side
 
 
 def _summary(reasons: List[str]) -> str:
@@ -239,6 +239,8 @@ def _assemble(fold: SingleVertexFold, pieces: Sequence[Piece], residual, a, b) -
                            + [p.waypoint_signs[1:] for p in pieces])
     segments = tuple(s for p in pieces for s in p.segments)
     trajectory = timing.concatenate([p.trajectory for p in pieces])
+    # the goal as reached: a crease it has at +-pi from either side keeps the arrival's side
+    b = fold.configuration(b.crease_directions, _wrapped(trajectory.positions[-1]))
     return Plan(fold, waypoints, signs, segments, trajectory, residual, a, b)
 
 
