@@ -7,14 +7,45 @@ Panel ``i`` lies in the base plane facing up (``e[i] = +1``) or down (``-1``); a
 points at angle ``phi[i] = sum_{j < i} e[j] alpha[j]`` in the base plane, and the state
 exists iff the polygon closes: ``sum_j e[j] alpha[j] = 0 (mod 2 pi)`` and the crease count
 at +-pi is even.  Its panels can be stacked without penetrating only if the valleys and
-mountains among the folded creases differ by two (Maekawa's theorem).
+mountains among the folded creases satisfy Maekawa's count for the winding of the layers
+(``_impossible``).
 """
+
+from typing import Optional
 
 import numpy as np
 
 from fold_planner.errors import FoldInputError, GoalUnreachableError
-from fold_planner.tolerances import ANGLE_ROUNDING, ROUNDING
+from fold_planner.tolerances import ANGLE_ROUNDING, TOLERANCE
 from fold_planner.vertex_fold import Deformations, SingleVertexFold
+
+
+def _impossible(exact: np.ndarray, total: float, n: int) -> Optional[str]:
+    """Why a flat-folded state with fold angles ``exact`` (0 or +-pi) and signed sector sum
+    ``total`` (rad) cannot exist or cannot be stacked, or None.
+
+    The folded sectors must close, ``total = 2 pi w``.  The stacked layers then form a
+    closed curve that turns by +-pi at each fold and winds ``w`` times around the apex:
+    ``w = 0`` needs two more valleys than mountains or the reverse (Maekawa), ``|w| = 1``
+    (the flat state of a developable vertex, or a conical vertex folded) as many of each,
+    and ``|w| >= 2`` cannot be stacked at all.
+    """
+    valleys, mountains = int(np.sum(exact > 0)), int(np.sum(exact < 0))
+    winding = int(np.round(total / (2 * np.pi)))
+    gap = total - 2 * np.pi * winding
+    if (valleys + mountains) % 2:
+        return f'an odd number ({valleys + mountains}) of creases is folded'
+    if abs(gap) > TOLERANCE * n:
+        return (f'the folded sectors leave a gap of {np.degrees(gap):.6g} deg (rounded '
+                'input is snapped only for the flat state and Kawasaki\'s alternating sum)')
+    if abs(winding) >= 2:
+        return f'the layers would wind {abs(winding)} times around the vertex'
+    wanted = 2 if winding == 0 else 0
+    if abs(valleys - mountains) != wanted:
+        rule = 'two more of one than of the other (Maekawa)' if wanted else 'as many of each'
+        return (f'{valleys} valleys and {mountains} mountains: a flat-folded vertex whose '
+                f'layers wind {abs(winding)} times has {rule}, else its panels penetrate')
+    return None
 
 
 def is_flat_folded(fold_angles: np.ndarray) -> bool:
@@ -55,16 +86,7 @@ def flat_folded(fold: SingleVertexFold, fold_angles) -> Deformations:
     facing = np.concatenate([[1.0], np.cumprod(turn)])              # e[i], panel 0 up
     steps = facing * fold.sector_angles
     phi = np.concatenate([[0.0], np.cumsum(steps[:-1])])
-    gap = np.pi - np.mod(np.pi - steps.sum(), 2 * np.pi)            # wrapped to (-pi, pi]
-    valleys, mountains = int(np.sum(exact > 0)), int(np.sum(exact < 0))
-    why = None
-    if (valleys + mountains) % 2:
-        why = f'an odd number ({valleys + mountains}) of creases is folded'
-    elif abs(gap) > ROUNDING * fold.n:
-        why = f'the folded sectors leave a gap of {np.degrees(gap):.6g} deg'
-    elif valleys + mountains and abs(valleys - mountains) != 2:
-        why = (f'{valleys} valleys and {mountains} mountains: a flat-folded vertex has two '
-               'more of one than of the other (Maekawa), else its panels penetrate')
+    why = _impossible(exact, steps.sum(), fold.n)
     if why is not None:
         shown = ', '.join(f'{c}: {np.degrees(a):+.0f}' for c, a in enumerate(exact))
         raise GoalUnreachableError(f'goal: fold angles {shown} deg cannot all lie flat: {why}')

@@ -21,11 +21,15 @@ from fold_planner.patterns.collision import path_collision
 from fold_planner.tolerances import TOLERANCE
 from fold_planner.vertex_fold import Deformations, SingleVertexFold
 
-#: How close to a super-singular end the chart's limit is probed, as a share of the leg.
-_PROBE = 1e-9
-#: Largest fold-angle difference between that probe and the exact end, rad: beyond it the
-#: chart's limit is another state (the probe's own error is about sqrt(_PROBE) = 3e-5).
-LIMIT_TOLERANCE = 1e-2
+#: How close to a super-singular end the chart's limit is probed, rad of the largest
+#: diagonal change (at most half the leg); far above the 1e-12 rad at which placement
+#: snaps a triangle to singular.
+_PROBE = 1e-8
+#: Largest fold-angle difference between the extrapolated limit and the exact end, rad:
+#: beyond it the chart's limit is another state.  Fold angles next to a singular end go
+#: like ``a + b sqrt(d)``; extrapolating from ``d`` and ``4 d`` leaves an error of order
+#: ``d = 1e-8``.
+LIMIT_TOLERANCE = 1e-6
 
 
 @dataclass(frozen=True)
@@ -110,11 +114,19 @@ def build_piece(chart: SingleVertexFold, a: Deformations, b: Deformations, first
 
 def _limit_miss(chart: SingleVertexFold, end: Deformations, near: np.ndarray,
                 signs: np.ndarray) -> float:
-    """How far the chart's state next to a super-singular end is from the exact end, rad."""
-    probe = end.diagonals + _PROBE * (near - end.diagonals)
+    """How far the chart's limit at a super-singular end is from the exact end state, rad.
+
+    The chart is probed at ``d`` and ``4 d`` along the leg from the end, and the limit
+    extrapolated as ``2 rho(d) - rho(4 d)`` (exact for ``a + b sqrt(d)``).
+    """
+    step = near - end.diagonals
+    scale = min(_PROBE, 0.125 * float(np.max(np.abs(step)))) / float(np.max(np.abs(step)))
+    probes = end.diagonals + np.array([[scale], [4 * scale]]) * step
     with np.errstate(invalid='ignore', divide='ignore'):
-        rho = Deformations(chart, probe, signs).fold_angles
-    return float(np.max(np.abs(np.angle(np.exp(1j * (rho - end.fold_angles))))))
+        rho = Deformations(chart, probes, np.broadcast_to(signs, (2, len(signs)))).fold_angles
+    near_end = rho[0] + 2 * np.pi * np.round((end.fold_angles - rho[0]) / (2 * np.pi))
+    far = rho[1] + 2 * np.pi * np.round((near_end - rho[1]) / (2 * np.pi))
+    return float(np.max(np.abs(2 * near_end - far - end.fold_angles)))
 
 
 def _coarse_violation(chart: SingleVertexFold, waypoints: np.ndarray, signs: np.ndarray,

@@ -192,7 +192,7 @@ def plan(fold: SingleVertexFold, start, goal: Goal, method: str = 'auto',
     settings = Settings(timing.limits(max_velocity, fold.n, 'max_velocity'),
                         timing.limits(max_acceleration, fold.n, 'max_acceleration'),
                         names, resolution, physical, free_side)
-    if np.array_equal(a.fold_angles, b.fold_angles) \
+    if np.allclose(a.fold_angles, b.fold_angles, atol=1e-12, rtol=0) \
             and np.allclose(a.crease_directions, b.crease_directions, atol=1e-12, rtol=0):
         trajectory = timing.at_rest(a, np.where(a.signs == 0, 1, a.signs), names)
         return Plan(fold, a.diagonals[None], a.signs[None], (), trajectory, residual, a, b)

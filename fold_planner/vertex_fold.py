@@ -104,7 +104,9 @@ class SingleVertexFold:
         Panel angles at the apex, rad, each in ``(0, pi)``; panel ``i`` lies
         between creases ``i`` and ``i + 1``.  Angles summing to ``2 pi`` within
         ``n * ROUNDING`` (1e-6 rad per angle, rounded input) are scaled to sum to exactly
-        ``2 pi``; ``closure_snap`` says by how much they missed.
+        ``2 pi``; ``closure_snap`` says by how much they missed.  Likewise an alternating
+        sum within ``n * ROUNDING`` of 0 (Kawasaki) is made exactly 0 by scaling the even
+        and the odd sectors (``kawasaki_snap``), so that flat-folded states close exactly.
     tree : str or sequence of triples or ConstructionTree
         ``'fan:K'`` (default ``'fan:0'``), ``'i,j,k;...'`` or a triangle list.
     assignment : str or sequence of str, optional
@@ -126,6 +128,14 @@ class SingleVertexFold:
             alpha = alpha * (2 * np.pi / alpha.sum())
         else:
             self.closure_snap = 0.0
+        alternating = alpha[0::2].sum() - alpha[1::2].sum()
+        self.kawasaki_snap = 0.0
+        if self.closure_snap or abs(alpha.sum() - 2 * np.pi) <= TOLERANCE:
+            if len(alpha) % 2 == 0 and 0 < abs(alternating) <= ROUNDING * len(alpha):
+                self.kawasaki_snap = float(alternating)
+                alpha = alpha.copy()
+                alpha[0::2] *= np.pi / alpha[0::2].sum()
+                alpha[1::2] *= np.pi / alpha[1::2].sum()
         self.sector_angles = alpha
         self.n = len(alpha)
         self.assignment = validate_assignment(assignment, self.n)

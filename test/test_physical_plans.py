@@ -235,3 +235,52 @@ def test_rounded_developable_input_is_developable():
     assert fold.developable and fold.flat_foldable
     assert 0 < abs(fold.closure_snap) < 1e-5
     assert abs(fold.sector_angles.sum() - 2 * PI) < 1e-15
+
+
+def test_a_sub_resolution_jump_at_a_chart_limit_is_refused():
+    # the start lies on the branch (pi, t, pi, -t); the chart regular there is super-singular
+    # at it, and its limit is (pi, 0, pi, 0): a 0.5 deg jump the resolution does not show
+    fold = SingleVertexFold(np.radians([90] * 4))
+    with pytest.raises(NoPathError, match='leads to another state'):
+        plan(fold, (np.array([PI - 9e-3]), [1, -1]), 'flat')
+
+
+@pytest.mark.parametrize('depth', [1e-2, 1e-3, 1e-5])
+def test_nearly_flat_starts_plan_back_to_flat(depth):
+    fold = SingleVertexFold(np.radians([90] * 4))
+    result = plan(fold, (np.array([PI - depth]), [1, 1]), 'flat')
+    check_physical_plan(result, 'UUUU')
+
+
+def test_rounded_flat_foldable_input_folds_flat_exactly():
+    fold = SingleVertexFold([0.785398, 0.523599, 1.134464, 0.872665, 1.22173, 1.745329])
+    assert fold.flat_foldable and 0 < abs(fold.kawasaki_snap) < 1e-5
+    valid = 0
+    for signs in itertools.product([1, -1], repeat=6):
+        try:
+            state = flat_folded(fold, PI * np.array(signs))
+        except GoalUnreachableError as err:
+            assert 'Maekawa' in str(err)
+            assert abs(sum(1 for s in signs if s > 0) - sum(1 for s in signs if s < 0)) != 2
+            continue
+        valid += 1
+        p = state.crease_directions
+        sides = np.arccos(np.clip(np.sum(p * np.roll(p, -1, axis=0), -1), -1, 1))
+        assert np.abs(sides - fold.sector_angles).max() < 1e-12
+    assert valid == 30                          # 6 choose 2 + 6 choose 4 Maekawa signs
+
+
+def test_conical_flat_folded_states_follow_the_winding():
+    saddle = SingleVertexFold(np.radians([90, 10, 90, 90, 100]))      # 380 deg, winding 1
+    state = flat_folded(saddle, (0, PI, -PI, 0, 0))                    # one pleat: M = V
+    assert np.abs(state.crease_directions[:, 2]).max() == 0
+    with pytest.raises(GoalUnreachableError, match='as many of each'):
+        pleats = SingleVertexFold(np.radians([90, 5, 90, 5, 90, 100]))
+        flat_folded(pleats, (0, PI, PI, PI, PI, 0))
+    with pytest.raises(GoalUnreachableError, match='wind 2 times'):
+        flat_folded(SingleVertexFold(np.radians([90] * 8)), (0,) * 8)
+
+
+def test_three_crease_flat_states_are_one_state():
+    fold = SingleVertexFold(np.radians([120, 120, 120]))
+    assert plan(fold, ([], [1]), ([], [-1])).segments == ()
