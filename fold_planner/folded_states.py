@@ -20,7 +20,7 @@ from fold_planner.tolerances import ANGLE_ROUNDING, TOLERANCE
 from fold_planner.vertex_fold import Deformations, SingleVertexFold
 
 
-def _impossible(exact: np.ndarray, total: float, n: int) -> Optional[str]:
+def _impossible(exact: np.ndarray, total: float, sectors: np.ndarray) -> Optional[str]:
     """Why a flat-folded state with fold angles ``exact`` (0 or +-pi) and signed sector sum
     ``total`` (rad) cannot exist or cannot be stacked, or None.
 
@@ -35,7 +35,7 @@ def _impossible(exact: np.ndarray, total: float, n: int) -> Optional[str]:
     gap = total - 2 * np.pi * winding
     if (valleys + mountains) % 2:
         return f'an odd number ({valleys + mountains}) of creases is folded'
-    if abs(gap) > TOLERANCE * n:
+    if abs(gap) > TOLERANCE * len(sectors):
         return (f'the folded sectors leave a gap of {np.degrees(gap):.6g} deg (rounded '
                 'input is snapped only for the flat state and Kawasaki\'s alternating sum)')
     if abs(winding) >= 2:
@@ -45,7 +45,34 @@ def _impossible(exact: np.ndarray, total: float, n: int) -> Optional[str]:
         rule = 'two more of one than of the other (Maekawa)' if wanted else 'as many of each'
         return (f'{valleys} valleys and {mountains} mountains: a flat-folded vertex whose '
                 f'layers wind {abs(winding)} times has {rule}, else its panels penetrate')
+    if winding == 0 and not _crimps(exact, sectors):
+        return ('no layer order stacks these panels: a sector smaller than both its '
+                'neighbours has two creases of the same sign (big-little-big), and crimping '
+                'does not reduce the vertex to one fold')
     return None
+
+
+def _crimps(exact: np.ndarray, sectors: np.ndarray) -> bool:
+    """Whether a flat-folded vertex (fold angles 0 or +-pi, sector angles rad) reduces by
+    crimps to a single fold: repeatedly, a sector no larger than both neighbours whose two
+    creases have opposite signs is folded away (its neighbours merge); the last two creases
+    must have the same sign (Bern and Hayes' test for one vertex).  Creases at 0 merge
+    their sectors first."""
+    folded = np.flatnonzero(exact != 0)
+    signs = list(np.sign(exact[folded]))
+    edges = np.concatenate([[0.0], np.cumsum(sectors)])
+    angles = list(np.diff(np.append(edges[folded], edges[folded[0]] + edges[-1])))
+    while len(signs) > 2:
+        m = len(signs)
+        pick = [i for i in range(m) if signs[i] != signs[(i + 1) % m]
+                and angles[i] <= min(angles[i - 1], angles[(i + 1) % m]) + TOLERANCE]
+        if not pick:
+            return False
+        order = [(pick[0] - 1 + k) % m for k in range(m)]    # sectors i-1, i, i+1, ...
+        a = [angles[j] for j in order]
+        signs = [signs[order[0]]] + [signs[j] for j in order[3:]]
+        angles = [a[0] - a[1] + a[2]] + a[3:]
+    return len(signs) == 2 and signs[0] == signs[1]
 
 
 def is_flat_folded(fold_angles: np.ndarray) -> bool:
@@ -86,7 +113,7 @@ def flat_folded(fold: SingleVertexFold, fold_angles) -> Deformations:
     facing = np.concatenate([[1.0], np.cumprod(turn)])              # e[i], panel 0 up
     steps = facing * fold.sector_angles
     phi = np.concatenate([[0.0], np.cumsum(steps[:-1])])
-    why = _impossible(exact, steps.sum(), fold.n)
+    why = _impossible(exact, steps.sum(), fold.sector_angles)
     if why is not None:
         shown = ', '.join(f'{c}: {np.degrees(a):+.0f}' for c, a in enumerate(exact))
         raise GoalUnreachableError(f'goal: fold angles {shown} deg cannot all lie flat: {why}')

@@ -10,14 +10,16 @@ only at its ends.)  The segment parameter is therefore warped,
 are smooth functions of ``v`` however close to singular the ends are.  The grid
 in ``v`` equidistributes the fold-angle motion (largest crease change per step),
 refined where a pilot grid shows fast motion, so that no fold angle moves more
-than ``resolution`` between points and slow stretches get few points.
+than ``resolution`` between points and slow stretches get few points; the first and last
+step of every segment are split into shorter ones (``_GRADING``), where the speed leaves
+and reaches rest.
 
-The speed ``x = (dv/dt)^2`` along each segment follows from per-crease limits
-``|q' dv/dt| <= v_max`` and ``|q' d2v/dt2 + q'' x| <= a_max`` (``q' = dq/dv``): half
-of ``a_max`` is reserved for the curvature term, which bounds ``x``, and half for
-the tangential term, which bounds how fast ``x`` may change.  The largest ``x``
-under both is a min-plus recursion, solved in closed form with
-``np.minimum.accumulate`` forwards and backwards (no per-point Python loop).
+The timing of each segment (:mod:`fold_planner.speed_profile`) runs along the
+joint-space arc length of its points: a speed profile under per-crease velocity and
+acceleration limits, smooth and jerk-limited at rest, and the velocities and
+accelerations of the points are those of the spline that ros2_control's
+joint_trajectory_controller fits through them (quintic or cubic), slowed down where
+that spline would exceed a limit.  Every rest point has zero velocity and acceleration.
 """
 
 from dataclasses import dataclass
@@ -26,20 +28,21 @@ from typing import Sequence, Tuple
 import numpy as np
 
 from fold_planner.errors import FoldInputError
+from fold_planner.speed_profile import rest_to_rest
 from fold_planner.vertex_fold import Deformations
 
-#: Share of the acceleration limit reserved for the curvature term ``q'' x``.
-CURVATURE_SHARE = 0.5
 #: Default largest fold-angle change between consecutive trajectory points, rad.
 RESOLUTION = 0.02
-#: Fewest and most points per segment.
+#: Fewest points per segment before the grading at its ends, and most in all.
 MIN_POINTS, MAX_POINTS = 9, 20_000
 _COARSE = 33
+#: Fractions of a step at which the first and last step of a segment are split: short
+#: steps at rest let the speed leave and reach it with zero acceleration quickly.
+_GRADING = (0.25, 0.5)
 #: Regridding passes after the pilot grid.
 _PASSES = 4
 #: Share of the resolution spread evenly over a segment so that still stretches get points.
 _FLOOR = 1e-3
-_BIG = 1e24
 
 
 @dataclass(frozen=True)
@@ -122,14 +125,19 @@ def _warp(v: np.ndarray) -> np.ndarray:
 
 
 def _regrid(v: np.ndarray, steps: np.ndarray, resolution: float) -> np.ndarray:
-    """A grid of [0, 1] with about equal fold-angle steps of at most ``resolution``.
+    """A grid of [0, 1] with about equal fold-angle steps of at most ``resolution``, the
+    first and last split at ``_GRADING``.
 
     ``steps`` (len(v) - 1,) are the largest crease changes between the points of
     ``v``; the motion is taken as linear inside each interval.
     """
     motion = np.concatenate([[0.0], np.cumsum(steps + _FLOOR * resolution * np.diff(v))])
-    count = int(np.clip(np.ceil(motion[-1] / resolution * 1.05) + 1, MIN_POINTS, MAX_POINTS))
-    return np.interp(np.linspace(0.0, motion[-1], count), motion, v)
+    count = int(np.clip(np.ceil(motion[-1] / resolution * 1.05) + 1, MIN_POINTS,
+                        MAX_POINTS - 2 * len(_GRADING)))
+    even = np.linspace(0.0, 1.0, count)
+    graded = np.asarray(_GRADING) * even[1]
+    at = np.concatenate([even[:1], graded, even[1:-1], 1.0 - graded[::-1], even[-1:]])
+    return np.interp(at * motion[-1], motion, v)
 
 
 def _bang_bang(distance: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> np.ndarray:
@@ -138,21 +146,17 @@ def _bang_bang(distance: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> np.n
     return np.where(cruise, distance / vmax + vmax / amax, 2.0 * np.sqrt(distance / amax))
 
 
-def _speed_profile(v: np.ndarray, dq: np.ndarray, ddq: np.ndarray, vmax: np.ndarray,
-                   amax: np.ndarray) -> np.ndarray:
-    """Largest ``x = (dv/dt)^2`` at every grid point, rest at both ends; shape (m,)."""
-    with np.errstate(divide='ignore'):
-        cap = np.minimum(np.min(vmax ** 2 / dq ** 2, axis=-1),
-                         np.min(CURVATURE_SHARE * amax / np.abs(ddq), axis=-1))
-        steep = np.maximum(np.abs(dq[:-1]), np.abs(dq[1:]))
-        tangential = np.min((1 - CURVATURE_SHARE) * amax / steep, axis=-1)
-    cap = np.minimum(cap, _BIG)
-    cap[[0, -1]] = 0.0
-    step = 2.0 * np.minimum(tangential, _BIG) * np.diff(v)
-    total = np.concatenate([[0.0], np.cumsum(step)])
-    forward = total + np.minimum.accumulate(cap - total)
-    back = total[-1] - total
-    return back + np.minimum.accumulate((forward - back)[::-1])[::-1]
+def _time_optimal_bound(q: np.ndarray, counts: np.ndarray, vmax: np.ndarray,
+                        amax: np.ndarray) -> float:
+    """Sum over segments of the rest-to-rest time of the crease that moves furthest, s.
+
+    ``q`` (M, n) are the concatenated points of segments of ``counts`` (K,) points each.
+    """
+    starts = np.cumsum(counts) - counts
+    steps = np.abs(np.diff(q, axis=0))
+    steps[starts[1:] - 1] = 0.0             # from one segment's end to the next's start
+    moved = np.add.reduceat(steps, starts, axis=0)
+    return float(np.sum(np.max(_bang_bang(moved, vmax, amax), axis=-1)))
 
 
 def _evaluator(fold, waypoints: np.ndarray, signs: np.ndarray, ends: Tuple[Deformations, ...]):
@@ -248,29 +252,13 @@ def parametrise(fold, waypoints: np.ndarray, signs: np.ndarray, max_velocity: np
         seg, beta, q, points, steps = evaluate(grids)
     counts = np.array([len(v) for v in grids])
 
-    times, vel, acc, bound = [], [], [], 0.0
-    offset, start = 0.0, 0
-    for k, v in enumerate(grids):
-        qk = q[start:start + len(v)]
-        moved = np.abs(np.diff(qk, axis=0)).sum(axis=0)
-        bound += float(np.max(_bang_bang(moved, max_velocity, max_acceleration)))
-        dq = np.gradient(qk, v, axis=0, edge_order=2)
-        ddq = np.gradient(dq, v, axis=0, edge_order=2)
-        x = _speed_profile(v, dq, ddq, max_velocity, max_acceleration)
-        rate = np.sqrt(x)
-        dt = 2.0 * np.diff(v) / np.maximum(rate[:-1] + rate[1:], 1e-300)
-        ramp = np.diff(x) / (2.0 * np.diff(v))
-        ramp_at = np.concatenate([ramp[:1], 0.5 * (ramp[:-1] + ramp[1:]), ramp[-1:]])
-        times.append(offset + np.concatenate([[0.0], np.cumsum(dt)]))
-        vel.append(dq * rate[:, None])
-        acc.append(dq * ramp_at[:, None] + ddq * x[:, None])
-        offset = times[-1][-1]
-        start += len(v)
+    times, vel, acc = rest_to_rest(q, np.concatenate(grids), counts, max_velocity,
+                                   max_acceleration, _FLOOR * resolution)
+    bound = _time_optimal_bound(q, counts, max_velocity, max_acceleration)
     # a waypoint ends one segment and starts the next: keep it once, at rest
     keep = np.ones(len(seg), dtype=bool)
     keep[np.cumsum(counts)[:-1]] = False
-    return Trajectory(tuple(joint_names), np.concatenate(times)[keep], q[keep],
-                      np.concatenate(vel)[keep], np.concatenate(acc)[keep], beta[keep],
+    return Trajectory(tuple(joint_names), times[keep], q[keep], vel[keep], acc[keep], beta[keep],
                       signs[seg][keep].astype(np.int8), seg[keep], points[keep], bound)
 
 

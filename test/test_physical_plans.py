@@ -260,14 +260,15 @@ def test_rounded_flat_foldable_input_folds_flat_exactly():
         try:
             state = flat_folded(fold, PI * np.array(signs))
         except GoalUnreachableError as err:
-            assert 'Maekawa' in str(err)
-            assert abs(sum(1 for s in signs if s > 0) - sum(1 for s in signs if s < 0)) != 2
+            maekawa = abs(sum(1 for s in signs if s > 0) - sum(1 for s in signs if s < 0))
+            assert ('Maekawa' in str(err)) == (maekawa != 2)
+            assert 'Maekawa' in str(err) or 'no layer order' in str(err)
             continue
         valid += 1
         p = state.crease_directions
         sides = np.arccos(np.clip(np.sum(p * np.roll(p, -1, axis=0), -1), -1, 1))
         assert np.abs(sides - fold.sector_angles).max() < 1e-12
-    assert valid == 30                          # 6 choose 2 + 6 choose 4 Maekawa signs
+    assert 0 < valid < 30      # of the 30 Maekawa sign vectors, those that also stack
 
 
 def test_conical_flat_folded_states_follow_the_winding():
