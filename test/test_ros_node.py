@@ -1,7 +1,9 @@
 """fold_planner_node in process, with a private context: services, parameters, topics."""
 
 import threading
+import time
 
+from action_msgs.msg import GoalStatus
 import numpy as np
 import pytest
 import rclpy
@@ -15,11 +17,12 @@ from visualization_msgs.msg import MarkerArray
 
 from fold_planner import SingleVertexFold
 from fold_planner.ros.node import FoldPlannerNode
+from fold_planner_interfaces.action import ExecutePath
 from fold_planner_interfaces.msg import Deformation, FoldGoal, FoldSpec
 from fold_planner_interfaces.srv import (DescribeFold, ForwardKinematics, PlanPath,
                                          SampleDeformations, SetDeformation)
 from conftest import chain_closure_error, closure_error, PAPER_DEG, PAPER_TREE
-from ros_probe import Probe
+from ros_probe import check_paused_clock, Probe, running_node
 
 NS = '/inproc'
 SRV = NS + '/fold_planner_node/'
@@ -323,3 +326,66 @@ def test_the_current_deformation_survives_a_full_fold_cache(ros):
     res = probe.call(PlanPath, SRV + 'plan_path', PlanPath.Request(fold=paper_spec(),
                                                                    goal=FLAT, linkage=True))
     assert res.success, res.message           # the empty start is the node's own fold's
+
+
+def wait_result(probe: Probe, future, timeout: float = 20.0):
+    return probe.wait(future, 'result', timeout)
+
+
+def test_shutdown_aborts_a_running_goal_with_a_result(ros):
+    node, probe = ros
+    sample = probe.call(SampleDeformations, SRV + 'sample_deformations',
+                        SampleDeformations.Request(count=1, seed=21)).deformations[0]
+    feedback = []
+    handle = probe.send_goal(ExecutePath, SRV + 'execute_path', ExecutePath.Goal(
+        goal=FoldGoal(type=FoldGoal.TYPE_DEFORMATION, deformation=sample),
+        max_velocity=[0.2], max_acceleration=[0.5], linkage=True), feedback)
+    assert handle.accepted
+    future = probe.result_async(handle)
+    probe.wait_for(lambda: len(feedback) > 3)
+    began = time.monotonic()
+    assert node.shut_down(timeout=5.0)
+    response = wait_result(probe, future, 5.0)
+    assert time.monotonic() - began < 2.0
+    assert response.status == GoalStatus.STATUS_ABORTED
+    result = response.result
+    assert not result.success and 'shutting down' in result.message, result.message
+    assert result.duration > 0
+    assert closure_error(PAPER.sector_angles, result.final.fold_angles) < 1e-9
+    assert not probe.send_goal(ExecutePath, SRV + 'execute_path',
+                               ExecutePath.Goal(goal=FLAT), []).accepted
+
+
+def test_execution_runs_on_sim_time_and_stands_still_while_clock_stops():
+    slow = {'max_velocity': [0.5], 'max_acceleration': [2.0]}
+    # publish_rate 10 Hz: the node's timers run on sim time too, here 10x as often in wall time
+    with running_node('/sim', use_sim_time=True, publish_rate=10.0, seed=3) as (node, probe):
+        clock = probe.sim_clock(start=100.0, speed=10.0)
+        try:
+            plans = probe.subscribe(JointTrajectory, '/sim/fold_planner_node/trajectory',
+                                    QoSProfile(depth=1,
+                                               durability=DurabilityPolicy.TRANSIENT_LOCAL))
+            planned = probe.call(PlanPath, '/sim/fold_planner_node/plan_path',
+                                 PlanPath.Request(goal=FLAT, **slow))
+            assert planned.success and planned.duration > 3, planned
+            probe.wait_for(lambda: node.get_clock().now().nanoseconds > 100e9)
+            response, wall = timed_execution(probe, '/sim/fold_planner_node/execute_path',
+                                             ExecutePath.Goal(goal=FLAT, **slow))
+            assert response.status == GoalStatus.STATUS_SUCCEEDED, response.result.message
+            assert response.result.duration == pytest.approx(planned.duration, abs=1e-9)
+            # 10x sim speed: about a tenth of the duration in wall time (on wall time it
+            # would take all of it; the margin is for a loaded machine)
+            assert 0.08 * planned.duration < wall < 0.5 * planned.duration, wall
+            probe.wait_for(lambda: len(plans) > 0 and plans[-1].header.stamp.sec > 0)
+            assert 100 <= plans[-1].header.stamp.sec < 100 + 10 * 60     # a sim stamp
+            check_paused_clock(probe, clock, '/sim/fold_planner_node/')
+        finally:
+            clock.stop()
+
+
+def timed_execution(probe: Probe, name: str, goal):
+    """Execute a goal: the result response and the wall time it took, s."""
+    began = time.monotonic()
+    handle = probe.send_goal(ExecutePath, name, goal, [])
+    assert handle.accepted
+    return probe.result(handle), time.monotonic() - began

@@ -1,12 +1,9 @@
 """The installed executable, started as ``ros2 run fold_planner fold_planner_node`` would."""
 
-import os
-import pathlib
 import signal
 import subprocess
 import time
 
-from ament_index_python.packages import get_package_prefix
 import numpy as np
 import pytest
 import rclpy
@@ -24,20 +21,12 @@ from fold_planner_interfaces.msg import FoldGoal
 from fold_planner_interfaces.srv import (DescribeFold, ForwardKinematics, PlanPath,
                                          SampleDeformations, SetDeformation)
 from conftest import closure_error, PAPER_DEG
-from ros_probe import Probe
+from ros_probe import check_paused_clock, executable, Probe, stop
 
 NS = '/xproc'
 NODE = NS + '/fold_planner_node'
 FLAT = FoldGoal(type=FoldGoal.TYPE_FLAT)
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-
-
-def executable() -> pathlib.Path:
-    """What ``ros2 run fold_planner fold_planner_node`` resolves: prefix/lib/pkg/exe."""
-    path = pathlib.Path(get_package_prefix('fold_planner')) / 'lib' / 'fold_planner' \
-        / 'fold_planner_node'
-    assert path.is_file() and os.access(path, os.X_OK), path
-    return path
 
 
 def start(*ros_args: str) -> subprocess.Popen:
@@ -105,14 +94,6 @@ def test_bad_startup_parameters_exit_2_with_one_line():
     out, err = proc.communicate(timeout=30)
     assert proc.returncode == 2 and 'Traceback' not in err
     assert err.strip().splitlines()[-1].startswith('error: sector_angles')
-
-
-def stop(proc: subprocess.Popen) -> None:
-    """SIGINT, as Ctrl-C does: the node exits 0 without a traceback."""
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=20)
-    assert proc.returncode == 0, err
-    assert 'Traceback' not in err, err
 
 
 def closes(fold_angles) -> bool:
@@ -187,7 +168,9 @@ def test_cancel_midway_and_bad_goals_leave_the_node_serving(probe):
         assert not np.allclose(result.final.fold_angles, goal.deformation.fold_angles,
                                atol=1e-3)
         # the node rests where it stopped
-        probe.wait_for(lambda: np.allclose(joints[-1].position, result.final.fold_angles))
+        # (Deformation fold angles are wrapped, joint_states follow the continuous path)
+        probe.wait_for(lambda: np.allclose(np.angle(np.exp(1j * (
+            np.array(joints[-1].position) - result.final.fold_angles))), 0, atol=1e-9))
         for bad, text in ((FoldGoal(type='folded'), 'goal.type'),
                           (FoldGoal(type=FoldGoal.TYPE_FOLD_ANGLES, creases=[0],
                                     fold_angles=[0.1, 0.2]), 'goal.fold_angles')):
@@ -220,4 +203,65 @@ def test_cancel_midway_and_bad_goals_leave_the_node_serving(probe):
             goal=goal, max_velocity=[0.2], max_acceleration=[0.5], linkage=True), feedback)
         probe.wait_for(lambda: len(feedback) > 3)
     finally:
+        stop(proc)
+
+
+def slow_goal(probe: Probe, seed: int = 21) -> ExecutePath.Goal:
+    sample = probe.call(SampleDeformations, NODE + '/sample_deformations',
+                        SampleDeformations.Request(count=1, seed=seed)).deformations[0]
+    return ExecutePath.Goal(goal=FoldGoal(type=FoldGoal.TYPE_DEFORMATION, deformation=sample),
+                            max_velocity=[0.2], max_acceleration=[0.5], linkage=True)
+
+
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_during_a_goal_aborts_it_with_a_result_then_exits_0(probe, signum):
+    proc = start('-p', 'publish_rate:=50.0', '-p', 'seed:=4')
+    try:
+        feedback = []
+        handle = probe.send_goal(ExecutePath, NODE + '/execute_path', slow_goal(probe),
+                                 feedback)
+        assert handle.accepted
+        future = probe.result_async(handle)          # as `ros2 action send_goal` does
+        probe.wait_for(lambda: len(feedback) > 5)
+        proc.send_signal(signum)
+        response = probe.wait(future, 'result', 10.0)
+        _, err = proc.communicate(timeout=20)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert response.status == GoalStatus.STATUS_ABORTED
+    result = response.result
+    assert not result.success and 'shutting down' in result.message, result.message
+    assert result.duration > 0 and closes(result.final.fold_angles)
+    assert proc.returncode == 0, err
+    assert 'Traceback' not in err, err
+
+
+def test_execution_follows_sim_time_across_processes(probe):
+    slow = {'max_velocity': [0.5], 'max_acceleration': [2.0]}
+    clock = probe.sim_clock(start=100.0, speed=10.0)
+    # publish_rate 10 Hz: the node's timers run on sim time too, here 10x as often in wall time
+    proc = start('-p', 'publish_rate:=10.0', '-p', 'seed:=3', '-p', 'use_sim_time:=true')
+    try:
+        joints = probe.subscribe(JointState, NS + '/joint_states')
+        planned = probe.call(PlanPath, NODE + '/plan_path', PlanPath.Request(goal=FLAT, **slow))
+        assert planned.success and planned.duration > 3, planned.message
+        # the node's clock is sim time: its stamps come from /clock
+        probe.wait_for(lambda: len(joints) > 0 and joints[-1].header.stamp.sec >= 100)
+        assert joints[-1].header.stamp.sec < 100 + 10 * 60
+        began = time.monotonic()
+        handle = probe.send_goal(ExecutePath, NODE + '/execute_path',
+                                 ExecutePath.Goal(goal=FLAT, **slow), [])
+        assert handle.accepted
+        response = probe.result(handle)
+        wall = time.monotonic() - began
+        assert response.status == GoalStatus.STATUS_SUCCEEDED, response.result.message
+        assert response.result.duration == pytest.approx(planned.duration, abs=1e-9)
+        # 10x sim speed: about a tenth of the duration in wall time (on wall time it
+        # would take all of it; the margin is for a loaded machine)
+        assert 0.08 * planned.duration < wall < 0.5 * planned.duration, wall
+        check_paused_clock(probe, clock, NODE + '/')
+    finally:
+        clock.stop()
         stop(proc)

@@ -37,18 +37,25 @@ def tree_of(spec: FoldSpec) -> str:
     return ';'.join(','.join(str(v) for v in flat[k:k + 3]) for k in range(0, len(flat), 3))
 
 
+def wrapped(angles: np.ndarray) -> np.ndarray:
+    """Angles (rad) wrapped to [-pi, pi]; +-pi keep their side (a fully folded crease)."""
+    return angles - 2 * np.pi * np.round(angles / (2 * np.pi))
+
+
 def deformation_msg(diagonals: np.ndarray, signs: np.ndarray, fold_angles: np.ndarray,
                     points: np.ndarray, singular: np.ndarray) -> Deformation:
     """A Deformation message from one deformation's arrays (shapes (n-3,), (n-2,), (n,),
-    (n, 3), (n-2,))."""
+    (n, 3), (n-2,)).  Its fold angles are wrapped to [-pi, pi] (a plan's states carry
+    continuous ones, which may have passed +-pi)."""
     return Deformation(diagonals=diagonals.tolist(), signs=signs.tolist(),
-                       fold_angles=fold_angles.tolist(),
+                       fold_angles=wrapped(fold_angles).tolist(),
                        crease_directions=[Vector3(x=x, y=y, z=z) for x, y, z in points.tolist()],
                        singular_triangles=np.flatnonzero(singular).tolist())
 
 
 def goal_of(msg: FoldGoal) -> planning.Goal:
-    """The planner goal of a FoldGoal message."""
+    """The planner goal of a FoldGoal message (``target`` needs the node's pattern file:
+    see ``PathInterface``)."""
     if msg.type == FoldGoal.TYPE_FLAT:
         return 'flat'
     if msg.type == FoldGoal.TYPE_DEFORMATION:
@@ -61,7 +68,11 @@ def goal_of(msg: FoldGoal) -> planning.Goal:
         if len(set(creases)) != len(creases):
             raise FoldInputError(f'goal.creases: {creases} repeats a crease')
         return FoldAngleGoal(dict(zip(creases, msg.fold_angles)))
-    kinds = (FoldGoal.TYPE_DEFORMATION, FoldGoal.TYPE_FLAT, FoldGoal.TYPE_FOLD_ANGLES)
+    if msg.type == FoldGoal.TYPE_TARGET:
+        raise FoldInputError("goal.type: 'target' is the fold angles of the node's "
+                             'pattern_file; the node has none')
+    kinds = (FoldGoal.TYPE_DEFORMATION, FoldGoal.TYPE_FLAT, FoldGoal.TYPE_FOLD_ANGLES,
+             FoldGoal.TYPE_TARGET)
     kinds = ', '.join(repr(k) for k in kinds)
     raise FoldInputError(f'goal.type: {msg.type!r} is not one of {kinds}')
 

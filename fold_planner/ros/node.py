@@ -5,7 +5,7 @@ README for the topics, services and parameters.
 """
 
 from dataclasses import dataclass
-from functools import lru_cache
+import signal
 import sys
 import threading
 import traceback
@@ -13,23 +13,24 @@ from typing import Callable, List, Optional, Tuple
 
 from geometry_msgs.msg import Pose, PoseArray
 import numpy as np
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                SetParametersResult)
+from rcl_interfaces.msg import SetParametersResult
 import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 from visualization_msgs.msg import MarkerArray
 
-from fold_planner import DEFAULT_SECTOR_ANGLES_DEG, kinematics
+from fold_planner import kinematics
 from fold_planner.errors import FoldInputError
 from fold_planner.physical_states import physical_sample
-from fold_planner.planning import (DEFAULT_MAX_ACCELERATION, DEFAULT_MAX_VELOCITY,
-                                   default_joint_names)
-from fold_planner.ros import conversions
+from fold_planner.planning import default_joint_names
+from fold_planner.ros import conversions, parameters
+from fold_planner.ros.controller import ControllerOutput
+from fold_planner.ros.parameters import FOLD_PARAMETERS, Pattern, PARAMETERS, same_fold
 from fold_planner.ros.path_interface import PathInterface
 from fold_planner.vertex_fold import Deformations, SingleVertexFold
 from fold_planner_interfaces.msg import Deformation, FoldSpec
@@ -40,19 +41,11 @@ from fold_planner_interfaces.srv import (DescribeFold, ForwardKinematics, Sample
 MAX_SERVICE_COUNT = 10_000
 #: Samplers the services offer.
 SERVICE_METHODS = ('fast', 'uniform')
-#: The node's parameters.
-PARAMETERS = ('sector_angles', 'construction_tree', 'base_panel', 'frame_id',
-              'joint_name_prefix', 'publish_rate', 'seed', 'max_velocity', 'max_acceleration')
-#: Parameters that define the fold; they cannot change while a path executes.
-FOLD_PARAMETERS = ('sector_angles', 'construction_tree')
 #: Executor threads: one may be busy executing a path for its whole duration.
 EXECUTOR_THREADS = 4
-_LIMIT_RANGE = [FloatingPointRange(from_value=1e-6, to_value=1e6)]
-
-
-@lru_cache(maxsize=32)
-def _cached_fold(sector_angles: Tuple[float, ...], tree: str) -> SingleVertexFold:
-    return SingleVertexFold(sector_angles, tree)
+#: Longest wait of a shutdown (SIGINT, SIGTERM) for a running goal to end with its result, s.
+SHUTDOWN_TIMEOUT = 5.0
+__all__ = ['EXECUTOR_THREADS', 'FOLD_PARAMETERS', 'FoldPlannerNode', 'main', 'PARAMETERS']
 
 
 @dataclass(frozen=True)
@@ -62,6 +55,7 @@ class _Config:
     base_panel: int
     frame_id: str
     joint_names: Tuple[str, ...]
+    controller_joint_names: Tuple[str, ...]
 
 
 @dataclass(frozen=True)
@@ -74,6 +68,7 @@ class _Current:
     fold_angles: List[float]
     poses: List[Pose]
     markers: MarkerArray
+    pattern: Optional[Pattern]
 
 
 def _in_base_frame(deformations: Deformations, base_panel: int) -> np.ndarray:
@@ -82,47 +77,17 @@ def _in_base_frame(deformations: Deformations, base_panel: int) -> np.ndarray:
     return points if base_panel == 0 else kinematics.to_base_frame(points, base_panel)
 
 
-def _same_fold(a: SingleVertexFold, b: SingleVertexFold) -> bool:
-    """Same sector angles and triangles (the fold cache may hold several equal objects)."""
-    return a is b or (np.array_equal(a.sector_angles, b.sector_angles)
-                      and np.array_equal(a.tree.triangles, b.tree.triangles))
-
-
-def _descriptor(description: str, **kwargs) -> ParameterDescriptor:
-    return ParameterDescriptor(description=description, **kwargs)
-
-
 class FoldPlannerNode(Node):
     """Serves fold kinematics and publishes the current deformation."""
 
     def __init__(self, **kwargs) -> None:
         super().__init__('fold_planner_node', **kwargs)
-        self.declare_parameter('sector_angles', np.radians(DEFAULT_SECTOR_ANGLES_DEG).tolist(),
-                               _descriptor('Sector angles of the fold, rad, each in (0, pi)'))
-        self.declare_parameter('construction_tree', 'fan:0', _descriptor(
-            "Construction tree: 'fan:K' or triangles 'i,j,k;i,j,k;...'"))
-        self.declare_parameter('base_panel', 0, _descriptor(
-            'Panel held fixed in frame_id', integer_range=[IntegerRange(
-                from_value=0, to_value=1_000_000, step=1)]))
-        self.declare_parameter('frame_id', 'fold_base', _descriptor(
-            'Frame of the published poses and markers (the base panel frame)'))
-        self.declare_parameter('joint_name_prefix', 'crease_', _descriptor(
-            'Joint names are <prefix>0 .. <prefix>{n-1}'))
-        self.declare_parameter('publish_rate', 10.0, _descriptor(
-            'Rate of joint_states, ~/panel_poses and ~/markers, Hz',
-            floating_point_range=[FloatingPointRange(from_value=0.1, to_value=1000.0)]))
-        self.declare_parameter('seed', 0, _descriptor(
-            'Seed of the initial deformation (-1: fresh)', integer_range=[IntegerRange(
-                from_value=-1, to_value=2 ** 62, step=1)]))
-        self.declare_parameter('max_velocity', DEFAULT_MAX_VELOCITY, _descriptor(
-            'Default per-crease fold-angle velocity limit of planned paths, rad/s',
-            floating_point_range=_LIMIT_RANGE))
-        self.declare_parameter('max_acceleration', DEFAULT_MAX_ACCELERATION, _descriptor(
-            'Default per-crease fold-angle acceleration limit of planned paths, rad/s^2',
-            floating_point_range=_LIMIT_RANGE))
+        parameters.declare(self)
         self._lock = threading.Lock()
-        self._current = self._configure({p: self.get_parameter(p).value
-                                         for p in PARAMETERS})
+        self.controller = ControllerOutput(self)
+        values = parameters.values_of(self)
+        self._current = self._configure(values)
+        self.controller.retarget(values['controller_topic'])
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         publish_group = MutuallyExclusiveCallbackGroup()
@@ -130,8 +95,8 @@ class FoldPlannerNode(Node):
         self._joint_pub = self.create_publisher(JointState, 'joint_states', 10)
         self._pose_pub = self.create_publisher(PoseArray, '~/panel_poses', 10)
         self._marker_pub = self.create_publisher(MarkerArray, '~/markers', 10)
-        self._timer = self.create_timer(1.0 / self.get_parameter('publish_rate').value,
-                                        self._publish, callback_group=publish_group)
+        self._timer = self.create_timer(1.0 / values['publish_rate'], self._publish,
+                                        callback_group=publish_group)
         for srv_type, name, handler in (
                 (SampleDeformations, '~/sample_deformations', self._sample),
                 (ForwardKinematics, '~/forward_kinematics', self._forward),
@@ -141,52 +106,67 @@ class FoldPlannerNode(Node):
                                 callback_group=service_group)
         self.paths = PathInterface(self, service_group, self._lock)
         fold = self._current.fold
+        source = f"pattern {values['pattern_file']}, " if values['pattern_file'] else ''
         self.get_logger().info(
-            f'fold of {fold.n} creases ({fold.dof} dof, tree {fold.tree.spec}), publishing at '
-            f"{self.get_parameter('publish_rate').value:g} Hz in frame "
+            f'fold of {fold.n} creases ({source}{fold.dof} dof, tree {fold.tree.spec}), '
+            f"publishing at {values['publish_rate']:g} Hz in frame "
             f"'{self._current.config.frame_id}'")
 
     # --- configuration ----------------------------------------------------------------
 
-    def _configure(self, values: dict, keep: Optional[_Current] = None) -> _Current:
+    def _configure(self, values: dict, keep: Optional[_Current] = None,
+                   reload: bool = True) -> _Current:
         """Validated fold, config and current deformation for parameter values.
 
-        The current deformation of ``keep`` is kept when its fold is unchanged.
+        The pattern file is read again when ``reload``, else the one of ``keep`` is kept.
+        The current deformation of ``keep`` is kept when its fold is unchanged; a new fold
+        starts flat when it is a pattern's, else at a physical sample.
         """
-        fold = _cached_fold(tuple(values['sector_angles']), values['construction_tree'])
+        pattern, path = None, values['pattern_file']
+        if path:
+            pattern = keep.pattern if not reload and keep is not None and keep.pattern \
+                is not None and keep.pattern.path == path else parameters.load_pattern(path)
+        fold = parameters.fold_of(values, pattern)
         if not 0 <= values['base_panel'] < fold.n:
             raise FoldInputError(f"base_panel: {values['base_panel']} is not a panel of this "
                                  f'{fold.n}-crease fold')
         if not values['frame_id']:
             raise FoldInputError('frame_id: must not be empty')
         config = _Config(values['base_panel'], values['frame_id'],
-                         default_joint_names(fold.n, values['joint_name_prefix']))
-        if keep is not None and _same_fold(keep.fold, fold):
+                         default_joint_names(fold.n, values['joint_name_prefix']),
+                         parameters.controller_names(values, fold.n))
+        if keep is not None and same_fold(keep.fold, fold):
             fold, deformation = keep.fold, keep.deformation
+        elif pattern is not None:
+            deformation = fold.flat()
         else:
             seed = values['seed']
             deformation = physical_sample(fold, rng=None if seed == -1 else seed)
-        return self._current_of(fold, config, deformation)
+        return self._current_of(fold, config, deformation, pattern)
 
     @staticmethod
-    def _current_of(fold: SingleVertexFold, config: _Config,
-                    deformation: Deformations) -> _Current:
+    def _current_of(fold: SingleVertexFold, config: _Config, deformation: Deformations,
+                    pattern: Optional[Pattern]) -> _Current:
         points = _in_base_frame(deformation, config.base_panel)
         header = Header(frame_id=config.frame_id)
         return _Current(fold, config, deformation, deformation.fold_angles.tolist(),
                         conversions.poses(kinematics.panel_frames(points)),
-                        conversions.panel_markers(points, fold.sector_angles, header, 'panels'))
+                        conversions.panel_markers(points, fold.sector_angles, header, 'panels'),
+                        pattern)
 
-    def _on_set_parameters(self, parameters) -> SetParametersResult:
-        values = {p: self.get_parameter(p).value for p in PARAMETERS}
-        values.update({p.name: p.value for p in parameters})
+    def _on_set_parameters(self, changes) -> SetParametersResult:
+        values = parameters.values_of(self)
+        values.update({p.name: p.value for p in changes})
+        names = [p.name for p in changes]
         try:
             with self._lock:
-                changed = [p.name for p in parameters if p.name in FOLD_PARAMETERS]
+                changed = [name for name in names if name in FOLD_PARAMETERS]
                 if changed and self.paths.executing:
                     raise FoldInputError(f'{changed[0]}: cannot change the fold while a path '
                                          'executes; cancel execute_path first')
-                current = self._configure(values, keep=self._current)
+                current = self._configure(values, keep=self._current,
+                                          reload='pattern_file' in names)
+                self.controller.retarget(values['controller_topic'])
                 self._current = current
         except ValueError as err:
             self.get_logger().warning(f'parameters rejected: {err}')
@@ -213,7 +193,13 @@ class FoldPlannerNode(Node):
             if deformation.fold is not fold:        # a plan's chart: the same vertex
                 deformation = fold.configuration(deformation.crease_directions,
                                                  deformation.fold_angles)
-            self._current = self._current_of(fold, current.config, deformation)
+            self._current = self._current_of(fold, current.config, deformation,
+                                             current.pattern)
+
+    def shut_down(self, timeout: float = SHUTDOWN_TIMEOUT) -> bool:
+        """Abort a running ExecutePath goal with a result and refuse new ones (the executor
+        must keep spinning); whether no goal is left running after at most ``timeout`` s."""
+        return self.paths.shut_down(timeout)
 
     def joint_names(self, fold: SingleVertexFold) -> Tuple[str, ...]:
         """Joint names of the creases of ``fold``: ``<joint_name_prefix>i``."""
@@ -253,12 +239,13 @@ class FoldPlannerNode(Node):
         return callback
 
     def fold_of(self, spec: FoldSpec) -> SingleVertexFold:
-        """The fold of a FoldSpec: the node's own fold object when it is the same fold."""
+        """The fold of a FoldSpec: the node's own fold object when it is the same fold (a
+        FoldSpec with sector angles has every crease free: not a pattern's own fold)."""
         own = self._current.fold
         if len(spec.sector_angles) == 0:
             return own
-        fold = _cached_fold(tuple(spec.sector_angles), conversions.tree_of(spec))
-        return own if _same_fold(fold, own) else fold
+        fold = parameters.cached_fold(tuple(spec.sector_angles), conversions.tree_of(spec))
+        return own if same_fold(fold, own) else fold
 
     def _base_panel(self, fold: SingleVertexFold) -> int:
         base = self._current.config.base_panel
@@ -335,27 +322,60 @@ class FoldPlannerNode(Node):
                                          request.signs)[0]
             else:
                 deformation = fold.forward(list(request.diagonals), list(request.signs))
-            self._current = self._current_of(fold, current.config, deformation)
+            self._current = self._current_of(fold, current.config, deformation,
+                                             current.pattern)
         response.deformation, _ = self.message(deformation)
 
 
+def _spin(node: FoldPlannerNode, stop: threading.Event) -> int:
+    """Spin ``node`` on a multi-threaded executor until ``stop`` is set (by SIGINT or
+    SIGTERM), then end a running goal with its result and shut down."""
+    executor = MultiThreadedExecutor(num_threads=EXECUTOR_THREADS)
+    executor.add_node(node)
+    failure: List[BaseException] = []
+
+    def spin() -> None:
+        try:
+            executor.spin()
+        except ExternalShutdownException:
+            pass
+        except BaseException as err:  # noqa: B902 -- re-raised in the main thread
+            failure.append(err)
+        finally:
+            stop.set()
+
+    thread = threading.Thread(target=spin, name='fold_planner_executor', daemon=True)
+    thread.start()
+    try:
+        while not stop.wait(0.1):           # the main thread stays free for signals
+            pass
+        if not failure and node.context.ok():
+            node.get_logger().info('shutting down')
+            node.shut_down(SHUTDOWN_TIMEOUT)
+    finally:
+        executor.shutdown()
+        thread.join(timeout=SHUTDOWN_TIMEOUT)
+        node.destroy_node()
+        rclpy.try_shutdown()
+    if failure:
+        raise failure[0]
+    return 0
+
+
 def main(args: Optional[List[str]] = None) -> int:
-    """Run the node until Ctrl-C or shutdown; exit status 0, or 2 for bad parameters."""
-    rclpy.init(args=args)
+    """Run the node until SIGINT (Ctrl-C) or SIGTERM; exit status 0, or 2 for bad parameters.
+
+    rclpy's own signal handlers would shut the context down at once, before a running goal
+    could send its result; the node installs its own and shuts down itself.
+    """
+    stop = threading.Event()
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda *_: stop.set())
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     try:
         node = FoldPlannerNode()
     except (ValueError, ParameterException) as err:
         print(f'error: {err}', file=sys.stderr)
         rclpy.try_shutdown()
         return 2
-    executor = MultiThreadedExecutor(num_threads=EXECUTOR_THREADS)
-    executor.add_node(node)
-    try:
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return _spin(node, stop)

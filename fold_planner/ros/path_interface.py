@@ -2,16 +2,18 @@
 
 ``PlanPath`` plans from a given deformation (or the node's current one) to a goal and
 answers the waypoints, segments and the ``JointTrajectory``.  ``ExecutePath`` plans from
-the node's current deformation and plays the trajectory in real time: the node's current
-deformation follows it, so ``joint_states``, ``~/panel_poses`` and ``~/markers`` stream
-it, and the action feedback reports the time, the fraction done and the deformation.
-Every plan is also published on ``~/trajectory`` (latched: TRANSIENT_LOCAL, depth 1).
+the node's current deformation and plays the trajectory on the node's clock (wall time, or
+sim time from ``/clock`` with ``use_sim_time``): the node's current deformation follows it,
+so ``joint_states``, ``~/panel_poses`` and ``~/markers`` stream it, and the action feedback
+reports the time, the fraction done and the deformation.  Every plan is also published on
+``~/trajectory`` (latched: TRANSIENT_LOCAL, depth 1), and every executed one on the
+controller topic when the node has one.  A shutdown aborts a running goal with a result.
 """
 
 import threading
 import time
 import traceback
-from typing import Tuple
+from typing import Optional, Tuple
 
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import CallbackGroup, MutuallyExclusiveCallbackGroup
@@ -22,15 +24,19 @@ from trajectory_msgs.msg import JointTrajectory
 from fold_planner import planning, timing
 from fold_planner.errors import FoldInputError
 from fold_planner.ros import conversions
+from fold_planner.ros.playback import CHECK_PERIOD, ExecutionTime
 from fold_planner.vertex_fold import Deformations, SingleVertexFold
 from fold_planner_interfaces.action import ExecutePath
+from fold_planner_interfaces.msg import FoldGoal
 from fold_planner_interfaces.srv import PlanPath
 
 #: QoS of ``~/trajectory``: the latest plan, kept for subscribers that join later.
 TRAJECTORY_QOS = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                             reliability=ReliabilityPolicy.RELIABLE)
-#: Longest time between checks for cancel and shutdown while a path executes, s.
-CHECK_PERIOD = 0.05
+#: Wall time a shutdown leaves the executor spinning after an aborted goal ended, s: the
+#: action server sends the result from an executor task once the execution returns.
+RESULT_GRACE = 0.3
+__all__ = ['CHECK_PERIOD', 'PathInterface', 'RESULT_GRACE', 'TRAJECTORY_QOS']
 
 
 class PathInterface:
@@ -39,7 +45,8 @@ class PathInterface:
     Parameters
     ----------
     node : FoldPlannerNode
-        Gives the fold, the current deformation, the limits and the message helpers.
+        Gives the fold, the current deformation, the limits, the controller output and the
+        message helpers.
     group : CallbackGroup
         Reentrant group of the service.  The action server gets a mutually exclusive
         group of its own (its waitable is not reentrant); executions run as executor
@@ -53,6 +60,7 @@ class PathInterface:
         self._node = node
         self._lock = lock
         self._executing = False
+        self._stopping = False
         self._trajectory_pub = node.create_publisher(JointTrajectory, '~/trajectory',
                                                      TRAJECTORY_QOS)
         node.create_service(PlanPath, '~/plan_path',
@@ -69,16 +77,44 @@ class PathInterface:
         """Whether an ExecutePath goal is running (read it under the node's lock)."""
         return self._executing
 
+    def shut_down(self, timeout: float = 5.0) -> bool:
+        """Refuse new goals and abort a running one (its client gets an ABORTED result);
+        return once it has ended and its result had ``RESULT_GRACE`` to go out, or after
+        ``timeout`` s.  The executor must keep spinning meanwhile.  Whether no goal is left
+        running."""
+        with self._lock:
+            self._stopping = True
+            running = self._executing
+        deadline = time.monotonic() + timeout
+        while self._executing and time.monotonic() < deadline:
+            time.sleep(0.01)
+        if running:
+            time.sleep(RESULT_GRACE)
+        return not self._executing
+
     # --- planning ---------------------------------------------------------------------
+
+    def _goal(self, fold: SingleVertexFold, msg: FoldGoal) -> planning.Goal:
+        """The planner goal of a FoldGoal; ``target`` is the node's pattern file's."""
+        if msg.type != FoldGoal.TYPE_TARGET:
+            return conversions.goal_of(msg)
+        current = self._node.current
+        if current.pattern is None:
+            raise FoldInputError("goal.type: 'target' is the fold angles of the node's "
+                                 'pattern_file, and the node has none (set the parameter '
+                                 'pattern_file)')
+        if fold is not current.fold:
+            raise FoldInputError("goal.type: 'target' is for the node's own fold (the "
+                                 "pattern_file's): leave fold empty")
+        return current.pattern.loaded.target()
 
     def _plan(self, fold: SingleVertexFold, start, request,
               header: Header) -> Tuple[planning.Plan, JointTrajectory]:
         """Plan a PlanPath request or ExecutePath goal (its goal, method, limits and
-        resolution; empty fields take the node's defaults), and publish it on
-        ``~/trajectory``."""
+        resolution; empty fields take the node's defaults): the plan and its message."""
         node = self._node
         result = planning.plan(
-            fold, start, conversions.goal_of(request.goal), method=request.method or 'auto',
+            fold, start, self._goal(fold, request.goal), method=request.method or 'auto',
             max_velocity=list(request.max_velocity)
             or node.get_parameter('max_velocity').value,
             max_acceleration=list(request.max_acceleration)
@@ -86,9 +122,7 @@ class PathInterface:
             resolution=request.resolution or timing.RESOLUTION,
             joint_names=node.joint_names(fold), physical=not request.linkage)
         header.frame_id = node.current.config.frame_id
-        message = conversions.trajectory_msg(result.trajectory, header)
-        self._trajectory_pub.publish(message)
-        return result, message
+        return result, conversions.trajectory_msg(result.trajectory, header)
 
     def _plan_path(self, request, response) -> None:
         node = self._node
@@ -97,13 +131,14 @@ class PathInterface:
             current = node.current
             if fold is not current.fold:
                 raise FoldInputError("start: empty start means the node's current deformation, "
-                                     'which belongs to the node\'s fold; give a start for '
-                                     'this fold')
+                                     "which belongs to the node's fold (leave fold empty); "
+                                     'give a start for this fold')
             start = current.deformation
         else:
             start = list(request.start.diagonals), list(request.start.signs)
         # stamp 0: a JointTrajectory that starts when it is received
         result, response.trajectory = self._plan(fold, start, request, Header())
+        self._trajectory_pub.publish(response.trajectory)
         response.waypoints, _ = node.messages(result.waypoint_states)
         response.segments = conversions.segment_msgs(result.segments)
         response.duration = result.trajectory.duration
@@ -114,9 +149,10 @@ class PathInterface:
     # --- execution --------------------------------------------------------------------
 
     def _on_goal(self, _goal) -> GoalResponse:
-        if self._executing:
-            self._node.get_logger().warning('execute_path: rejected: a path is already '
-                                            'executing')
+        if self._executing or self._stopping:
+            why = 'the node is shutting down' if self._stopping else \
+                'a path is already executing'
+            self._node.get_logger().warning(f'execute_path: rejected: {why}')
             return GoalResponse.REJECT
         return GoalResponse.ACCEPT
 
@@ -150,8 +186,8 @@ class PathInterface:
     def _end(self, goal_handle, transition, **result) -> ExecutePath.Result:
         """Put the goal in a terminal state (once) and return its result.
 
-        After Ctrl-C the context is gone and nothing can be published: the state still
-        changes, only its announcement fails.
+        After the context is gone nothing can be published: the state still changes, only
+        its announcement fails.
         """
         if goal_handle.is_active:
             try:
@@ -161,56 +197,88 @@ class PathInterface:
                     raise
         return ExecutePath.Result(**result)
 
-    def _stopped(self, goal_handle, t: float, duration: float, deformation: Deformations):
-        """The result when a cancel or a shutdown stops the execution at ``t``, else None."""
-        if not self._node.context.ok():
-            return self._end(goal_handle, goal_handle.abort, success=False,
-                             message='the node shut down', duration=t)
-        if not goal_handle.is_cancel_requested:
+    def _stopped(self, goal_handle, t: float, duration: float, deformation: Deformations,
+                 controller: Optional[Tuple[str, ...]] = None) -> Optional[ExecutePath.Result]:
+        """The result when a shutdown or a cancel stops the execution at ``t``, else None.
+
+        ``controller``: the joint names the trajectory went to the controller with (None:
+        not sent); the controller is then told to hold the stop state.
+        """
+        node = self._node
+        if not node.context.ok():
+            return self._end(goal_handle, goal_handle.abort, success=False, duration=t,
+                             message=f'aborted at {t:.3f} s: the node shut down')
+        if self._stopping:
+            message = f'aborted at {t:.3f} s of {duration:.3f} s: the node is shutting down'
+            transition = goal_handle.abort
+        elif goal_handle.is_cancel_requested:
+            message = f'canceled at {t:.3f} s of {duration:.3f} s'
+            transition = goal_handle.canceled
+        else:
             return None
-        self._node.follow(deformation)
-        message = f'canceled at {t:.3f} s of {duration:.3f} s'
-        self._node.get_logger().info(f'execute_path: {message}')
-        return self._end(goal_handle, goal_handle.canceled, success=False, message=message,
-                         duration=t, final=self._node.message(deformation)[0])
+        node.follow(deformation)
+        if controller is not None:
+            node.controller.hold(deformation.fold_angles.tolist(), controller)
+        node.get_logger().info(f'execute_path: {message}')
+        return self._end(goal_handle, transition, success=False, message=message,
+                         duration=t, final=node.message(deformation)[0])
+
+    def _announce(self, result: planning.Plan, message: JointTrajectory,
+                  names: Tuple[str, ...]) -> Tuple[ExecutionTime, Optional[Tuple[str, ...]]]:
+        """Stamp the plan with the start time on the node's clock and publish it (on
+        ``~/trajectory``, and to the controller with ``names``); the execution's clock
+        and the names the controller got it with (None: no controller output)."""
+        node = self._node
+        start = node.get_clock().now()
+        message.header.stamp = start.to_msg()
+        self._trajectory_pub.publish(message)
+        sent = node.controller.publish(message, names)
+        node.get_logger().info(f'execute_path: {_summary(result)}' + (
+            f'; sent to {node.controller.topic}' if sent else ''))
+        clock = ExecutionTime(node.get_clock(), start)
+        if not clock.started:
+            node.get_logger().info('execute_path: waiting for /clock (use_sim_time is set)')
+        return clock, names if sent else None
 
     def _run(self, goal_handle) -> ExecutePath.Result:
-        """Plan from the current deformation, then play the trajectory at the publish rate,
-        checking for cancel and shutdown every ``CHECK_PERIOD`` at least."""
+        """Plan, then play the trajectory on the node's clock, with feedback at the publish
+        rate, checking for cancel and shutdown every ``CHECK_PERIOD`` of wall time."""
         node = self._node
         current = node.current
-        fold = current.fold
         stopped = self._stopped(goal_handle, 0.0, 0.0, current.deformation)
         if stopped is not None:
             return stopped
-        result, _ = self._plan(fold, current.deformation, goal_handle.request,
-                               Header(stamp=node.get_clock().now().to_msg()))
-        trajectory = result.trajectory
-        duration = trajectory.duration
-        node.get_logger().info(f'execute_path: {_summary(result)}')
+        result, message = self._plan(current.fold, current.deformation, goal_handle.request,
+                                     Header())
+        stopped = self._stopped(goal_handle, 0.0, 0.0, current.deformation)  # while planning
+        if stopped is not None:
+            return stopped
+        clock, sent = self._announce(result, message, current.config.controller_joint_names)
+        duration = result.trajectory.duration
         period = 1.0 / node.get_parameter('publish_rate').value
-        t0 = time.monotonic()
-        due = t0
+        due = 0.0
         while True:
-            t = min(time.monotonic() - t0, duration)
+            t = min(clock.now(), duration)
             if t >= duration:
                 break
             deformation = result.state_at(t)
-            stopped = self._stopped(goal_handle, t, duration, deformation)
+            stopped = self._stopped(goal_handle, t, duration, deformation, sent)
             if stopped is not None:
                 return stopped
-            if time.monotonic() >= due:
+            if t >= due:
                 node.follow(deformation)
                 goal_handle.publish_feedback(ExecutePath.Feedback(
                     time_from_start=t, fraction=t / duration,
-                    current=self._node.message(deformation)[0]))
-                due = max(due + period, time.monotonic())      # no burst after a stall
-            time.sleep(max(0.0, min(due - time.monotonic(), CHECK_PERIOD)))
+                    current=node.message(deformation)[0]))
+                due += period
+                if due <= t:                                # no burst after a stall
+                    due = t + period
+            time.sleep(clock.wall_sleep(min(due, duration) - t))
         final = result.goal
         node.follow(final)
         return self._end(goal_handle, goal_handle.succeed, success=True,
                          message=f'reached the goal in {duration:.3f} s', duration=duration,
-                         final=self._node.message(final)[0])
+                         final=node.message(final)[0])
 
 
 def _summary(result: planning.Plan) -> str:

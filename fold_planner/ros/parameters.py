@@ -1,0 +1,144 @@
+"""The parameters of ``fold_planner_node``: declared, validated, turned into its fold.
+
+The fold comes from ``pattern_file`` (a one-vertex FOLD file: its sector angles and
+assignment) when that is set, else from ``sector_angles`` (every crease free); either way
+over ``construction_tree``.  Folds are cached by sector angles, tree and assignment.
+"""
+
+from dataclasses import dataclass
+from functools import lru_cache
+import os
+from typing import Optional, Tuple
+
+import numpy as np
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import ParameterUninitializedException
+from rclpy.parameter import Parameter
+
+from fold_planner import DEFAULT_SECTOR_ANGLES_DEG
+from fold_planner.errors import FoldInputError
+from fold_planner.patterns import pattern_plan
+from fold_planner.planning import (DEFAULT_MAX_ACCELERATION, DEFAULT_MAX_VELOCITY,
+                                   default_joint_names)
+from fold_planner.vertex_fold import SingleVertexFold
+
+#: The node's parameters (``use_sim_time`` is rclpy's own).
+PARAMETERS = ('sector_angles', 'pattern_file', 'construction_tree', 'base_panel', 'frame_id',
+              'joint_name_prefix', 'publish_rate', 'seed', 'max_velocity', 'max_acceleration',
+              'controller_topic', 'controller_joint_names')
+#: Parameters that define the fold; they cannot change while a path executes.
+FOLD_PARAMETERS = ('sector_angles', 'pattern_file', 'construction_tree')
+_LIMIT_RANGE = [FloatingPointRange(from_value=1e-6, to_value=1e6)]
+
+
+@lru_cache(maxsize=32)
+def cached_fold(sector_angles: Tuple[float, ...], tree: str,
+                assignment: Optional[str] = None) -> SingleVertexFold:
+    """The fold of sector angles (rad), a tree spec and an assignment (None: all free)."""
+    return SingleVertexFold(sector_angles, tree, assignment)
+
+
+def same_fold(a: SingleVertexFold, b: SingleVertexFold) -> bool:
+    """Same sector angles, triangles and assignment (the cache may hold equal objects)."""
+    return a is b or (np.array_equal(a.sector_angles, b.sector_angles)
+                      and np.array_equal(a.tree.triangles, b.tree.triangles)
+                      and a.assignment == b.assignment)
+
+
+@dataclass(frozen=True)
+class Pattern:
+    """The loaded ``pattern_file``: its path as given and the pattern."""
+
+    path: str
+    loaded: pattern_plan.LoadedPattern
+
+
+def load_pattern(path: str) -> Pattern:
+    """Read a one-vertex FOLD file; errors name the parameter and the file."""
+    full = os.path.expanduser(path)
+    try:
+        loaded = pattern_plan.load(full)
+    except ValueError as err:
+        text = str(err)
+        raise FoldInputError(f'pattern_file: {text}' if text.startswith(full)
+                             else f'pattern_file: {full}: {text}') from None
+    except Exception as err:  # noqa: B902 -- a bad file must never take the node down
+        raise FoldInputError(f'pattern_file: {full}: cannot use this file ({err!r})') from None
+    return Pattern(path, loaded)
+
+
+def fold_of(values: dict, pattern: Optional[Pattern]) -> SingleVertexFold:
+    """The node's fold for parameter ``values``: the pattern's when given, else the
+    ``sector_angles`` one, over ``construction_tree``."""
+    tree = values['construction_tree']
+    if pattern is None:
+        return cached_fold(tuple(values['sector_angles']), tree)
+    fold = pattern.loaded.fold
+    return cached_fold(tuple(fold.sector_angles.tolist()), tree, fold.assignment)
+
+
+def controller_names(values: dict, n: int) -> Tuple[str, ...]:
+    """Joint names of the controller output: ``controller_joint_names`` (exactly ``n``,
+    crease i -> name i), or the node's own names when empty."""
+    names = tuple(values['controller_joint_names'] or ())
+    if not names:
+        return default_joint_names(n, values['joint_name_prefix'])
+    if len(names) != n:
+        raise FoldInputError(f'controller_joint_names: {len(names)} names for the {n} creases '
+                             f'of the fold; give exactly {n} (crease i -> name i) or none')
+    if len(set(names)) != n or not all(names):
+        raise FoldInputError(f'controller_joint_names: {list(names)} has an empty or a '
+                             'repeated name')
+    return names
+
+
+def _descriptor(description: str, **kwargs) -> ParameterDescriptor:
+    return ParameterDescriptor(description=description, **kwargs)
+
+
+def declare(node) -> None:
+    """Declare the node's parameters with their defaults and descriptors."""
+    node.declare_parameter('sector_angles', np.radians(DEFAULT_SECTOR_ANGLES_DEG).tolist(),
+                           _descriptor('Sector angles of the fold, rad, each in (0, pi); '
+                                       'ignored while pattern_file is set'))
+    node.declare_parameter('pattern_file', '', _descriptor(
+        'One-vertex FOLD file: the fold is its vertex (sector angles and assignment; '
+        'sector_angles is ignored) and starts flat; empty: use sector_angles'))
+    node.declare_parameter('construction_tree', 'fan:0', _descriptor(
+        "Construction tree: 'fan:K' or triangles 'i,j,k;i,j,k;...'"))
+    node.declare_parameter('base_panel', 0, _descriptor(
+        'Panel held fixed in frame_id', integer_range=[IntegerRange(
+            from_value=0, to_value=1_000_000, step=1)]))
+    node.declare_parameter('frame_id', 'fold_base', _descriptor(
+        'Frame of the published poses and markers (the base panel frame)'))
+    node.declare_parameter('joint_name_prefix', 'crease_', _descriptor(
+        'Joint names are <prefix>0 .. <prefix>{n-1}'))
+    node.declare_parameter('publish_rate', 10.0, _descriptor(
+        'Rate of joint_states, ~/panel_poses and ~/markers, Hz (on the node clock)',
+        floating_point_range=[FloatingPointRange(from_value=0.1, to_value=1000.0)]))
+    node.declare_parameter('seed', 0, _descriptor(
+        'Seed of the initial deformation (-1: fresh)', integer_range=[IntegerRange(
+            from_value=-1, to_value=2 ** 62, step=1)]))
+    node.declare_parameter('max_velocity', DEFAULT_MAX_VELOCITY, _descriptor(
+        'Default per-crease fold-angle velocity limit of planned paths, rad/s',
+        floating_point_range=_LIMIT_RANGE))
+    node.declare_parameter('max_acceleration', DEFAULT_MAX_ACCELERATION, _descriptor(
+        'Default per-crease fold-angle acceleration limit of planned paths, rad/s^2',
+        floating_point_range=_LIMIT_RANGE))
+    node.declare_parameter('controller_topic', '', _descriptor(
+        'Also publish every executed trajectory (trajectory_msgs/JointTrajectory) here at '
+        'the start of the execution, e.g. /joint_trajectory_controller/joint_trajectory; '
+        'empty: off'))
+    node.declare_parameter('controller_joint_names', Parameter.Type.STRING_ARRAY, _descriptor(
+        'Joint names of the controller output: exactly n, crease i -> name i; empty: '
+        '<joint_name_prefix>i'))
+    try:
+        node.get_parameter('controller_joint_names')
+    except ParameterUninitializedException:     # rclpy cannot declare an empty string[]
+        node.set_parameters([Parameter('controller_joint_names', Parameter.Type.STRING_ARRAY,
+                                       [])])
+
+
+def values_of(node) -> dict:
+    """The current values of the node's parameters."""
+    return {p: node.get_parameter(p).value for p in PARAMETERS}
