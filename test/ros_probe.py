@@ -222,3 +222,23 @@ def check_paused_clock(probe: Probe, clock, prefix: str) -> None:
     assert response.status == GoalStatus.STATUS_CANCELED
     assert response.result.duration == pytest.approx(held, abs=0.2)
     clock.resume()
+
+
+def start_node(namespace: str, *ros_args: str) -> subprocess.Popen:
+    """Start the installed executable (what ``ros2 run`` starts) in ``namespace``."""
+    return subprocess.Popen([str(executable()), '--ros-args', '-r', f'__ns:={namespace}',
+                             *ros_args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+
+
+@contextlib.contextmanager
+def probe_in_own_context(name: str):
+    """A Probe in a context of its own, shut down afterwards."""
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    probe = Probe(context, name)
+    try:
+        yield probe
+    finally:
+        probe.close()
+        rclpy.shutdown(context=context)

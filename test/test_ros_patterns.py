@@ -3,12 +3,10 @@ controller output, in process (a private context) and across processes (the inst
 executable)."""
 
 import json
-import subprocess
 
 from action_msgs.msg import GoalStatus
 import numpy as np
 import pytest
-import rclpy
 from rcl_interfaces.msg import Parameter as ParameterMsg, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
@@ -22,7 +20,7 @@ from fold_planner_interfaces.action import ExecutePath
 from fold_planner_interfaces.msg import FoldGoal, FoldSpec
 from fold_planner_interfaces.srv import DescribeFold, PlanPath
 from conftest import chain_closure_error
-from ros_probe import executable, Probe, running_node, stop
+from ros_probe import Probe, probe_in_own_context, running_node, start_node, stop
 
 NS = '/patterns'
 NODE = NS + '/fold_planner_node'
@@ -217,19 +215,10 @@ def test_controller_output_in_process(files):
         assert same_angles(hold.points[0].positions, response.result.final.fold_angles)
 
 
-def start_node(*ros_args: str) -> subprocess.Popen:
-    return subprocess.Popen([str(executable()), '--ros-args', '-r', f'__ns:={NS}', *ros_args],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-
-
 @pytest.fixture
 def probe():
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    probe = Probe(context, 'patterns_xprobe')
-    yield probe
-    probe.close()
-    rclpy.shutdown(context=context)
+    with probe_in_own_context('patterns_xprobe') as client:
+        yield client
 
 
 def set_parameter(probe: Probe, name: str, value: ParameterValue):
@@ -241,7 +230,7 @@ def set_parameter(probe: Probe, name: str, value: ParameterValue):
 def test_process_with_a_pattern_file_executes_its_target_and_feeds_a_controller(probe, files):
     topic = '/joint_trajectory_controller/joint_trajectory'
     names = '[' + ', '.join(f'fold_joint_{i}' for i in range(6)) + ']'
-    proc = start_node('-p', f'pattern_file:={files["waterbomb"]}', '-p', 'publish_rate:=50.0',
+    proc = start_node(NS, '-p', f'pattern_file:={files["waterbomb"]}', '-p', 'publish_rate:=50.0',
                       '-p', f'controller_topic:={topic}', '-p', f'controller_joint_names:={names}')
     try:
         joints = probe.subscribe(JointState, NS + '/joint_states', 1000)
@@ -286,7 +275,7 @@ def test_process_with_a_pattern_file_executes_its_target_and_feeds_a_controller(
     (('-p', 'controller_topic:=not a topic'), 'error: controller_topic: '),
 ])
 def test_bad_startup_pattern_and_controller_parameters_exit_2_with_one_line(files, args, text):
-    proc = start_node(*(a.format(**files) for a in args))
+    proc = start_node(NS, *(a.format(**files) for a in args))
     _, err = proc.communicate(timeout=30)
     assert proc.returncode == 2 and 'Traceback' not in err, err
     lines = err.strip().splitlines()

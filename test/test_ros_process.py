@@ -6,7 +6,6 @@ import time
 
 import numpy as np
 import pytest
-import rclpy
 from action_msgs.msg import GoalStatus
 from geometry_msgs.msg import PoseArray
 from rcl_interfaces.msg import Parameter as ParameterMsg, ParameterType, ParameterValue
@@ -21,7 +20,7 @@ from fold_planner_interfaces.msg import FoldGoal
 from fold_planner_interfaces.srv import (DescribeFold, ForwardKinematics, PlanPath,
                                          SampleDeformations, SetDeformation)
 from conftest import closure_error, PAPER_DEG
-from ros_probe import check_paused_clock, executable, Probe, stop
+from ros_probe import check_paused_clock, Probe, probe_in_own_context, start_node, stop
 
 NS = '/xproc'
 NODE = NS + '/fold_planner_node'
@@ -30,18 +29,13 @@ LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def start(*ros_args: str) -> subprocess.Popen:
-    return subprocess.Popen([str(executable()), '--ros-args', '-r', f'__ns:={NS}', *ros_args],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return start_node(NS, *ros_args)
 
 
 @pytest.fixture
 def probe():
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    probe = Probe(context, 'xproc_probe')
-    yield probe
-    probe.close()
-    rclpy.shutdown(context=context)
+    with probe_in_own_context('xproc_probe') as client:
+        yield client
 
 
 def test_node_process_serves_publishes_and_exits_cleanly_on_sigint(probe):
