@@ -29,7 +29,7 @@ fold angles at their (at most four) vertices change: ``Segment.moving_creases``.
 """
 
 from dataclasses import dataclass
-from itertools import islice, product
+from itertools import chain, islice, product
 from typing import Iterator, List, Optional, Sequence, Tuple
 
 import numpy as np
@@ -52,8 +52,10 @@ DEFAULT_MAX_ACCELERATION = 2.0
 MAX_CANDIDATES = 96
 #: Most candidate pieces attempted (each a few LPs and a coarse look, about 10 ms at n = 8).
 MAX_ATTEMPTS = 256
-#: Samples searched for states where a path may change chart.
+#: Samples searched for states where a path may change chart or pass through.
 CHANGE_SAMPLES = 512
+#: Most intermediate states a path is tried through.
+VIA_STATES = 12
 __all__ = ['default_joint_names', 'Goal', 'METHODS', 'Plan', 'plan', 'Segment']
 
 
@@ -197,7 +199,9 @@ def plan(fold: SingleVertexFold, start, goal: Goal, method: str = 'auto',
         trajectory = timing.at_rest(a, np.where(a.signs == 0, 1, a.signs), names)
         return Plan(fold, a.diagonals[None], a.signs[None], (), trajectory, residual, a, b)
     reasons: List[str] = []
-    for pieces in islice(_candidates(fold, a, b, method, settings, reasons), MAX_CANDIDATES):
+    candidates = chain(_candidates(fold, a, b, method, settings, reasons),
+                       _via(fold, a, b, method, settings, reasons))
+    for pieces in islice(candidates, MAX_CANDIDATES):
         result = _assemble(fold, pieces, residual, a, b)
         why = path_violation(fold, result.trajectory, b, resolution, physical, free_side)
         if why is None:
@@ -284,6 +288,37 @@ def _candidates(fold: SingleVertexFold, a: Deformations, b: Deformations, method
     in_chart = [chart.configuration(s.crease_directions, s.fold_angles) for s in (a, b)]
     for piece in _pieces(chart, *in_chart, method, settings, reasons):
         yield [piece]
+
+
+def _via(fold: SingleVertexFold, a: Deformations, b: Deformations, method: str,
+         settings: Settings, reasons: List[str]) -> Iterator[List[Piece]]:
+    """Paths through an intermediate physical state: the first valid path from ``a`` to a
+    sampled state, then the candidates from there to ``b`` (states halfway between ``a``
+    and ``b`` in fold angles first, at most ``VIA_STATES``)."""
+    batch = fold.sample(CHANGE_SAMPLES, rng=1)
+    keep = np.flatnonzero(physical(batch))
+    halfway = 0.5 * (a.fold_angles + b.fold_angles)
+    distance = np.max(np.abs(batch.fold_angles[keep] - halfway), axis=-1)
+    for k in keep[np.argsort(distance, kind='stable')][:VIA_STATES]:
+        if len(reasons) >= MAX_ATTEMPTS:
+            return
+        middle = fold.configuration(batch.crease_directions[k], batch.fold_angles[k])
+        first = next((p for p in _candidates(fold, a, middle, method, settings, reasons)
+                      if _valid(fold, p, middle, settings)), None)
+        if first is None:
+            continue
+        reached = fold.configuration(first[-1].trajectory.crease_directions[-1],
+                                     first[-1].trajectory.positions[-1])
+        for rest in _candidates(fold, reached, b, method, settings, reasons):
+            yield first + rest
+
+
+def _valid(fold: SingleVertexFold, pieces: List[Piece], goal: Deformations,
+           settings: Settings) -> bool:
+    """Whether the pieces make a valid path to ``goal`` (checked on their trajectory)."""
+    trajectory = timing.concatenate([p.trajectory for p in pieces])
+    return path_violation(fold, trajectory, goal, settings.resolution,
+                          settings.physical) is None
 
 
 def _through_change(chart_a, chart_b, a: Deformations, b: Deformations, method: str,

@@ -285,3 +285,26 @@ def test_conical_flat_folded_states_follow_the_winding():
 def test_three_crease_flat_states_are_one_state():
     fold = SingleVertexFold(np.radians([120, 120, 120]))
     assert plan(fold, ([], [1]), ([], [-1])).segments == ()
+
+
+def test_paths_through_an_intermediate_state_reach_more_fully_folded_targets():
+    # flat to a stackable fully folded state of a generic flat-foldable degree-6 vertex
+    # is not always one straight leg in a chart; through a sampled physical state it is
+    fold = SingleVertexFold(np.radians([63.5, 72.7, 72.6, 35.9, 43.9, 71.4]))
+    assert fold.flat_foldable
+    reached = 0
+    for signs in itertools.product([1, -1], repeat=6):
+        if signs[0] < 0:
+            continue               # the mirror images
+        target = PI * np.array(signs)
+        try:
+            flat_folded(fold, target)
+        except GoalUnreachableError:
+            continue
+        try:
+            result = plan(fold, 'flat', goal(target))
+        except NoPathError:
+            continue
+        check_physical_plan(result, 'U' * 6, collisions_every=4)
+        reached += 1
+    assert reached >= 3            # of 4 stackable targets; 1 without intermediate states
