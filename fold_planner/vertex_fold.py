@@ -18,6 +18,12 @@ from fold_planner.tolerances import ROUNDING, TOLERANCE
 MAX_SAMPLES = 1_000_000
 
 
+def at_zero_or_pi(beta: np.ndarray) -> np.ndarray:
+    """Which diagonals (shape (..., n - 3), rad) are super-singular: within TOLERANCE of 0
+    or pi; same shape, bool."""
+    return (beta <= TOLERANCE) | (beta >= np.pi - TOLERANCE)
+
+
 class Deformations:
     """Deformations of a fold: shape parameters, signs and what follows from them.
 
@@ -87,7 +93,7 @@ class Deformations:
     @cached_property
     def super_singular(self) -> np.ndarray:
         """Which diagonals are at 0 or pi (within TOLERANCE), shape (..., n - 3), bool."""
-        return (self.diagonals <= TOLERANCE) | (self.diagonals >= np.pi - TOLERANCE)
+        return at_zero_or_pi(self.diagonals)
 
     def __getitem__(self, index) -> 'Deformations':
         given = {name: self.__dict__[name][index] for name in ('crease_directions', 'fold_angles')
@@ -281,7 +287,7 @@ class SingleVertexFold:
 
     def _check_determined(self, beta: np.ndarray) -> None:
         """Raise SuperSingularError where a diagonal is at 0 or pi (within TOLERANCE)."""
-        near = (beta <= TOLERANCE) | (beta >= np.pi - TOLERANCE)
+        near = at_zero_or_pi(beta)
         if not np.any(near):
             return
         d = int(np.argwhere(near)[0][-1])
