@@ -54,8 +54,9 @@ MAX_CANDIDATES = 96
 MAX_ATTEMPTS = 256
 #: Samples searched for states where a path may change chart or pass through.
 CHANGE_SAMPLES = 512
-#: Most intermediate states a path is tried through.
+#: Most intermediate states a path is tried through, and the largest fold that tries them.
 VIA_STATES = 12
+VIA_MAX_N = 50
 __all__ = ['default_joint_names', 'Goal', 'METHODS', 'Plan', 'plan', 'Segment']
 
 
@@ -294,7 +295,10 @@ def _via(fold: SingleVertexFold, a: Deformations, b: Deformations, method: str,
          settings: Settings, reasons: List[str]) -> Iterator[List[Piece]]:
     """Paths through an intermediate physical state: the first valid path from ``a`` to a
     sampled state, then the candidates from there to ``b`` (states halfway between ``a``
-    and ``b`` in fold angles first, at most ``VIA_STATES``)."""
+    and ``b`` in fold angles first, at most ``VIA_STATES``; folds of at most ``VIA_MAX_N``
+    creases, as the penetration test of the samples costs O(n^2) each)."""
+    if fold.n > VIA_MAX_N:
+        return
     batch = fold.sample(CHANGE_SAMPLES, rng=1)
     keep = np.flatnonzero(physical(batch))
     halfway = 0.5 * (a.fold_angles + b.fold_angles)
