@@ -87,6 +87,7 @@ def test_a_pattern_file_is_the_fold_starting_flat_and_target_is_its_fold_angles(
         assert list(loaded.pattern.crease_edges) == [0, 1, 2, 3, 4, 5]
         res = probe.call(DescribeFold, NODE + '/describe_fold', DescribeFold.Request())
         assert res.success and res.n == 6 and res.tree == 'fan:0'
+        assert res.assignment == 'VMMVMM'
         probe.wait_for(lambda: len(joints) > 0)
         assert list(joints[-1].name) == [f'crease_{i}' for i in range(6)]
         assert np.allclose(joints[-1].position, 0, atol=1e-12)          # flat

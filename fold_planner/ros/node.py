@@ -300,6 +300,7 @@ class FoldPlannerNode(Node):
         response.degrees_of_freedom = fold.dof
         response.developable = fold.developable
         response.flat_foldable = fold.flat_foldable
+        response.assignment = fold.assignment
         response.tree = fold.tree.spec
         response.triangles = fold.tree.triangles.ravel().tolist()
         response.diagonals = fold.tree.diagonals.ravel().tolist()
