@@ -17,7 +17,6 @@
   <exec_depend>fold_planner_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
-  <exec_depend>osqp</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

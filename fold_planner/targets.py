@@ -70,23 +70,6 @@ class FoldAngleGoal:
     fold_angles: Dict[int, float]
 
 
-def flat_deformation(fold) -> Tuple[np.ndarray, np.ndarray]:
-    """The unfolded state of a developable fold: shape parameters (n - 3,) and signs (all 0).
-
-    Every diagonal ``(i, k)`` spans the sector angles ``i .. k - 1``; flat, its
-    central angle is their sum ``S``, or ``2 pi - S`` when that is shorter.
-    """
-    if not fold.developable:
-        total = np.degrees(fold.sector_angles.sum())
-        raise FoldInputError(f'goal: flat needs a developable fold (sector angles summing to '
-                             f'360 deg), these sum to {total:.6g} deg')
-    cumulative = np.concatenate([[0.0], np.cumsum(fold.sector_angles)])
-    i, k = fold.tree.diagonals.T
-    span = cumulative[k] - cumulative[i]
-    beta = np.minimum(span, 2 * np.pi - span)
-    return beta, np.zeros(fold.n - 2, dtype=np.int8)
-
-
 class _Goal:
     """The targets of one goal on one fold: residuals, ear pins, forced signs, seeds."""
 

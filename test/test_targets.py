@@ -15,11 +15,16 @@ import scipy.optimize
 from conftest import PAPER_DEG, PAPER_TREE, random_sector_angles, random_tree
 from fold_planner import Deformations, SingleVertexFold
 from fold_planner.errors import GoalUnreachableError, SuperSingularError
-from fold_planner.targets import FoldAngleGoal, IK_TOLERANCE, flat_deformation, \
-    solve_fold_angles
+from fold_planner.targets import FoldAngleGoal, IK_TOLERANCE, solve_fold_angles
 
 EXACT = 1e-9
 P = np.pi
+
+
+def _flat_pair(fold):
+    """Shape parameters and signs (all 0) of the flat state in the fold's tree."""
+    flat = fold.flat()
+    return flat.diagonals, flat.signs
 
 
 def dihedral_angles(points: np.ndarray) -> np.ndarray:
@@ -82,7 +87,7 @@ def test_reachable_random_goals_are_met_exactly(seed):
         goal = random_goal(fold, rng)
         start = None
         if developable and k % 4 == 0:                 # from the flat state: all singular
-            beta, signs = flat_deformation(fold)
+            beta, signs = _flat_pair(fold)
             start = (beta, np.ones_like(signs))
         solve(fold, goal, start, rng=rng)
 
@@ -133,7 +138,7 @@ def test_fully_folded_and_right_angle_targets_are_met_exactly(degrees, tree, goa
     assert fold.flat_foldable
     ears = ear_creases(fold)
     for k, goal in enumerate(goals):
-        flat = flat_deformation(fold)
+        flat = _flat_pair(fold)
         start = (flat[0], np.ones_like(flat[1])) if k % 3 == 0 else None
         beta, signs, _ = solve(fold, goal, start, rng=k)
         for crease, target in goal.items():
@@ -148,7 +153,7 @@ def test_fully_folded_targets_where_the_tree_cannot_describe_them():
     fold = SingleVertexFold(np.radians([60, 120, 120, 60]), 'fan:1')
     for goal in ({0: P}, {1: -P}, {2: P}):
         with pytest.raises(SuperSingularError, match=r'diagonal \(1,3\)'):
-            solve_fold_angles(fold, FoldAngleGoal(goal), *flat_deformation(fold))
+            solve_fold_angles(fold, FoldAngleGoal(goal), *_flat_pair(fold))
 
 
 @pytest.mark.xfail(strict=True, reason='90-90-90-90 folds crease 0 alone only with creases 1 '
@@ -158,7 +163,7 @@ def test_fully_folded_targets_where_the_tree_cannot_describe_them():
 def test_square_vertex_right_angle_is_super_singular():
     fold = SingleVertexFold(np.radians([90, 90, 90, 90]))
     with pytest.raises(SuperSingularError):
-        solve_fold_angles(fold, FoldAngleGoal({0: P / 2}), *flat_deformation(fold))
+        solve_fold_angles(fold, FoldAngleGoal({0: P / 2}), *_flat_pair(fold))
 
 
 def global_miss(fold: SingleVertexFold, goal: dict, count: int = 100_000,
@@ -223,4 +228,4 @@ def test_unreachable_goal_reports_the_closest_deformation(degrees, tree, goal, e
 def test_minus_180_is_shown_as_minus_180():
     fold = SingleVertexFold(np.radians([100, 80, 90, 90]))
     with pytest.raises(GoalUnreachableError, match=r'fold angles 3: -180 deg are unreachable'):
-        solve_fold_angles(fold, FoldAngleGoal({3: -P}), *flat_deformation(fold))
+        solve_fold_angles(fold, FoldAngleGoal({3: -P}), *_flat_pair(fold))
