@@ -11,14 +11,21 @@ from typing import Optional, Sequence, Tuple, Union
 
 import numpy as np
 
-from fold_planner.errors import FoldInputError, PlanningError, SuperSingularError
+from fold_planner.errors import (FoldInputError, GoalUnreachableError, PlanningError,
+                                 SuperSingularError)
 from fold_planner.folded_states import flat_folded, is_flat_folded
+from fold_planner.path_checks import state_violation
+from fold_planner.physical_states import physical as physical_mask
 from fold_planner.targets import FoldAngleGoal, solve_fold_angles
 from fold_planner.tolerances import ANGLE_ROUNDING
 from fold_planner.vertex_fold import Deformations, SingleVertexFold
 
 #: Most creases left free by a flat-folded goal whose completions are searched.
 _MAX_FREE = 8
+#: Samples drawn, and at most how many of the physical ones seed inverse kinematics again
+#: when a solution breaks the assignment.
+IK_SAMPLES = 256
+IK_SEEDS = 12
 
 Goal = Union[str, FoldAngleGoal, Deformations, Tuple[Sequence[float], Sequence[int]]]
 
@@ -59,8 +66,8 @@ def state_of(fold: SingleVertexFold, value, name: str) -> Deformations:
     return result
 
 
-def goal_state(fold: SingleVertexFold, goal: Goal, start: Deformations, rng=0
-               ) -> Tuple[Deformations, Optional[float], np.ndarray]:
+def goal_state(fold: SingleVertexFold, goal: Goal, start: Deformations, rng=0,
+               physical: bool = True) -> Tuple[Deformations, Optional[float], np.ndarray]:
     """The exact goal state, for fold-angle goals the largest fold-angle error (rad), and
     which creases the goal has fully folded without saying from which side (bool (n,)).
 
@@ -69,7 +76,9 @@ def goal_state(fold: SingleVertexFold, goal: Goal, start: Deformations, rng=0
     stratum of the start first, and when that fails a goal of creases at 0 or +-pi is
     completed to a flat-folded state (the other creases at 0 or +-pi).  A crease at +-pi
     that the goal does not name (or that a deformation goal gives by its diagonals) may be
-    reached from either side.
+    reached from either side.  A fold-angle goal's solution keeps the fold's assignment
+    (and does not penetrate when ``physical``): inverse kinematics is seeded again from
+    physical samples until one does.
     """
     if not isinstance(goal, FoldAngleGoal):
         state = state_of(fold, goal, 'goal')
@@ -81,15 +90,58 @@ def goal_state(fold: SingleVertexFold, goal: Goal, start: Deformations, rng=0
     if np.all(named) and len(angles) == fold.n \
             and is_flat_folded(np.array([angles[i] for i in range(fold.n)], dtype=float)):
         return flat_folded(fold, [angles[i] for i in range(fold.n)]), 0.0, ~named
-    own = np.where(start.signs == 0, 1, start.signs).astype(np.int8)
     try:
-        beta, signs, residual = solve_fold_angles(fold, goal, start.diagonals, own, rng)
-        state = _with_target_sides(fold.forward(beta, signs), angles)
+        state, residual = _solve(fold, goal, start, rng, physical)
     except (PlanningError, SuperSingularError):
         state, residual = _flat_folded_completion(fold, angles), 0.0
         if state is None:
             raise
     return state, residual, _fully_folded(state) & ~named
+
+
+def _solve(fold: SingleVertexFold, goal: FoldAngleGoal, start: Deformations, rng,
+           physical: bool) -> Tuple[Deformations, float]:
+    """Inverse kinematics seeded from the start, then from physical samples whose named
+    creases are closest to the targets, until a solution keeps the assignment (and, when
+    ``physical``, does not penetrate).
+
+    Raises
+    ------
+    GoalUnreachableError
+        No seed gives a solution that keeps the assignment; the message says what broke.
+    """
+    angles = goal.fold_angles
+    why, unreachable, tried = None, None, 0
+    for seed in _seeds(fold, angles, start, rng):
+        tried += 1
+        own = np.where(seed.signs == 0, 1, seed.signs).astype(np.int8)
+        try:
+            beta, signs, residual = solve_fold_angles(fold, goal, seed.diagonals, own, rng)
+            state = _with_target_sides(fold.forward(beta, signs), angles)
+        except (PlanningError, SuperSingularError) as err:
+            unreachable = unreachable or err
+            continue
+        why = state_violation(fold, state.fold_angles, state.crease_directions, physical)
+        if why is None:
+            return state, residual
+    if why is None:
+        raise unreachable
+    raise GoalUnreachableError(f'goal: fold angles {goal.fold_angles} rad are met only by '
+                               f'deformations that break the fold\'s rules, as far as '
+                               f'{tried} seeds found (the last: {why})')
+
+
+def _seeds(fold: SingleVertexFold, angles: dict, start: Deformations, rng):
+    """The start, then physical samples whose named creases are closest to the targets
+    (drawn only when the start's solution is not kept, after the goal was validated)."""
+    yield start
+    batch = fold.sample(IK_SAMPLES, rng=rng)
+    keep = np.flatnonzero(physical_mask(batch))
+    creases, target = list(angles), np.array(list(angles.values()), dtype=float)
+    miss = np.max(np.abs(np.angle(np.exp(1j * (batch.fold_angles[keep][:, creases] - target)))),
+                  axis=-1, initial=0.0)
+    for k in keep[np.argsort(miss, kind='stable')][:IK_SEEDS]:
+        yield batch[int(k)]
 
 
 def _fully_folded(state: Deformations) -> np.ndarray:

@@ -216,7 +216,7 @@ def _ends(fold: SingleVertexFold, start, goal: Goal, rng, physical: bool):
     from either side (see ``goal_state``), checked: in one component of DSpace, and each
     keeping the assignment (and not penetrating when ``physical``)."""
     a = state_of(fold, start, 'start')
-    b, residual, free_side = goal_state(fold, goal, a, rng)
+    b, residual, free_side = goal_state(fold, goal, a, rng, physical)
     fixed = (a.signs != 0) & (b.signs != 0)
     strata.check_connected(fold.stretch, np.where(fixed, a.signs, 1),
                            np.where(fixed, b.signs, 1))

@@ -308,3 +308,18 @@ def test_paths_through_an_intermediate_state_reach_more_fully_folded_targets():
         check_physical_plan(result, 'U' * 6, collisions_every=4)
         reached += 1
     assert reached >= 3            # of 4 stackable targets; 1 without intermediate states
+
+
+@pytest.mark.parametrize('sectors, assignment, targets', [
+    ((45,) * 8, 'VUVMVUVM', {0: PI / 2, 3: -PI / 2}),
+    (WATERBOMB, 'VMMVMM', {0: PI / 2}),
+    (WATERBOMB, 'VMMVMM', {1: -PI / 2}),
+])
+def test_right_angle_targets_keep_the_assignment(sectors, assignment, targets):
+    # inverse kinematics alone may meet a target on a state that breaks the assignment:
+    # then it is seeded again from physical samples until a solution keeps it
+    fold = SingleVertexFold(np.radians(sectors), assignment=assignment)
+    result = plan(fold, 'flat', FoldAngleGoal(targets))
+    check_physical_plan(result, assignment, collisions_every=3)
+    final = result.trajectory.positions[-1]
+    assert all(abs(final[c] - a) < 1e-9 for c, a in targets.items())
