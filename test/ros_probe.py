@@ -218,7 +218,10 @@ def check_paused_clock(probe: Probe, clock, prefix: str) -> None:
     began = time.monotonic()
     probe.cancel(handle)
     response = probe.result(handle)
-    assert time.monotonic() - began < 1.0
+    waited = time.monotonic() - began
+    # served on wall time while sim time stands still; typically well under 0.1 s, but on a
+    # loaded 2-core machine the round trip has been seen above 1 s
+    assert waited < 2.0, waited
     assert response.status == GoalStatus.STATUS_CANCELED
     assert response.result.duration == pytest.approx(held, abs=0.2)
     clock.resume()
