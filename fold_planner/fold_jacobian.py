@@ -25,7 +25,8 @@ singular triangle (``sin A -> 0``) like the square root of the slack.
 from typing import Callable, Optional, Sequence, Tuple
 
 import numpy as np
-import scipy.optimize
+
+from fold_planner.stretch import largest_ball
 
 
 #: Half slacks (s - jk, s - ik, s - ij, pi - s) = sides (ij, jk, ik) @ _HALF_SLACKS + offset.
@@ -388,12 +389,5 @@ def _null_space(rows: np.ndarray) -> np.ndarray:
 
 def chebyshev_centre(a: np.ndarray, b: np.ndarray) -> Optional[np.ndarray]:
     """Centre of the largest ball in ``{y : a y <= b}`` (HiGHS LP), or None if it is flat."""
-    norms = np.linalg.norm(a, axis=1)
-    cost = np.zeros(a.shape[1] + 1)
-    cost[-1] = -1.0
-    res = scipy.optimize.linprog(cost, A_ub=np.hstack([a, norms[:, None]]), b_ub=b,
-                                 bounds=[(None, None)] * a.shape[1] + [(0.0, 1.0)],
-                                 method='highs')
-    if res.status != 0 or res.x[-1] <= 1e-9:
-        return None
-    return res.x[:-1]
+    centre, radius = largest_ball(a, b, max_radius=1.0)
+    return centre if radius > 1e-9 else None

@@ -14,7 +14,7 @@ applied level by level, with no optimisation.
 """
 
 from functools import cached_property
-from typing import Tuple
+from typing import Optional, Tuple
 
 import numpy as np
 import scipy.optimize
@@ -27,6 +27,25 @@ from fold_planner.tolerances import TOLERANCE
 # slack = SLACK_SIGNS @ (l1, l2, l3) + SLACK_OFFSET, see triangle_slacks
 _SLACK_SIGNS = np.array([[-1, 1, 1], [1, -1, 1], [1, 1, -1], [-1, -1, -1]], dtype=float)
 _SLACK_OFFSET = np.array([0.0, 0.0, 0.0, TWO_PI])
+
+
+def largest_ball(a, b: np.ndarray, max_radius: Optional[float] = None
+                 ) -> Tuple[Optional[np.ndarray], float]:
+    """Centre and radius of the largest ball in ``{x : a @ x <= b}`` (HiGHS LP).
+
+    ``a`` is dense or scipy.sparse, shape (m, d); the radius is capped at ``max_radius``
+    when given.  The centre is None when the LP has no solution.
+    """
+    norms = np.sqrt(np.asarray(scipy.sparse.csr_matrix(a).multiply(a).sum(axis=1))).ravel()
+    a_ub = scipy.sparse.hstack([scipy.sparse.csr_matrix(a),
+                                scipy.sparse.csr_matrix(norms[:, None])], format='csr')
+    cost = np.zeros(a.shape[1] + 1)
+    cost[-1] = -1.0
+    bounds = [(None, None)] * a.shape[1] + [(None, max_radius)]
+    res = scipy.optimize.linprog(cost, A_ub=a_ub, b_ub=b, bounds=bounds, method='highs')
+    if res.status != 0:
+        return None, 0.0
+    return res.x[:-1], float(res.x[-1])
 
 
 class DStretch:
@@ -219,16 +238,9 @@ class DStretch:
     @cached_property
     def chebyshev_center(self) -> Tuple[np.ndarray, float]:
         """Centre and radius of the largest ball inside DStretch (HiGHS LP), rad."""
-        a, b = self.matrix
         if self.dimension == 0:
             return np.empty(0), 0.0
-        norms = np.sqrt(np.asarray(a.multiply(a).sum(axis=1))).ravel()
-        a_ub = scipy.sparse.hstack([a, scipy.sparse.csr_matrix(norms[:, None])], format='csr')
-        cost = np.zeros(self.dimension + 1)
-        cost[-1] = -1.0
-        res = scipy.optimize.linprog(cost, A_ub=a_ub, b_ub=b, bounds=(None, None),
-                                     method='highs')
-        return res.x[:-1], float(res.x[-1])
+        return largest_ball(*self.matrix)
 
     def lengths(self, beta: np.ndarray) -> np.ndarray:
         """All edge lengths, shape (..., 2 n - 3): sector angles then ``beta``."""
