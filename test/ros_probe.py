@@ -197,15 +197,22 @@ def stop(proc: subprocess.Popen) -> None:
     assert 'Traceback' not in err, err
 
 
-def check_paused_clock(probe: Probe, clock, prefix: str) -> None:
-    """With /clock held, an execution stands still; a cancel is still served at once."""
+def slow_execution(probe: Probe, prefix: str, feedback: List):
+    """Send ExecutePath to a sampled deformation (seed 21) at 0.2 rad/s, as a linkage: a
+    goal that runs for several seconds.  Returns the accepted goal handle."""
     sample = probe.call(SampleDeformations, prefix + 'sample_deformations',
                         SampleDeformations.Request(count=1, seed=21)).deformations[0]
-    feedback = []
     handle = probe.send_goal(ExecutePath, prefix + 'execute_path', ExecutePath.Goal(
         goal=FoldGoal(type=FoldGoal.TYPE_DEFORMATION, deformation=sample),
         max_velocity=[0.2], max_acceleration=[0.5], linkage=True), feedback)
     assert handle.accepted
+    return handle
+
+
+def check_paused_clock(probe: Probe, clock, prefix: str) -> None:
+    """With /clock held, an execution stands still; a cancel is still served at once."""
+    feedback = []
+    handle = slow_execution(probe, prefix, feedback)
     probe.wait_for(lambda: len(feedback) > 0 and feedback[-1].time_from_start > 1.0)
     clock.pause()
     count = -1

@@ -22,7 +22,7 @@ from fold_planner_interfaces.msg import Deformation, FoldGoal, FoldSpec
 from fold_planner_interfaces.srv import (DescribeFold, ForwardKinematics, PlanPath,
                                          SampleDeformations, SetDeformation)
 from conftest import chain_closure_error, closure_error, PAPER_DEG, PAPER_TREE
-from ros_probe import check_paused_clock, Probe, running_node
+from ros_probe import check_paused_clock, Probe, running_node, slow_execution
 
 NS = '/inproc'
 SRV = NS + '/fold_planner_node/'
@@ -334,13 +334,8 @@ def wait_result(probe: Probe, future, timeout: float = 20.0):
 
 def test_shutdown_aborts_a_running_goal_with_a_result(ros):
     node, probe = ros
-    sample = probe.call(SampleDeformations, SRV + 'sample_deformations',
-                        SampleDeformations.Request(count=1, seed=21)).deformations[0]
     feedback = []
-    handle = probe.send_goal(ExecutePath, SRV + 'execute_path', ExecutePath.Goal(
-        goal=FoldGoal(type=FoldGoal.TYPE_DEFORMATION, deformation=sample),
-        max_velocity=[0.2], max_acceleration=[0.5], linkage=True), feedback)
-    assert handle.accepted
+    handle = slow_execution(probe, SRV, feedback)
     future = probe.result_async(handle)
     probe.wait_for(lambda: len(feedback) > 3)
     began = time.monotonic()
