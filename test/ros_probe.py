@@ -128,6 +128,7 @@ class SimClock:
         self._period = period
         self._running = threading.Event()
         self._running.set()
+        self._lock = threading.Lock()         # pause() returns after the last advance
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True)
         self._thread.start()
@@ -135,18 +136,20 @@ class SimClock:
     def _run(self) -> None:
         last = time.monotonic()
         while not self._stop.wait(self._period):
-            wall = time.monotonic()
-            if self._running.is_set():          # from wall time: sleeps overshoot
-                self.now += self.speed * (wall - last)
-            last = wall
-            sec = int(self.now)
-            msg = Clock()
-            msg.clock.sec, msg.clock.nanosec = sec, int((self.now - sec) * 1e9)
-            self._publisher.publish(msg)
+            with self._lock:
+                wall = time.monotonic()
+                if self._running.is_set():      # from wall time: sleeps overshoot
+                    self.now += self.speed * (wall - last)
+                last = wall
+                sec = int(self.now)
+                msg = Clock()
+                msg.clock.sec, msg.clock.nanosec = sec, int((self.now - sec) * 1e9)
+                self._publisher.publish(msg)
 
     def pause(self) -> None:
         """Hold sim time: the same time keeps being published, as by a paused simulator."""
-        self._running.clear()
+        with self._lock:
+            self._running.clear()
 
     def resume(self) -> None:
         self._running.set()
@@ -215,10 +218,10 @@ def check_paused_clock(probe: Probe, clock, prefix: str) -> None:
     handle = slow_execution(probe, prefix, feedback)
     probe.wait_for(lambda: len(feedback) > 0 and feedback[-1].time_from_start > 1.0)
     clock.pause()
-    count = -1
-    while len(feedback) != count:       # until the feedback in flight has come in
-        count = len(feedback)
-        time.sleep(0.5)
+    count, deadline = -1, time.monotonic() + 15.0
+    while len(feedback) != count and time.monotonic() < deadline:
+        count = len(feedback)           # until the feedback in flight has come in: none
+        time.sleep(1.5)                 # for 1.5 s (a loaded machine delays it)
     held = feedback[-1].time_from_start
     time.sleep(1.0)
     assert len(feedback) == count and feedback[-1].time_from_start == held
