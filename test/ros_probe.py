@@ -62,7 +62,11 @@ class Probe:
         client = self._action_clients.get(name)
         if client is None:
             client = self._action_clients[name] = ActionClient(self.node, action_type, name)
-        assert client.wait_for_server(timeout_sec=timeout), f'{name} not available'
+        if not client.wait_for_server(timeout_sec=0.5 * timeout):
+            # seen once in a loaded run: a client that never matched the server; a new one
+            client.destroy()
+            client = self._action_clients[name] = ActionClient(self.node, action_type, name)
+            assert client.wait_for_server(timeout_sec=timeout), f'{name} not available'
         future = self._on_executor(client.send_goal_async, goal,
                                    feedback_callback=lambda m: feedback.append(m.feedback))
         return self._wait(future, name, timeout)
