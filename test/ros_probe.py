@@ -108,8 +108,10 @@ class Probe:
             time.sleep(0.01)
 
     def sim_clock(self, start: float = 100.0, speed: float = 10.0,
-                  period: float = 0.01) -> 'SimClock':
-        """Publish /clock from ``start`` s, ``speed`` times as fast as wall time."""
+                  period: float = 0.04) -> 'SimClock':
+        """Publish /clock from ``start`` s, ``speed`` times as fast as wall time, every
+        ``period`` s of wall time (25 Hz: faster, a node sharing this process's GIL falls
+        behind the messages and its time lags)."""
         return SimClock(self.node, start, speed, period)
 
     def close(self) -> None:
@@ -226,9 +228,10 @@ def check_paused_clock(probe: Probe, clock, prefix: str) -> None:
     while len(feedback) != count and time.monotonic() < deadline:
         count = len(feedback)           # until the feedback in flight has come in: none
         time.sleep(1.5)                 # for 1.5 s (a loaded machine delays it)
-    held = feedback[-1].time_from_start
+    held, count = feedback[-1].time_from_start, len(feedback)
     time.sleep(1.0)
-    assert len(feedback) == count and feedback[-1].time_from_start == held
+    late = [f.time_from_start for f in feedback[count:]]
+    assert not late, (held, late)
     began = time.monotonic()
     probe.cancel(handle)
     response = probe.result(handle)
