@@ -2,6 +2,7 @@
 controller output, in process (a private context) and across processes (the installed
 executable)."""
 
+import itertools
 import json
 
 from action_msgs.msg import GoalStatus
@@ -24,6 +25,7 @@ from ros_probe import Probe, probe_in_own_context, running_node, start_node, sto
 
 NS = '/patterns'
 NODE = NS + '/fold_planner_node'
+_RUNS = itertools.count()
 TARGET = FoldGoal(type=FoldGoal.TYPE_TARGET)
 FLAT = FoldGoal(type=FoldGoal.TYPE_FLAT)
 FAST = {'max_velocity': [10.0], 'max_acceleration': [50.0]}
@@ -53,6 +55,16 @@ def files(tmp_path):
     broken['edges_assignment'][0] = 'X'
     paths['bad_assignment'] = write(tmp_path / 'broken.fold', broken)
     return paths
+
+
+@pytest.fixture(autouse=True)
+def own_namespace():
+    """Each test's node gets a namespace of its own: a node of the same name that the test
+    before destroyed can linger in discovery (seen once: an action client that never
+    matched the new node's server)."""
+    global NS, NODE
+    NS = f'/patterns{next(_RUNS)}'
+    NODE = NS + '/fold_planner_node'
 
 
 def running(**params):
