@@ -14,7 +14,7 @@ from ament_index_python.packages import get_package_prefix
 import pytest
 import rclpy
 from rclpy.action import ActionClient
-from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 from rosgraph_msgs.msg import Clock
@@ -170,13 +170,12 @@ class SimClock:
 def running_node(namespace: str, **params):
     """fold_planner_node in this process (a private context, spun on the multi-threaded
     executor as ``main`` does) with parameter overrides, and a probe: ``(node, probe)``."""
-    from fold_planner.ros.node import EXECUTOR_THREADS, FoldPlannerNode
+    from fold_planner.ros.node import executor_for, FoldPlannerNode
     context = rclpy.Context()
     rclpy.init(context=context)
     node = FoldPlannerNode(context=context, namespace=namespace, parameter_overrides=[
         Parameter(name, value=value) for name, value in params.items()])
-    executor = MultiThreadedExecutor(num_threads=EXECUTOR_THREADS, context=context)
-    executor.add_node(node)
+    executor = executor_for(node, context)
     thread = threading.Thread(target=executor.spin, daemon=True)
     thread.start()
     probe = Probe(context, 'probe_' + namespace.strip('/').replace('/', '_'))

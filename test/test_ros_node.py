@@ -1,13 +1,10 @@
 """fold_planner_node in process, with a private context: services, parameters, topics."""
 
-import threading
 import time
 
 from action_msgs.msg import GoalStatus
 import numpy as np
 import pytest
-import rclpy
-from rclpy.executors import MultiThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from scipy.spatial.transform import Rotation
@@ -16,7 +13,6 @@ from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from fold_planner import SingleVertexFold
-from fold_planner.ros.node import FoldPlannerNode
 from fold_planner_interfaces.action import ExecutePath
 from fold_planner_interfaces.msg import Deformation, FoldGoal, FoldSpec
 from fold_planner_interfaces.srv import (DescribeFold, ForwardKinematics, PlanPath,
@@ -34,21 +30,8 @@ FLAT = FoldGoal(type=FoldGoal.TYPE_FLAT)
 
 @pytest.fixture
 def ros():
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    node = FoldPlannerNode(context=context, namespace=NS, parameter_overrides=[
-        Parameter('publish_rate', value=50.0), Parameter('seed', value=7)])
-    executor = MultiThreadedExecutor(context=context)
-    executor.add_node(node)
-    thread = threading.Thread(target=executor.spin, daemon=True)
-    thread.start()
-    probe = Probe(context)
-    yield node, probe
-    probe.close()
-    executor.shutdown()
-    thread.join(timeout=10)
-    node.destroy_node()
-    rclpy.shutdown(context=context)
+    with running_node(NS, publish_rate=50.0, seed=7) as (node, probe):
+        yield node, probe
 
 
 def paper_spec(**kwargs) -> FoldSpec:

@@ -5,11 +5,12 @@ README for the topics, services and parameters.
 """
 
 from dataclasses import dataclass
+import gc
+import math
 import signal
 import sys
 import threading
-import traceback
-from typing import Callable, List, Optional, Tuple
+from typing import List, Optional, Tuple
 
 from geometry_msgs.msg import Pose, PoseArray
 import numpy as np
@@ -17,21 +18,23 @@ from rcl_interfaces.msg import SetParametersResult
 import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 from visualization_msgs.msg import MarkerArray
 
-from fold_planner import kinematics
+from fold_planner import budget, kinematics
 from fold_planner.errors import FoldInputError
 from fold_planner.physical_states import physical_sample
 from fold_planner.planning import default_joint_names
 from fold_planner.ros import conversions, parameters
 from fold_planner.ros.controller import ControllerOutput
+from fold_planner.ros.executor import TimelyExecutor
 from fold_planner.ros.parameters import FOLD_PARAMETERS, Pattern, PARAMETERS, same_fold
 from fold_planner.ros.path_interface import PathInterface
+from fold_planner.ros.requests import ANSWER_TIMEOUT, Requests
 from fold_planner.vertex_fold import Deformations, SingleVertexFold
 from fold_planner_interfaces.msg import Deformation, FoldSpec
 from fold_planner_interfaces.srv import (DescribeFold, ForwardKinematics, SampleDeformations,
@@ -39,13 +42,21 @@ from fold_planner_interfaces.srv import (DescribeFold, ForwardKinematics, Sample
 
 #: Largest ``count`` of one SampleDeformations request.
 MAX_SERVICE_COUNT = 10_000
+#: Largest ``count x n`` of one SampleDeformations request (every sample has n panel poses).
+MAX_SAMPLE_WORK = 200_000
 #: Samplers the services offer.
 SERVICE_METHODS = ('fast', 'uniform')
-#: Executor threads: one may be busy executing a path for its whole duration.
+#: Executor threads for services and actions (one may be busy executing a path for its whole
+#: duration); the publishing timer has a thread of its own.
 EXECUTOR_THREADS = 4
 #: Longest wait of a shutdown (SIGINT, SIGTERM) for a running goal to end with its result, s.
-SHUTDOWN_TIMEOUT = 5.0
-__all__ = ['EXECUTOR_THREADS', 'FOLD_PARAMETERS', 'FoldPlannerNode', 'main', 'PARAMETERS']
+SHUTDOWN_TIMEOUT = 1.0
+#: Garbage collector thresholds: a large batch of messages made the default ones run full
+#: collections that held the interpreter for up to 90 ms (the topics' thread waited);
+#: with these and the start-up objects frozen, 12 ms.
+GC_THRESHOLDS = (10_000, 10, 10)
+__all__ = ['EXECUTOR_THREADS', 'executor_for', 'FOLD_PARAMETERS', 'FoldPlannerNode', 'main',
+           'PARAMETERS']
 
 
 @dataclass(frozen=True)
@@ -84,6 +95,7 @@ class FoldPlannerNode(Node):
         super().__init__('fold_planner_node', **kwargs)
         parameters.declare(self)
         self._lock = threading.Lock()
+        self.requests = Requests(self.get_logger())
         self.controller = ControllerOutput(self)
         values = parameters.values_of(self)
         self._current = self._configure(values)
@@ -102,7 +114,7 @@ class FoldPlannerNode(Node):
                 (ForwardKinematics, '~/forward_kinematics', self._forward),
                 (DescribeFold, '~/describe_fold', self._describe),
                 (SetDeformation, '~/set_deformation', self._set_deformation)):
-            self.create_service(srv_type, name, self.guarded(name, srv_type, handler),
+            self.create_service(srv_type, name, self.requests.guarded(name, srv_type, handler),
                                 callback_group=service_group)
         self.paths = PathInterface(self, service_group, self._lock)
         fold = self._current.fold
@@ -196,10 +208,17 @@ class FoldPlannerNode(Node):
             self._current = self._current_of(fold, current.config, deformation,
                                              current.pattern)
 
+    @property
+    def timer(self):
+        """The timer of the topics (an executor gives it a thread of its own)."""
+        return self._timer
+
     def shut_down(self, timeout: float = SHUTDOWN_TIMEOUT) -> bool:
-        """Abort a running ExecutePath goal with a result and refuse new ones (the executor
-        must keep spinning); whether no goal is left running after at most ``timeout`` s."""
-        return self.paths.shut_down(timeout)
+        """Stop the requests in flight (they answer that the node shuts down), abort a
+        running ExecutePath goal with a result and refuse new ones (the executor must keep
+        spinning); whether none is left running after at most ``timeout`` s."""
+        answered = self.requests.stop(min(timeout, ANSWER_TIMEOUT))
+        return self.paths.shut_down(timeout) and answered
 
     def joint_names(self, fold: SingleVertexFold) -> Tuple[str, ...]:
         """Joint names of the creases of ``fold``: ``<joint_name_prefix>i``."""
@@ -221,22 +240,6 @@ class FoldPlannerNode(Node):
         self._marker_pub.publish(current.markers)
 
     # --- services ---------------------------------------------------------------------
-
-    def guarded(self, name: str, srv_type, handler: Callable) -> Callable:
-        """Wrap a handler: bad input answers success=false with the reason, never raises."""
-        def callback(request, response):
-            try:
-                handler(request, response)
-                response.success = True
-                response.message = response.message or 'ok'
-                return response
-            except ValueError as err:
-                self.get_logger().warning(f'{name}: rejected: {err}')
-                return srv_type.Response(success=False, message=str(err))
-            except Exception as err:  # noqa: B902 -- the client always gets an answer
-                self.get_logger().error(f'{name}: {traceback.format_exc()}')
-                return srv_type.Response(success=False, message=f'internal error: {err!r}')
-        return callback
 
     def fold_of(self, spec: FoldSpec) -> SingleVertexFold:
         """The fold of a FoldSpec: the node's own fold object when it is the same fold (a
@@ -284,6 +287,8 @@ class FoldPlannerNode(Node):
         if not 1 <= request.count <= MAX_SERVICE_COUNT:
             raise FoldInputError(f'count: {request.count} must be in [1, {MAX_SERVICE_COUNT}]')
         fold = self.fold_of(request.fold)
+        budget.check_work('count', request.count * fold.n, MAX_SAMPLE_WORK,
+                          f'crease poses ({request.count} samples x {fold.n} creases)')
         batch = self._draw(fold, request.count, request.seed, request.method, request.signs)
         response.deformations, response.panel_poses = self.messages(batch)
 
@@ -308,7 +313,7 @@ class FoldPlannerNode(Node):
         response.diagonal_max = stretch.ranges[:, 1].tolist()
         response.chebyshev_center = centre.tolist()
         response.chebyshev_radius = float(radius)
-        response.strata = float(2.0 ** (fold.n - 2))
+        response.strata = math.ldexp(1.0, fold.n - 2) if fold.n - 2 < 1024 else math.inf
         response.strata_log2 = fold.n - 2
 
     def _set_deformation(self, request, response) -> None:
@@ -328,11 +333,19 @@ class FoldPlannerNode(Node):
         response.deformation, _ = self.message(deformation)
 
 
+def executor_for(node: FoldPlannerNode, context=None) -> TimelyExecutor:
+    """The executor ``main`` spins ``node`` on: services and actions on a pool of
+    ``EXECUTOR_THREADS``, the topics' timer on a thread of its own."""
+    executor = TimelyExecutor(num_threads=EXECUTOR_THREADS, context=context)
+    executor.add_node(node)
+    executor.prioritise(node.timer)
+    return executor
+
+
 def _spin(node: FoldPlannerNode, stop: threading.Event) -> int:
     """Spin ``node`` on a multi-threaded executor until ``stop`` is set (by SIGINT or
     SIGTERM), then end a running goal with its result and shut down."""
-    executor = MultiThreadedExecutor(num_threads=EXECUTOR_THREADS)
-    executor.add_node(node)
+    executor = executor_for(node)
     failure: List[BaseException] = []
 
     def spin() -> None:
@@ -354,7 +367,7 @@ def _spin(node: FoldPlannerNode, stop: threading.Event) -> int:
             node.get_logger().info('shutting down')
             node.shut_down(SHUTDOWN_TIMEOUT)
     finally:
-        executor.shutdown()
+        executor.shutdown(timeout_sec=ANSWER_TIMEOUT)
         thread.join(timeout=SHUTDOWN_TIMEOUT)
         node.destroy_node()
         rclpy.try_shutdown()
@@ -379,4 +392,6 @@ def main(args: Optional[List[str]] = None) -> int:
         print(f'error: {err}', file=sys.stderr)
         rclpy.try_shutdown()
         return 2
+    gc.freeze()
+    gc.set_threshold(*GC_THRESHOLDS)
     return _spin(node, stop)

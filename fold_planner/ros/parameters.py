@@ -2,12 +2,14 @@
 
 The fold comes from ``pattern_file`` (a one-vertex FOLD file: its sector angles and
 assignment) when that is set, else from ``sector_angles`` (every crease free); either way
-over ``construction_tree``.  Folds are cached by sector angles, tree and assignment.
+over ``construction_tree``.  Folds are cached by sector angles, tree and assignment, at most
+``CACHED_FOLDS`` of them with ``CACHED_CREASES`` creases in all (a fold's memory is O(n)).
 """
 
+from collections import OrderedDict
 from dataclasses import dataclass
-from functools import lru_cache
 import os
+import threading
 from typing import Optional, Tuple
 
 import numpy as np
@@ -29,13 +31,29 @@ PARAMETERS = ('sector_angles', 'pattern_file', 'construction_tree', 'base_panel'
 #: Parameters that define the fold; they cannot change while a path executes.
 FOLD_PARAMETERS = ('sector_angles', 'pattern_file', 'construction_tree')
 _LIMIT_RANGE = [FloatingPointRange(from_value=1e-6, to_value=1e6)]
+#: Most folds the node keeps, and most creases of all of them together.
+CACHED_FOLDS, CACHED_CREASES = 32, 20_000
+_CACHE: 'OrderedDict[tuple, SingleVertexFold]' = OrderedDict()
+_CACHE_LOCK = threading.Lock()
 
 
-@lru_cache(maxsize=32)
 def cached_fold(sector_angles: Tuple[float, ...], tree: str,
                 assignment: Optional[str] = None) -> SingleVertexFold:
-    """The fold of sector angles (rad), a tree spec and an assignment (None: all free)."""
-    return SingleVertexFold(sector_angles, tree, assignment)
+    """The fold of sector angles (rad), a tree spec and an assignment (None: all free);
+    the least recently used folds leave the cache first."""
+    key = (sector_angles, tree, assignment)
+    with _CACHE_LOCK:
+        fold = _CACHE.get(key)
+        if fold is not None:
+            _CACHE.move_to_end(key)
+            return fold
+    fold = SingleVertexFold(sector_angles, tree, assignment)   # bad input raises here
+    with _CACHE_LOCK:
+        _CACHE[key] = fold
+        total = sum(f.n for f in _CACHE.values())
+        while len(_CACHE) > CACHED_FOLDS or (total > CACHED_CREASES and len(_CACHE) > 1):
+            total -= _CACHE.popitem(last=False)[1].n
+    return fold
 
 
 def same_fold(a: SingleVertexFold, b: SingleVertexFold) -> bool:

@@ -21,7 +21,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory
 
-from fold_planner import planning, timing
+from fold_planner import budget, planning, timing
 from fold_planner.errors import FoldInputError
 from fold_planner.ros import conversions
 from fold_planner.ros.playback import CHECK_PERIOD, ExecutionTime
@@ -64,12 +64,12 @@ class PathInterface:
         self._trajectory_pub = node.create_publisher(JointTrajectory, '~/trajectory',
                                                      TRAJECTORY_QOS)
         node.create_service(PlanPath, '~/plan_path',
-                            node.guarded('plan_path', PlanPath, self._plan_path),
+                            node.requests.guarded('plan_path', PlanPath, self._plan_path),
                             callback_group=group)
         self._action = ActionServer(node, ExecutePath, '~/execute_path', self._execute,
                                     goal_callback=self._on_goal,
                                     handle_accepted_callback=self._on_accepted,
-                                    cancel_callback=lambda _: CancelResponse.ACCEPT,
+                                    cancel_callback=self._on_cancel,
                                     callback_group=MutuallyExclusiveCallbackGroup())
 
     @property
@@ -156,6 +156,12 @@ class PathInterface:
             return GoalResponse.REJECT
         return GoalResponse.ACCEPT
 
+    def _on_cancel(self, _goal_handle) -> CancelResponse:
+        # a goal still planning stops planning (at most one goal runs)
+        self._node.requests.cancel(lambda own: own.what == 'execute_path',
+                                   'the goal was canceled')
+        return CancelResponse.ACCEPT
+
     def _on_accepted(self, goal_handle) -> None:
         # runs right after _on_goal in the action server's exclusive group: no other goal
         # can be accepted in between
@@ -171,7 +177,7 @@ class PathInterface:
     def _execute(self, goal_handle) -> ExecutePath.Result:
         try:
             return self._run(goal_handle)
-        except ValueError as err:
+        except (ValueError, budget.WorkStopped) as err:
             self._node.get_logger().warning(f'execute_path: aborted: {err}')
             return self._end(goal_handle, goal_handle.abort, success=False, message=str(err))
         except Exception as err:  # noqa: B902 -- the client always gets a result
@@ -248,8 +254,14 @@ class PathInterface:
         stopped = self._stopped(goal_handle, 0.0, 0.0, current.deformation)
         if stopped is not None:
             return stopped
-        result, message = self._plan(current.fold, current.deformation, goal_handle.request,
-                                     Header())
+        try:
+            result, message = node.requests.run('execute_path', lambda: self._plan(
+                current.fold, current.deformation, goal_handle.request, Header()))
+        except budget.WorkStopped:                  # canceled, shut down or over budget
+            stopped = self._stopped(goal_handle, 0.0, 0.0, current.deformation)
+            if stopped is None:
+                raise
+            return stopped
         stopped = self._stopped(goal_handle, 0.0, 0.0, current.deformation)  # while planning
         if stopped is not None:
             return stopped
