@@ -57,13 +57,16 @@ def run(node_name: str, seconds: float, seed: int) -> Dict[str, int]:
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda *_: stop.update(now=True))
     rng = np.random.default_rng(seed)
+    for srv_type, name, _ in _requests(rng):
+        clients[name] = node.create_client(srv_type, f'{node_name}/{name}')
     end = time.monotonic() + seconds
     try:
+        while time.monotonic() < end and not stop['now'] and not clients[name].service_is_ready():
+            executor.spin_once(timeout_sec=0.1)
         while time.monotonic() < end and not stop['now']:
             for srv_type, name, request in _requests(rng):
                 if name not in clients:
                     clients[name] = node.create_client(srv_type, f'{node_name}/{name}')
-                    clients[name].wait_for_service(timeout_sec=20.0)
                 tally['requests'] += 1
                 future = clients[name].call_async(request)
                 deadline = time.monotonic() + TIMEOUT
