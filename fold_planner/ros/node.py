@@ -6,7 +6,6 @@ README for the topics, services and parameters.
 
 from dataclasses import dataclass
 import gc
-import math
 import signal
 import sys
 import threading
@@ -32,25 +31,20 @@ from fold_planner.planning import default_joint_names
 from fold_planner.ros import conversions, parameters
 from fold_planner.ros.controller import ControllerOutput
 from fold_planner.ros.executor import TimelyExecutor
+from fold_planner.ros.fold_services import FoldServices
 from fold_planner.ros.parameters import FOLD_PARAMETERS, Pattern, PARAMETERS, same_fold
 from fold_planner.ros.path_interface import PathInterface
 from fold_planner.ros.requests import ANSWER_TIMEOUT, Requests
 from fold_planner.vertex_fold import Deformations, SingleVertexFold
 from fold_planner_interfaces.msg import Deformation, FoldSpec
-from fold_planner_interfaces.srv import (DescribeFold, ForwardKinematics, SampleDeformations,
-                                         SetDeformation)
 
-#: Largest ``count`` of one SampleDeformations request.
-MAX_SERVICE_COUNT = 10_000
-#: Largest ``count x n`` of one SampleDeformations request (every sample has n panel poses).
-MAX_SAMPLE_WORK = 200_000
-#: Samplers the services offer.
-SERVICE_METHODS = ('fast', 'uniform')
 #: Executor threads for services and actions (one may be busy executing a path for its whole
 #: duration); the publishing timer has a thread of its own.
 EXECUTOR_THREADS = 4
 #: Longest wait of a shutdown (SIGINT, SIGTERM) for a running goal to end with its result, s.
 SHUTDOWN_TIMEOUT = 1.0
+#: Deformations turned into messages between two budget checks.
+_CHUNK = 256
 #: Garbage collector thresholds: a large batch of messages made the default ones run full
 #: collections that held the interpreter for up to 90 ms (the topics' thread waited);
 #: with these and the start-up objects frozen, 12 ms.
@@ -94,7 +88,7 @@ class FoldPlannerNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__('fold_planner_node', **kwargs)
         parameters.declare(self)
-        self._lock = threading.Lock()
+        self._lock = threading.RLock()
         self.requests = Requests(self.get_logger())
         self.controller = ControllerOutput(self)
         values = parameters.values_of(self)
@@ -109,13 +103,7 @@ class FoldPlannerNode(Node):
         self._marker_pub = self.create_publisher(MarkerArray, '~/markers', 10)
         self._timer = self.create_timer(1.0 / values['publish_rate'], self._publish,
                                         callback_group=publish_group)
-        for srv_type, name, handler in (
-                (SampleDeformations, '~/sample_deformations', self._sample),
-                (ForwardKinematics, '~/forward_kinematics', self._forward),
-                (DescribeFold, '~/describe_fold', self._describe),
-                (SetDeformation, '~/set_deformation', self._set_deformation)):
-            self.create_service(srv_type, name, self.requests.guarded(name, srv_type, handler),
-                                callback_group=service_group)
+        self.fold_services = FoldServices(self, service_group, self._lock)
         self.paths = PathInterface(self, service_group, self._lock)
         fold = self._current.fold
         source = f"pattern {values['pattern_file']}, " if values['pattern_file'] else ''
@@ -263,74 +251,21 @@ class FoldPlannerNode(Node):
         frames = kinematics.panel_frames(points)
         header = Header(stamp=self.get_clock().now().to_msg(),
                         frame_id=self._current.config.frame_id)
-        deformations = [conversions.deformation_msg(d, s, r, p, m) for d, s, r, p, m in zip(
-            batch.diagonals, batch.signs, batch.fold_angles, points, batch.singular)]
-        return deformations, [conversions.pose_array(f, header) for f in frames]
+        deformations: List[Deformation] = []
+        poses: List[PoseArray] = []
+        for k in range(0, len(frames), _CHUNK):    # large batches: stoppable in between
+            budget.check()
+            chunk = slice(k, k + _CHUNK)
+            deformations += [conversions.deformation_msg(*row) for row in zip(
+                batch.diagonals[chunk], batch.signs[chunk], batch.fold_angles[chunk],
+                points[chunk], batch.singular[chunk])]
+            poses += [conversions.pose_array(f, header) for f in frames[chunk]]
+        return deformations, poses
 
     def message(self, deformation: Deformations) -> Tuple[Deformation, PoseArray]:
         """The Deformation message and panel PoseArray of one deformation."""
         deformations, poses = self.messages(deformation[None])
         return deformations[0], poses[0]
-
-    @staticmethod
-    def _draw(fold: SingleVertexFold, count: int, seed: int, method: str,
-              signs) -> Deformations:
-        if seed < -1:
-            raise FoldInputError(f'seed: {seed} must be >= 0, or -1 for a fresh one')
-        method = method or 'fast'
-        if method not in SERVICE_METHODS:
-            raise FoldInputError(f"method: {method!r} is not one of {', '.join(SERVICE_METHODS)}")
-        return fold.sample(count, method=method, rng=None if seed == -1 else seed,
-                           signs=list(signs) or None)
-
-    def _sample(self, request, response) -> None:
-        if not 1 <= request.count <= MAX_SERVICE_COUNT:
-            raise FoldInputError(f'count: {request.count} must be in [1, {MAX_SERVICE_COUNT}]')
-        fold = self.fold_of(request.fold)
-        budget.check_work('count', request.count * fold.n, MAX_SAMPLE_WORK,
-                          f'crease poses ({request.count} samples x {fold.n} creases)')
-        batch = self._draw(fold, request.count, request.seed, request.method, request.signs)
-        response.deformations, response.panel_poses = self.messages(batch)
-
-    def _forward(self, request, response) -> None:
-        fold = self.fold_of(request.fold)
-        response.deformation, response.panel_poses = self.message(
-            fold.forward(list(request.diagonals), list(request.signs)))
-
-    def _describe(self, request, response) -> None:
-        fold = self.fold_of(request.fold)
-        stretch = fold.stretch
-        centre, radius = stretch.chebyshev_center
-        response.n = fold.n
-        response.degrees_of_freedom = fold.dof
-        response.developable = fold.developable
-        response.flat_foldable = fold.flat_foldable
-        response.assignment = fold.assignment
-        response.tree = fold.tree.spec
-        response.triangles = fold.tree.triangles.ravel().tolist()
-        response.diagonals = fold.tree.diagonals.ravel().tolist()
-        response.diagonal_min = stretch.ranges[:, 0].tolist()
-        response.diagonal_max = stretch.ranges[:, 1].tolist()
-        response.chebyshev_center = centre.tolist()
-        response.chebyshev_radius = float(radius)
-        response.strata = math.ldexp(1.0, fold.n - 2) if fold.n - 2 < 1024 else math.inf
-        response.strata_log2 = fold.n - 2
-
-    def _set_deformation(self, request, response) -> None:
-        with self._lock:
-            if self.paths.executing:
-                raise FoldInputError('set_deformation: a path is executing; cancel '
-                                     'execute_path first')
-            current = self._current
-            fold = current.fold
-            if request.sample:
-                deformation = self._draw(fold, 1, request.seed, request.method,
-                                         request.signs)[0]
-            else:
-                deformation = fold.forward(list(request.diagonals), list(request.signs))
-            self._current = self._current_of(fold, current.config, deformation,
-                                             current.pattern)
-        response.deformation, _ = self.message(deformation)
 
 
 def executor_for(node: FoldPlannerNode, context=None) -> TimelyExecutor:
