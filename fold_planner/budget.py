@@ -101,9 +101,9 @@ def check_work(field: str, amount: float, cap: float, unit: str) -> None:
     Raises
     ------
     FoldInputError
-        Naming ``field`` with the amount and the cap, e.g. ``count: 10000 samples x 1000
-        creases = 1e+07 crease-deformations exceeds the budget of 2e+06``.
+        Naming ``field`` with the amount and the cap, e.g. ``count: 110000 crease poses
+        (10000 samples x 11 creases) exceeds the budget of 100000 per request``.
     """
     if amount > cap:
-        raise FoldInputError(f'{field}: {amount:.4g} {unit} exceeds the budget of {cap:.4g} '
+        raise FoldInputError(f'{field}: {amount:.6g} {unit} exceeds the budget of {cap:.6g} '
                              'per request')

@@ -13,6 +13,7 @@ from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from fold_planner import SingleVertexFold
+from fold_planner.ros import requests
 from fold_planner_interfaces.action import ExecutePath
 from fold_planner_interfaces.msg import Deformation, FoldGoal, FoldSpec
 from fold_planner_interfaces.srv import (DescribeFold, ForwardKinematics, PlanPath,
@@ -159,6 +160,8 @@ BAD_REQUESTS = [
     (SetDeformation, 'set_deformation', {'diagonals': [np.inf, 1, 1], 'signs': [1, 1, 1, 1]},
      'diagonals'),
     (SetDeformation, 'set_deformation', {'sample': True, 'method': 'mcmc'}, 'method'),
+    (SampleDeformations, 'sample_deformations',
+     {'count': 10_000, 'fold': FoldSpec(sector_angles=[0.5] * 11)}, '110000 crease poses'),
 ]
 
 
@@ -169,6 +172,27 @@ def test_bad_requests_answer_false_and_the_node_keeps_serving(ros):
         assert not res.success and text in res.message, (name, fields, res.message)
     res = probe.call(DescribeFold, SRV + 'describe_fold', DescribeFold.Request())
     assert res.success
+
+
+def test_a_request_over_its_time_budget_stops_with_the_reason(ros, monkeypatch):
+    _, probe = ros
+    monkeypatch.setitem(requests.TIME_BUDGETS, 'sample_deformations', 0.0)
+    res = probe.call(SampleDeformations, SRV + 'sample_deformations',
+                     SampleDeformations.Request(count=1))
+    assert not res.success and 'over its time budget of 0 s' in res.message, res.message
+    monkeypatch.undo()
+    assert probe.call(SampleDeformations, SRV + 'sample_deformations',
+                      SampleDeformations.Request(count=1)).success
+
+
+def test_describe_a_fold_with_more_strata_than_a_float(ros):
+    _, probe = ros
+    n = 1030
+    res = probe.call(DescribeFold, SRV + 'describe_fold', DescribeFold.Request(
+        fold=FoldSpec(sector_angles=[(2 * np.pi - 0.1) / n] * n)), timeout=60.0)
+    assert res.success, res.message
+    assert res.strata == np.inf and res.strata_log2 == n - 2 and res.degrees_of_freedom == n - 3
+    assert np.all(np.array(res.diagonal_min) <= np.array(res.diagonal_max))
 
 
 def test_topics_publish_the_current_deformation(ros):
