@@ -13,7 +13,8 @@ from typing import List, Optional, Sequence
 import numpy as np
 
 from fold_planner import cli_pattern, DEFAULT_SECTOR_ANGLES_DEG, planning, sampling
-from fold_planner.cli_args import add_motion_arguments, floats, parse_fold_angles, parse_signs
+from fold_planner.cli_args import add_motion_arguments, floats, motion_arguments, \
+    parse_fold_angles, parse_signs
 from fold_planner.errors import FoldInputError
 from fold_planner.targets import FoldAngleGoal
 from fold_planner.vertex_fold import Deformations, SingleVertexFold
@@ -149,9 +150,7 @@ def _cmd_plan(args) -> dict:
     if start is None:
         raise FoldInputError('start: --start-diagonals[-deg] and --start-signs are required')
     result = planning.plan(fold, start, _plan_goal(args), method=args.method,
-                           max_velocity=floats(args.max_velocity, '--max-velocity'),
-                           max_acceleration=floats(args.max_acceleration, '--max-acceleration'),
-                           resolution=args.resolution, physical=not args.linkage)
+                           physical=not args.linkage, **motion_arguments(args))
     return {'fold': fold, 'plan': result}
 
 

@@ -11,11 +11,20 @@ _SIGN_WORDS = {'+': 1, '+1': 1, '1': 1, '-': -1, '-1': -1, '0': 0}
 
 
 def floats(text: str, field: str) -> List[float]:
+    """``'1,2.5'`` to a list of floats."""
     try:
         return [float(v) for v in text.split(',') if v.strip()]
     except ValueError:
         raise FoldInputError(f'{field}: {text!r} is not a comma-separated list of numbers') \
             from None
+
+
+def number(text: str, field: str) -> float:
+    """One float, e.g. ``'0.02'``."""
+    try:
+        return float(text)
+    except ValueError:
+        raise FoldInputError(f'{field}: {text!r} is not a number') from None
 
 
 def parse_signs(text: str, flag: str = '--signs') -> List[int]:
@@ -42,11 +51,27 @@ def parse_fold_angles(text: str, flag: str, degrees: bool) -> Dict[int, float]:
     return targets
 
 
+def _range(bounds) -> str:
+    return f'[{bounds[0]:g}, {bounds[1]:g}]'
+
+
 def add_motion_arguments(parser) -> None:
-    """``--max-velocity``, ``--max-acceleration`` and ``--resolution`` of a planning command."""
+    """``--max-velocity``, ``--max-acceleration`` and ``--resolution`` of a planning command
+    (strings: see :func:`motion_arguments`)."""
     parser.add_argument('--max-velocity', default=str(planning.DEFAULT_MAX_VELOCITY),
-                        help='per-crease limit, rad/s: one value or n comma-separated')
+                        help='per-crease limit, rad/s in '
+                        f'{_range(timing.VELOCITY_RANGE)}: one value or n comma-separated')
     parser.add_argument('--max-acceleration', default=str(planning.DEFAULT_MAX_ACCELERATION),
-                        help='per-crease limit, rad/s^2: one value or n comma-separated')
-    parser.add_argument('--resolution', type=float, default=timing.RESOLUTION,
-                        help='largest fold-angle step between trajectory points, rad')
+                        help='per-crease limit, rad/s^2 in '
+                        f'{_range(timing.ACCELERATION_RANGE)}: one value or n comma-separated')
+    parser.add_argument('--resolution', default=str(timing.RESOLUTION),
+                        help='largest fold-angle step between trajectory points, rad in '
+                        f'{_range(timing.RESOLUTION_RANGE)}')
+
+
+def motion_arguments(args) -> Dict[str, object]:
+    """``max_velocity``, ``max_acceleration`` and ``resolution`` of the parsed arguments of
+    :func:`add_motion_arguments`, as keyword arguments of ``planning.plan``."""
+    return {'max_velocity': floats(args.max_velocity, '--max-velocity'),
+            'max_acceleration': floats(args.max_acceleration, '--max-acceleration'),
+            'resolution': number(args.resolution, '--resolution')}

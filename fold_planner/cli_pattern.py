@@ -11,7 +11,7 @@ from typing import List
 
 import numpy as np
 
-from fold_planner.cli_args import add_motion_arguments, floats, parse_fold_angles
+from fold_planner.cli_args import add_motion_arguments, motion_arguments, parse_fold_angles
 from fold_planner.errors import FoldInputError
 from fold_planner.patterns import pattern_plan
 from fold_planner.patterns.vertex_pattern import write_fold
@@ -54,9 +54,7 @@ def _run(args) -> str:
         wanted = loaded.target() if args.goal == 'target' else loaded.edge_goal(
             parse_fold_angles(args.goal_fold_angles_deg, '--goal-fold-angles-deg', True))
         goal = wanted
-    result = pattern_plan.plan_pattern(
-        loaded, goal, floats(args.max_velocity, '--max-velocity'),
-        floats(args.max_acceleration, '--max-acceleration'), args.resolution)
+    result = pattern_plan.plan_pattern(loaded, goal, **motion_arguments(args))
     keep = pattern_plan.frame_points(result.trajectory.positions)
     write_fold(args.out, pattern_plan.fold_animation(loaded, result, keep))
     report = pattern_plan.summary(loaded, result, wanted, len(keep))

@@ -21,6 +21,7 @@ from typing import List, Optional
 
 import numpy as np
 
+from fold_planner import budget
 from fold_planner.errors import NoPathError
 from fold_planner.spherical import triangle_slacks
 from fold_planner.stretch import DStretch, TOLERANCE
@@ -75,9 +76,12 @@ def _split_moves(stretch: DStretch, start: np.ndarray, goal: np.ndarray,
     if direct is not None or splits == 0:
         return direct
     stairs = _stairs(stretch, start, goal)
+    if not stairs:
+        return None
     points: List[np.ndarray] = []
     here = 0
     while here < len(stairs) - 1:              # the longest direct hop from here, greedily
+        budget.check()
         step = len(stairs) - 1 - here
         hop = _direct(stretch, stairs[here], stairs[here + step])
         while hop is None and step > 1:
@@ -112,22 +116,26 @@ def _margin(stretch: DStretch, x: np.ndarray) -> float:
 
 
 def _ramp(stretch: DStretch, end: np.ndarray, inner: np.ndarray, radius: float
-          ) -> List[np.ndarray]:
+          ) -> Optional[List[np.ndarray]]:
     """Points from ``end`` towards ``inner`` (which has a ball of radius ``radius``), each
     within the ball of the one before: at distances from ``end`` that grow geometrically,
-    from the first step that ``end``'s own margin allows (``_RAMP_START`` on the boundary)."""
+    from the first step that ``end``'s own margin allows (``_RAMP_START`` on the boundary).
+    None when that takes more than ``MAX_STAIRS`` points (a very thin DStretch)."""
     span = float(np.linalg.norm(inner - end))
     if span <= SAME:
         return []
     first = min(1.0, max(_margin(stretch, end) / span, _RAMP_START))
     ratio = radius / span
-    count = int(np.ceil(np.log(1 / first) / np.log1p(ratio))) if first < 1 else 0
-    t = np.minimum(1.0, first * (1 + ratio) ** np.arange(count + 1))
+    count = float(np.ceil(np.log(1 / first) / np.log1p(ratio))) if first < 1 else 0.0
+    if count > MAX_STAIRS:
+        return None
+    t = np.minimum(1.0, first * (1 + ratio) ** np.arange(int(count) + 1))
     return list(end + t[:, None] * (inner - end))
 
 
 def _stairs(stretch: DStretch, start: np.ndarray, goal: np.ndarray) -> List[np.ndarray]:
-    """Points from ``start`` to ``goal`` between which every box lies in DStretch.
+    """Points from ``start`` to ``goal`` between which every box lies in DStretch (none
+    when a ramp would take more than ``MAX_STAIRS`` points).
 
     With ``c`` the Chebyshev centre (radius ``R``), the point ``(1 - l) x + l c`` of any
     ``x`` in DStretch carries a ball of radius ``l R`` inside it (convexity).  Along the
@@ -144,6 +152,8 @@ def _stairs(stretch: DStretch, start: np.ndarray, goal: np.ndarray) -> List[np.n
     core = list((1 - t) * inner_a + t * inner_b)
     ramp_a = _ramp(stretch, start, inner_a, pull * radius)
     ramp_b = _ramp(stretch, goal, inner_b, pull * radius)
+    if ramp_a is None or ramp_b is None:
+        return []
     return [start] + ramp_a + core[1:-1] + ramp_b[::-1] + [goal]
 
 

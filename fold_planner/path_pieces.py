@@ -8,6 +8,7 @@ at a coarse sampling rejects it when the chart's limit at a super-singular end i
 state, or when it breaks the assignment, passes +-pi or penetrates.
 """
 
+from collections import Counter
 from dataclasses import dataclass
 from typing import List, Optional, Tuple
 
@@ -15,12 +16,14 @@ import numpy as np
 
 from fold_planner import manhattan, strata, timing
 from fold_planner.assignment import violations
-from fold_planner.errors import NoPathError
+from fold_planner.errors import FoldInputError, NoPathError
 from fold_planner.path_checks import arrival_miss
 from fold_planner.patterns.collision import path_collision
 from fold_planner.tolerances import TOLERANCE
 from fold_planner.vertex_fold import Deformations, SingleVertexFold
 
+#: Path types.
+METHODS = ('auto', 'linear', 'manhattan')
 #: How close to a super-singular end the chart's limit is probed, rad of the largest
 #: diagonal change (at most half the leg); far above the 1e-12 rad at which placement
 #: snaps a triangle to singular.
@@ -66,6 +69,52 @@ class Settings:
     resolution: float
     physical: bool
     free_side: Optional[np.ndarray] = None
+
+    @classmethod
+    def checked(cls, n: int, method, max_velocity, max_acceleration, resolution, joint_names,
+                rng, physical) -> 'Settings':
+        """The settings of a plan request for ``n`` creases, every field of it checked
+        (also ``method`` and ``rng``, which the settings do not keep).
+
+        Raises
+        ------
+        FoldInputError
+            Naming the first bad field and what it may be.
+        """
+        if not isinstance(method, str) or method not in METHODS:
+            raise FoldInputError(f"method: {str(method)[:40]!r} is not one of "
+                                 f"{', '.join(METHODS)}")
+        if not isinstance(physical, (bool, np.bool_)):
+            raise FoldInputError(f'physical: {str(physical)[:40]!r} is not True or False')
+        try:
+            np.random.default_rng(rng)
+        except (TypeError, ValueError):
+            raise FoldInputError(f'rng: {str(rng)[:40]!r} is neither a numpy Generator nor '
+                                 'a seed (an int >= 0)') from None
+        return cls(timing.limits(max_velocity, n, 'max_velocity'),
+                   timing.limits(max_acceleration, n, 'max_acceleration'),
+                   _joint_names(joint_names, n), timing.check_resolution(resolution),
+                   bool(physical))
+
+
+def default_joint_names(n: int, prefix: str = 'crease_') -> Tuple[str, ...]:
+    """Joint names of ``n`` creases: ``<prefix>0 .. <prefix>{n-1}``."""
+    return tuple(f'{prefix}{i}' for i in range(n))
+
+
+def _joint_names(joint_names, n: int) -> Tuple[str, ...]:
+    """``n`` distinct joint names (the default ones for None)."""
+    if joint_names is None:
+        return default_joint_names(n)
+    names = tuple(joint_names) if isinstance(joint_names, (list, tuple, np.ndarray)) else ()
+    if not all(isinstance(name, str) for name in names) or len(names) != n:
+        raise FoldInputError(f'joint_names: need {n} names (strings), got '
+                             f'{str(joint_names)[:60]!r}')
+    twice = [name for name, count in Counter(names).items() if count > 1]
+    if twice:
+        raise FoldInputError(f'joint_names: {twice[0]!r} is given twice (names must be '
+                             'distinct)')
+    return names
 
 
 @dataclass(frozen=True)

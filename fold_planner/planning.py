@@ -28,23 +28,22 @@ Moving one diagonal changes the shapes of its two triangles only, so only the
 fold angles at their (at most four) vertices change: ``Segment.moving_creases``.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from itertools import chain, islice, product
 from typing import Iterator, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from fold_planner import charts, strata, timing
+from fold_planner import budget, charts, strata, timing
 from fold_planner.errors import FoldInputError, NoPathError
 from fold_planner.goals import Goal, goal_state, state_of
 from fold_planner.path_checks import path_violation, state_violation
-from fold_planner.path_pieces import build_piece, Piece, Segment, Settings
+from fold_planner.path_pieces import build_piece, default_joint_names, METHODS, Piece, \
+    Segment, Settings
 from fold_planner.physical_states import physical
 from fold_planner.tolerances import REGULAR
 from fold_planner.vertex_fold import Deformations, SingleVertexFold
 
-#: Path types.
-METHODS = ('auto', 'linear', 'manhattan')
 #: Default per-crease limits: rad/s and rad/s^2.
 DEFAULT_MAX_VELOCITY = 1.0
 DEFAULT_MAX_ACCELERATION = 2.0
@@ -139,11 +138,6 @@ def _wrapped(angles: np.ndarray) -> np.ndarray:
     return angles - 2 * np.pi * np.round(angles / (2 * np.pi))
 
 
-def default_joint_names(n: int, prefix: str = 'crease_') -> Tuple[str, ...]:
-    """Joint names of ``n`` creases: ``<prefix>0 .. <prefix>{n-1}``."""
-    return tuple(f'{prefix}{i}' for i in range(n))
-
-
 def plan(fold: SingleVertexFold, start, goal: Goal, method: str = 'auto',
          max_velocity=DEFAULT_MAX_VELOCITY, max_acceleration=DEFAULT_MAX_ACCELERATION,
          resolution: float = timing.RESOLUTION, joint_names: Optional[Sequence[str]] = None,
@@ -159,12 +153,15 @@ def plan(fold: SingleVertexFold, start, goal: Goal, method: str = 'auto',
     goal : 'flat', FoldAngleGoal, Deformations or (diagonals, signs)
     method : {'auto', 'linear', 'manhattan'}
     max_velocity, max_acceleration : float or sequence of n floats
-        Per-crease limits, rad/s and rad/s^2.
+        Per-crease limits, rad/s in ``timing.VELOCITY_RANGE`` and rad/s^2 in
+        ``timing.ACCELERATION_RANGE``.
     resolution : float
-        Largest fold-angle change between trajectory points, rad.
-    joint_names : sequence of n str, optional
+        Largest fold-angle change between trajectory points, rad, in
+        ``timing.RESOLUTION_RANGE``; honoured exactly, with at most ``timing.point_cap(n)``
+        points (else FoldInputError naming ``resolution``).
+    joint_names : sequence of n distinct str, optional
         Default ``crease_0 .. crease_{n-1}``.
-    rng : numpy.random.Generator or int
+    rng : numpy.random.Generator or int >= 0
         Seeds the search of fold-angle goals; the default keeps plans repeatable.
     physical : bool
         Paper: no crease passes +-pi and no panels penetrate (default).  False plans the
@@ -177,34 +174,42 @@ def plan(fold: SingleVertexFold, start, goal: Goal, method: str = 'auto',
     Raises
     ------
     FoldInputError
-        Bad input, naming the field (also a start or goal that breaks the assignment or,
-        when ``physical``, penetrates).
+        Bad input, naming the field and its range (also a start or goal that breaks the
+        assignment or, when ``physical``, penetrates); every field is checked before any
+        work, even when the start is the goal.
     NoPathError
         No valid path joins start and goal (different components of DSpace, no Manhattan
         order, or every candidate breaks the assignment or collides); the message says why.
     GoalUnreachableError
         Target fold angles out of reach.
     """
-    if method not in METHODS:
-        raise FoldInputError(f"method: {method!r} is not one of {', '.join(METHODS)}")
-    names = tuple(joint_names) if joint_names is not None else default_joint_names(fold.n)
-    if len(names) != fold.n:
-        raise FoldInputError(f'joint_names: need {fold.n} names, got {len(names)}')
-    timing.check_resolution(resolution)
+    settings = Settings.checked(fold.n, method, max_velocity, max_acceleration, resolution,
+                                joint_names, rng, physical)
     a, b, residual, free_side = _ends(fold, start, goal, rng, physical)
-    settings = Settings(timing.limits(max_velocity, fold.n, 'max_velocity'),
-                        timing.limits(max_acceleration, fold.n, 'max_acceleration'),
-                        names, resolution, physical, free_side)
+    settings = replace(settings, free_side=free_side)
+    moved = np.abs(np.angle(np.exp(1j * (b.fold_angles - a.fold_angles)))).max()
+    timing.check_points(np.ceil(moved / settings.resolution) + 1, fold.n,     # a lower bound
+                        settings.resolution)
     if np.allclose(a.fold_angles, b.fold_angles, atol=1e-12, rtol=0) \
             and np.allclose(a.crease_directions, b.crease_directions, atol=1e-12, rtol=0):
-        trajectory = timing.at_rest(a, np.where(a.signs == 0, 1, a.signs), names)
+        trajectory = timing.at_rest(a, np.where(a.signs == 0, 1, a.signs), settings.joint_names)
         return Plan(fold, a.diagonals[None], a.signs[None], (), trajectory, residual, a, b)
+    return _search(fold, a, b, residual, method, settings)
+
+
+def _search(fold: SingleVertexFold, a: Deformations, b: Deformations, residual, method: str,
+            settings: Settings) -> Plan:
+    """The first valid candidate path from ``a`` to ``b``, or NoPathError."""
     reasons: List[str] = []
     candidates = chain(_candidates(fold, a, b, method, settings, reasons),
                        _via(fold, a, b, method, settings, reasons))
     for pieces in islice(candidates, MAX_CANDIDATES):
+        budget.check()
         result = _assemble(fold, pieces, residual, a, b)
-        why = path_violation(fold, result.trajectory, b, resolution, physical, free_side)
+        timing.check_points(len(result.trajectory.time_from_start), fold.n,
+                            settings.resolution)
+        why = path_violation(fold, result.trajectory, b, settings.resolution,
+                             settings.physical, settings.free_side)
         if why is None:
             return result
         reasons.append(f'no valid path: {why}')
@@ -262,6 +267,7 @@ def _pieces(chart, a: Deformations, b: Deformations, method: str, settings: Sett
                                           _variants(method)):
         if len(reasons) >= MAX_ATTEMPTS:
             return
+        budget.check()
         try:
             yield build_piece(chart, a, b, first, last, variant, settings)
         except NoPathError as err:
@@ -306,6 +312,7 @@ def _via(fold: SingleVertexFold, a: Deformations, b: Deformations, method: str,
     for k in keep[np.argsort(distance, kind='stable')][:VIA_STATES]:
         if len(reasons) >= MAX_ATTEMPTS:
             return
+        budget.check()
         middle = fold.configuration(batch.crease_directions[k], batch.fold_angles[k])
         first = next((p for p in _candidates(fold, a, middle, method, settings, reasons)
                       if _valid(fold, p, middle, settings)), None)
@@ -334,6 +341,7 @@ def _through_change(chart_a, chart_b, a: Deformations, b: Deformations, method: 
     for change in _changes(chart_a, chart_b, a_in, b):
         if len(reasons) >= MAX_ATTEMPTS:
             return
+        budget.check()
         try:
             leg = build_piece(chart_a, a_in, change, change.signs, change.signs, 'linear',
                               settings)

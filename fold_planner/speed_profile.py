@@ -43,6 +43,10 @@ CURVATURE_SHARE = 0.5
 JERK_POINTS = 1
 #: Half-width of the smoothing window, points.
 SMOOTHING = 1
+#: Shortest time between two points of a segment, s: a nanosecond, the resolution of a ROS
+#: Duration, so that times stay strictly increasing there too.  It binds only where the fold
+#: angles hardly move (a step of 1e-4 rad at 1e3 rad/s takes 1e-7 s).
+MIN_INTERVAL = 1e-9
 
 
 class Layout(NamedTuple):
@@ -179,13 +183,14 @@ def _smooth(x: np.ndarray, reference: np.ndarray, layout: Layout) -> np.ndarray:
 
 def _durations(s: np.ndarray, x: np.ndarray, layout: Layout) -> np.ndarray:
     """Time of every interval (M - 1,), s: constant ``d2s/dt2`` inside, ``s ~ t^3`` on the
-    first and last of a segment (``x ~ s^(4/3)``), 0 at joints."""
+    first and last of a segment (``x ~ s^(4/3)``), at least ``MIN_INTERVAL``; 0 at joints."""
     ds = np.diff(s)
     rate = np.sqrt(x)
     with np.errstate(divide='ignore'):
         h = 2.0 * ds / (rate[:-1] + rate[1:])
     h[layout.first] = 3.0 * ds[layout.first] / rate[layout.first + 1]
     h[layout.last - 1] = 3.0 * ds[layout.last - 1] / rate[layout.last - 1]
+    h = np.maximum(h, MIN_INTERVAL)
     h[layout.joint] = 0.0
     return h
 

@@ -9,38 +9,66 @@ only at its ends.)  The segment parameter is therefore warped,
 ``u = sin^2(pi v / 2)``: ``1 - u ~ (1 - v)^2`` near the ends, so the fold angles
 are smooth functions of ``v`` however close to singular the ends are.  The grid
 in ``v`` equidistributes the fold-angle motion (largest crease change per step),
-refined where a pilot grid shows fast motion, so that no fold angle moves more
-than ``resolution`` between points and slow stretches get few points; the first and last
+refined where a pilot grid shows fast motion, and every step still longer than
+``resolution`` is then split: no fold angle moves more than ``resolution`` between
+points (measured, not estimated), and slow stretches get few points.  The first and last
 step of every segment are split into shorter ones (``_GRADING``), where the speed leaves
-and reaches rest.
+and reaches rest.  A plan needing more than ``point_cap(n)`` points is refused as soon
+as the count is known, never coarsened.
 
 The timing of each segment (:mod:`fold_planner.speed_profile`) runs along the
 joint-space arc length of its points: a speed profile under per-crease velocity and
 acceleration limits, smooth and jerk-limited at rest, and the velocities and
 accelerations of the points are those of the spline that ros2_control's
 joint_trajectory_controller fits through them (quintic or cubic), slowed down where
-that spline would exceed a limit.  Every rest point has zero velocity and acceleration.
+that spline would exceed a limit.  Every rest point has zero velocity and acceleration,
+and consecutive points are at least ``speed_profile.MIN_INTERVAL`` apart.
+
+Requests are checked against documented ranges (``RESOLUTION_RANGE``, ``VELOCITY_RANGE``,
+``ACCELERATION_RANGE``, ``MAX_TRAJECTORY_POINTS``, ``MAX_TRAJECTORY_VALUES``); within them
+no time, velocity or acceleration can be NaN, infinite or out of order.
 """
 
 from dataclasses import dataclass
-from typing import Sequence, Tuple
+from typing import List, Sequence, Tuple
 
 import numpy as np
 
-from fold_planner.errors import FoldInputError
+from fold_planner import budget
+from fold_planner.errors import FoldInputError, NoPathError
 from fold_planner.speed_profile import rest_to_rest
 from fold_planner.vertex_fold import Deformations
 
 #: Default largest fold-angle change between consecutive trajectory points, rad.
 RESOLUTION = 0.02
-#: Fewest points per segment before the grading at its ends, and most in all.
-MIN_POINTS, MAX_POINTS = 9, 20_000
+#: Accepted resolutions, rad.  Below 1e-4 rad (0.006 deg, far finer than any fold-angle
+#: sensor) a fold motion of pi would need more points than ``MAX_TRAJECTORY_POINTS`` allows;
+#: above 0.5 rad a step is no longer small against the fold angles' range of 2 pi.
+RESOLUTION_RANGE = (1e-4, 0.5)
+#: Accepted per-crease velocity limits, rad/s: 1e-3 rad/s folds pi in under an hour, 1e3
+#: rad/s is beyond any actuator.  With the acceleration range, ``v_max / a_max`` stays in
+#: [1e-7, 1e6] s, a square of a limit summed over ``budget.MAX_CREASES`` creases below
+#: 1e10, and a plan's duration far below the 1e7 s at which an interval of
+#: ``speed_profile.MIN_INTERVAL`` would vanish in float64: nothing overflows or underflows.
+VELOCITY_RANGE = (1e-3, 1e3)
+#: Accepted per-crease acceleration limits, rad/s^2 (see ``VELOCITY_RANGE``).
+ACCELERATION_RANGE = (1e-3, 1e4)
+#: Most points of one plan's trajectory, and most points x creases (memory: a point of an
+#: n-crease fold holds about 6 n floats).
+MAX_TRAJECTORY_POINTS, MAX_TRAJECTORY_VALUES = 200_000, 4_000_000
+#: Fewest points per segment before the grading at its ends.
+MIN_POINTS = 9
 _COARSE = 33
+_LIMITS = {'max_velocity': (VELOCITY_RANGE, 'rad/s'),
+           'max_acceleration': (ACCELERATION_RANGE, 'rad/s^2')}
 #: Fractions of a step at which the first and last step of a segment are split: short
 #: steps at rest let the speed leave and reach it with zero acceleration quickly.
 _GRADING = (0.25, 0.5)
-#: Regridding passes after the pilot grid.
-_PASSES = 4
+#: Regridding passes after the pilot grid, then rounds that split the steps still too long.
+_PASSES, _SPLITS = 4, 6
+#: Narrowest interval of the segment parameter that is split, of 1: a step still too long
+#: there is a jump of the fold angles, not a fast motion.
+_NARROWEST = 1e-12
 #: Share of the resolution spread evenly over a segment so that still stretches get points.
 _FLOOR = 1e-3
 
@@ -103,20 +131,63 @@ class Trajectory:
         return beta, self.signs[j]
 
 
+def _numbers(value, field: str) -> np.ndarray:
+    """``value`` (a number or a list of numbers) as a 1-D float array."""
+    try:
+        arr = np.atleast_1d(np.asarray(value, dtype=float))
+    except (TypeError, ValueError, OverflowError):
+        arr = np.empty((0, 0))
+    if arr.ndim != 1:
+        raise FoldInputError(f'{field}: {str(value)[:60]!r} is not a number or a list of '
+                             'numbers')
+    return arr
+
+
+def _check_range(arr: np.ndarray, field: str, bounds: Tuple[float, float], unit: str) -> None:
+    """FoldInputError naming ``field`` and ``bounds`` unless every value is within them."""
+    bad = ~((arr >= bounds[0]) & (arr <= bounds[1]))            # NaN is bad too
+    if np.any(bad):
+        k = int(np.argmax(bad))
+        where = f' (crease {k})' if arr.size > 1 else ''
+        raise FoldInputError(f'{field}: {float(arr[k]):g} {unit}{where} is not in '
+                             f'[{bounds[0]:g}, {bounds[1]:g}] {unit}')
+
+
 def limits(value, n: int, name: str) -> np.ndarray:
-    """Per-crease limit of shape (n,) from a scalar or n values, each finite and > 0."""
-    arr = np.atleast_1d(np.asarray(value, dtype=float))
-    if arr.ndim != 1 or arr.size not in (1, n):
+    """Per-crease limit of shape (n,) from a scalar or n values, each in its range.
+
+    ``name`` is ``'max_velocity'`` (``VELOCITY_RANGE``, rad/s) or ``'max_acceleration'``
+    (``ACCELERATION_RANGE``, rad/s^2).
+    """
+    bounds, unit = _LIMITS[name]
+    arr = _numbers(value, name)
+    if arr.size not in (1, n):
         raise FoldInputError(f'{name}: give one value or {n} (one per crease), got {arr.size}')
-    if not np.all(np.isfinite(arr) & (arr > 0)):
-        raise FoldInputError(f'{name}: every limit must be finite and > 0, got {arr.tolist()}')
+    _check_range(arr, name, bounds, unit)
     return np.broadcast_to(arr, (n,)).astype(float)
 
 
-def check_resolution(resolution: float) -> None:
-    """Raise FoldInputError unless ``resolution`` is a finite angle in [1e-6, 0.5] rad."""
-    if not (np.isfinite(resolution) and 1e-6 <= resolution <= 0.5):
-        raise FoldInputError(f'resolution: {resolution!r} rad must be in [1e-6, 0.5]')
+def check_resolution(resolution) -> float:
+    """``resolution`` as a float, or FoldInputError unless it is one number in
+    ``RESOLUTION_RANGE`` (rad)."""
+    arr = _numbers(resolution, 'resolution')
+    if arr.size != 1 or np.ndim(resolution) > 0:
+        raise FoldInputError(f'resolution: give one number in [{RESOLUTION_RANGE[0]:g}, '
+                             f'{RESOLUTION_RANGE[1]:g}] rad, got {arr.size}')
+    _check_range(arr, 'resolution', RESOLUTION_RANGE, 'rad')
+    return float(arr[0])
+
+
+def point_cap(n: int) -> int:
+    """Most trajectory points of one plan of an ``n``-crease fold."""
+    return min(MAX_TRAJECTORY_POINTS, MAX_TRAJECTORY_VALUES // n)
+
+
+def check_points(points: float, n: int, resolution: float) -> None:
+    """FoldInputError naming ``resolution`` when ``points`` (needed, or a lower bound)
+    exceed ``point_cap(n)``."""
+    budget.check_work('resolution', points, point_cap(n),
+                      f'trajectory points needed at {resolution:g} rad ({n} creases)')
 
 
 def _warp(v: np.ndarray) -> np.ndarray:
@@ -132,12 +203,61 @@ def _regrid(v: np.ndarray, steps: np.ndarray, resolution: float) -> np.ndarray:
     ``v``; the motion is taken as linear inside each interval.
     """
     motion = np.concatenate([[0.0], np.cumsum(steps + _FLOOR * resolution * np.diff(v))])
-    count = int(np.clip(np.ceil(motion[-1] / resolution * 1.05) + 1, MIN_POINTS,
-                        MAX_POINTS - 2 * len(_GRADING)))
+    count = max(MIN_POINTS, int(np.ceil(motion[-1] / resolution * 1.05)) + 1)
     even = np.linspace(0.0, 1.0, count)
     graded = np.asarray(_GRADING) * even[1]
     at = np.concatenate([even[:1], graded, even[1:-1], 1.0 - graded[::-1], even[-1:]])
     return np.interp(at * motion[-1], motion, v)
+
+
+def _split(v: np.ndarray, steps: np.ndarray, resolution: float) -> np.ndarray:
+    """``v`` with every interval whose step (``steps``, (len(v) - 1,)) exceeds
+    ``resolution`` split evenly into enough parts, unless narrower than ``_NARROWEST``."""
+    width = np.diff(v)
+    parts = np.where((steps > resolution) & (width > _NARROWEST),
+                     np.ceil(steps / resolution * 1.05), 1.0).astype(int)
+    extra = parts - 1
+    offsets = np.arange(int(extra.sum())) - np.repeat(np.cumsum(extra) - extra, extra) + 1
+    inner = np.repeat(v[:-1], extra) + offsets * np.repeat(width / parts, extra)
+    return np.sort(np.concatenate([v, inner]))
+
+
+def _fine_grids(fold, evaluate, count: int, resolution: float):
+    """Grids of ``count`` segments on which no fold angle moves more than ``resolution``
+    between points, and their evaluation: the pilot grid equidistributed over
+    ``_PASSES``, then steps still too long split.
+
+    Raises
+    ------
+    FoldInputError
+        More points than ``point_cap`` (naming ``resolution``), as soon as known.
+    NoPathError
+        A step that no split shortens: the fold angles jump.
+    """
+    grids: List[np.ndarray] = [np.linspace(0.0, 1.0, _COARSE)] * count
+    evaluation = evaluate(grids)
+    for attempt in range(_PASSES + _SPLITS):
+        coarse = ~(_longest(evaluation) <= resolution)          # NaN: undetermined
+        if attempt and not np.any(coarse):
+            return grids, evaluation
+        refine = _regrid if attempt < _PASSES else _split
+        grids = [refine(v, s, resolution) if c or not attempt else v
+                 for v, s, c in zip(grids, evaluation[-1], coarse)]
+        check_points(sum(len(v) - 1 for v in grids) + 1, fold.n, resolution)
+        budget.check()
+        evaluation = evaluate(grids)
+    longest = _longest(evaluation)
+    if np.all(longest <= resolution):
+        return grids, evaluation
+    j = int(np.argmax(~(longest <= resolution)))
+    raise NoPathError(f'no valid path: in tree {fold.tree.spec} a fold angle jumps by '
+                      f'{np.degrees(longest[j]):.4g} deg within segment {j} (more than the '
+                      f'resolution {np.degrees(resolution):.4g} deg however finely sampled)')
+
+
+def _longest(evaluation) -> np.ndarray:
+    """Largest fold-angle step of every segment (K,) of an evaluation, rad."""
+    return np.array([s.max() for s in evaluation[-1]])
 
 
 def _bang_bang(distance: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> np.ndarray:
@@ -230,26 +350,25 @@ def parametrise(fold, waypoints: np.ndarray, signs: np.ndarray, max_velocity: np
         Per-crease limits, rad/s and rad/s^2.
     joint_names : sequence of str, length n
     resolution : float
-        Largest fold-angle change between consecutive points, rad.
+        Largest fold-angle change between consecutive points, rad, in
+        ``RESOLUTION_RANGE``: no crease moves more than this from one point to the next.
     ends : tuple of Deformations, optional
         The exact start and goal states, used at the path's first and last points.
 
     Returns
     -------
     Trajectory
+
+    Raises
+    ------
+    FoldInputError
+        A bad ``resolution``, or one that needs more than ``point_cap(n)`` points.
+    NoPathError
+        The fold angles jump somewhere along the path (no sampling honours the resolution).
     """
-    check_resolution(resolution)
-    evaluate = _evaluator(fold, waypoints, signs, ends)
-    grids = [np.linspace(0.0, 1.0, _COARSE)] * len(signs)
-    seg, beta, q, points, steps = evaluate(grids)
-    for first in [True] + [False] * (_PASSES - 1):
-        # first pass: equidistribute every segment; then refine the ones still too coarse
-        coarse = [first or s.max() > resolution for s in steps]
-        if not any(coarse):
-            break
-        grids = [_regrid(v, s, resolution) if c else v
-                 for v, s, c in zip(grids, steps, coarse)]
-        seg, beta, q, points, steps = evaluate(grids)
+    resolution = check_resolution(resolution)
+    grids, (seg, beta, q, points, _) = _fine_grids(
+        fold, _evaluator(fold, waypoints, signs, ends), len(signs), resolution)
     counts = np.array([len(v) for v in grids])
 
     times, vel, acc = rest_to_rest(q, np.concatenate(grids), counts, max_velocity,

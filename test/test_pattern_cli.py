@@ -5,6 +5,7 @@ The bases are built from geometry in test/fold_bases.py; the animation written b
 """
 
 import json
+import pathlib
 import subprocess
 import sys
 
@@ -51,7 +52,7 @@ def test_plan_to_the_target_writes_a_valid_animation(tmp_path, base, plane):
     summary = json.loads(out.stdout)
     assert summary['reached'] and summary['target_error_deg'] <= 1e-9
     assert summary['duration'] <= 2 * summary['time_optimal_bound']
-    written = json.loads(open(out_path).read())
+    written = json.loads(pathlib.Path(out_path).read_text())
     assert 'animation' in written['file_classes']
     assert len(written['file_frames']) == summary['frames']
     edges = np.array(doc['edges_vertices'])

@@ -7,11 +7,11 @@ smallest edge index; F edges are merged into their panels and have no joint.
 """
 
 from dataclasses import dataclass
-from typing import Dict, Optional, Sequence
+from typing import Dict, Sequence
 
 import numpy as np
 
-from fold_planner import kinematics, planning
+from fold_planner import budget, kinematics, planning, timing
 from fold_planner.construction_tree import TreeSpec
 from fold_planner.errors import FoldInputError
 from fold_planner.patterns.fold_format import FoldDocument, frames_with_class, read_fold
@@ -23,6 +23,8 @@ from fold_planner.vertex_fold import SingleVertexFold
 FRAME_STEP = 0.05
 #: A target counts as reached within this, rad (or the file's own inconsistency).
 REACHED = 1e-6
+#: Trajectory points between two budget checks of ``frame_points`` (about 10 ms).
+_CHECK_EVERY = 4096
 
 
 @dataclass(frozen=True)
@@ -73,6 +75,8 @@ def frame_points(positions: np.ndarray, step: float = FRAME_STEP) -> np.ndarray:
     point before the motion since the last kept one would exceed ``step`` (rad)."""
     keep, last = [0], positions[0]
     for k in range(1, len(positions)):
+        if k % _CHECK_EVERY == 0:
+            budget.check()
         if np.max(np.abs(positions[k] - last)) > step and keep[-1] != k - 1:
             keep.append(k - 1)
             last = positions[k - 1]
@@ -83,13 +87,13 @@ def frame_points(positions: np.ndarray, step: float = FRAME_STEP) -> np.ndarray:
 
 def plan_pattern(loaded: LoadedPattern, goal, max_velocity=planning.DEFAULT_MAX_VELOCITY,
                  max_acceleration=planning.DEFAULT_MAX_ACCELERATION,
-                 resolution: Optional[float] = None) -> planning.Plan:
-    """A fold path of the pattern from flat to ``goal`` ('target', 'flat' or a goal)."""
+                 resolution: float = timing.RESOLUTION) -> planning.Plan:
+    """A fold path of the pattern from flat to ``goal`` ('target', 'flat' or a goal); the
+    limits (rad/s, rad/s^2) and resolution (rad) as in ``planning.plan``."""
     if isinstance(goal, str) and goal == 'target':
         goal = loaded.target()
-    kwargs = {} if resolution is None else {'resolution': resolution}
     return planning.plan(loaded.fold, 'flat', goal, max_velocity=max_velocity,
-                         max_acceleration=max_acceleration, **kwargs)
+                         max_acceleration=max_acceleration, resolution=resolution)
 
 
 def summary(loaded: LoadedPattern, result: planning.Plan, goal: FoldAngleGoal,

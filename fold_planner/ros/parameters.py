@@ -17,7 +17,7 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.exceptions import ParameterUninitializedException
 from rclpy.parameter import Parameter
 
-from fold_planner import DEFAULT_SECTOR_ANGLES_DEG
+from fold_planner import DEFAULT_SECTOR_ANGLES_DEG, timing
 from fold_planner.errors import FoldInputError
 from fold_planner.patterns import pattern_plan
 from fold_planner.planning import (DEFAULT_MAX_ACCELERATION, DEFAULT_MAX_VELOCITY,
@@ -30,7 +30,6 @@ PARAMETERS = ('sector_angles', 'pattern_file', 'construction_tree', 'base_panel'
               'controller_topic', 'controller_joint_names')
 #: Parameters that define the fold; they cannot change while a path executes.
 FOLD_PARAMETERS = ('sector_angles', 'pattern_file', 'construction_tree')
-_LIMIT_RANGE = [FloatingPointRange(from_value=1e-6, to_value=1e6)]
 #: Most folds the node keeps, and most creases of all of them together.
 CACHED_FOLDS, CACHED_CREASES = 32, 20_000
 _CACHE: 'OrderedDict[tuple, SingleVertexFold]' = OrderedDict()
@@ -110,6 +109,10 @@ def controller_names(values: dict, n: int) -> Tuple[str, ...]:
     return names
 
 
+def _range(bounds: Tuple[float, float]) -> list:
+    return [FloatingPointRange(from_value=bounds[0], to_value=bounds[1])]
+
+
 def _descriptor(description: str, **kwargs) -> ParameterDescriptor:
     return ParameterDescriptor(description=description, **kwargs)
 
@@ -139,10 +142,10 @@ def declare(node) -> None:
             from_value=-1, to_value=2 ** 62, step=1)]))
     node.declare_parameter('max_velocity', DEFAULT_MAX_VELOCITY, _descriptor(
         'Default per-crease fold-angle velocity limit of planned paths, rad/s',
-        floating_point_range=_LIMIT_RANGE))
+        floating_point_range=_range(timing.VELOCITY_RANGE)))
     node.declare_parameter('max_acceleration', DEFAULT_MAX_ACCELERATION, _descriptor(
         'Default per-crease fold-angle acceleration limit of planned paths, rad/s^2',
-        floating_point_range=_LIMIT_RANGE))
+        floating_point_range=_range(timing.ACCELERATION_RANGE)))
     node.declare_parameter('controller_topic', '', _descriptor(
         'Also publish every executed trajectory (trajectory_msgs/JointTrajectory) here at '
         'the start of the execution, e.g. /joint_trajectory_controller/joint_trajectory; '
