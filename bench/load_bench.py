@@ -104,7 +104,9 @@ def shutdowns(node, executor, runs: int, count: int) -> Dict[str, object]:
         _, err = proc.communicate(timeout=30)
         times.append(time.monotonic() - start)
         statuses.append(proc.returncode)
-        noisy += any(word in err for word in NOISE)
+        if any(word in err for word in NOISE):
+            noisy += 1
+            print(f'shutdown {k + 1}: noisy stderr:\n{err}', file=sys.stderr, flush=True)
         for client in busy:
             client.send_signal(signal.SIGINT)
         tallies(busy)
