@@ -4,10 +4,9 @@ All angles are radians, lengths metres, as in REP 103.  Crease directions and pa
 are expressed in the base panel's frame, which the node publishes as ``frame_id``.
 """
 
-from typing import List, Sequence
+from typing import List, Sequence, Type, TypeVar
 
-from builtin_interfaces.msg import Duration
-from geometry_msgs.msg import Point, Pose, PoseArray, Quaternion, Vector3
+from geometry_msgs.msg import Point, Pose, PoseArray, Vector3
 import numpy as np
 from scipy.spatial.transform import Rotation
 from sensor_msgs.msg import JointState
@@ -23,6 +22,7 @@ from fold_planner_interfaces.msg import Deformation, FoldGoal, FoldSpec, PathSeg
 #: Radius of the panel sectors drawn in ``~/markers``, m.
 PANEL_RADIUS = 0.2
 _ARC_STEPS = 8
+_XYZ = TypeVar('_XYZ', Point, Vector3)
 _COLOURS = (ColorRGBA(r=0.95, g=0.75, b=0.35, a=1.0), ColorRGBA(r=0.35, g=0.6, b=0.95, a=1.0))
 
 
@@ -47,10 +47,33 @@ def deformation_msg(diagonals: np.ndarray, signs: np.ndarray, fold_angles: np.nd
     """A Deformation message from one deformation's arrays (shapes (n-3,), (n-2,), (n,),
     (n, 3), (n-2,)).  Its fold angles are wrapped to [-pi, pi] (a plan's states carry
     continuous ones, which may have passed +-pi)."""
-    return Deformation(diagonals=diagonals.tolist(), signs=signs.tolist(),
-                       fold_angles=wrapped(fold_angles).tolist(),
-                       crease_directions=[Vector3(x=x, y=y, z=z) for x, y, z in points.tolist()],
-                       singular_triangles=np.flatnonzero(singular).tolist())
+    return _deformation(diagonals.tolist(), signs.tolist(), wrapped(fold_angles).tolist(),
+                        points.tolist(), np.flatnonzero(singular).tolist())
+
+
+def deformation_msgs(diagonals: np.ndarray, signs: np.ndarray, fold_angles: np.ndarray,
+                     points: np.ndarray, singular: np.ndarray) -> List[Deformation]:
+    """The Deformation messages of a batch: :func:`deformation_msg` of every row of arrays
+    of shapes (k, n-3), (k, n-2), (k, n), (k, n, 3), (k, n-2)."""
+    return [_deformation(*row) for row in zip(
+        diagonals.tolist(), signs.tolist(), wrapped(fold_angles).tolist(), points.tolist(),
+        _row_indices(singular))]
+
+
+def _deformation(diagonals: List[float], signs: List[int], fold_angles: List[float],
+                 points: List[List[float]], singular_triangles: List[int]) -> Deformation:
+    """A Deformation message of Python lists (fold angles already wrapped)."""
+    return Deformation(diagonals=diagonals, signs=signs, fold_angles=fold_angles,
+                       crease_directions=_xyz(Vector3, points),
+                       singular_triangles=singular_triangles)
+
+
+def _row_indices(mask: np.ndarray) -> List[List[int]]:
+    """The indices of the true entries of every row of a boolean array (k, m)."""
+    rows, columns = np.nonzero(mask)
+    bounds = np.searchsorted(rows, np.arange(len(mask) + 1)).tolist()
+    columns = columns.tolist()
+    return [columns[a:b] for a, b in zip(bounds[:-1], bounds[1:])]
 
 
 def goal_of(msg: FoldGoal) -> planning.Goal:
@@ -88,25 +111,55 @@ def segment_msgs(segments: Sequence[planning.Segment]) -> List[PathSegment]:
 def trajectory_msg(trajectory: timing.Trajectory, header: Header) -> JointTrajectory:
     """JointTrajectory of a crease-angle trajectory: rad, rad/s, rad/s^2, time in s."""
     nanos = np.round(trajectory.time_from_start * 1e9).astype(np.int64)
-    points = [JointTrajectoryPoint(positions=p, velocities=v, accelerations=a,
-                                   time_from_start=Duration(sec=ns // 10 ** 9,
-                                                            nanosec=ns % 10 ** 9))
-              for p, v, a, ns in zip(trajectory.positions.tolist(),
-                                     trajectory.velocities.tolist(),
-                                     trajectory.accelerations.tolist(), nanos.tolist())]
+    points = []
+    for p, v, a, sec, ns in zip(trajectory.positions.tolist(), trajectory.velocities.tolist(),
+                                trajectory.accelerations.tolist(), (nanos // 10 ** 9).tolist(),
+                                (nanos % 10 ** 9).tolist()):
+        point = JointTrajectoryPoint(positions=p, velocities=v, accelerations=a)
+        stamp = point.time_from_start        # the default Duration, set in place
+        stamp.sec = sec
+        stamp.nanosec = ns
+        points.append(point)
     return JointTrajectory(header=header, joint_names=list(trajectory.joint_names),
                            points=points)
 
 
 def poses(frames: np.ndarray) -> List[Pose]:
     """Poses at the apex with the orientations of panel frames of shape (n, 3, 3)."""
-    quats = Rotation.from_matrix(frames).as_quat()          # (n, 4), scalar last
-    return [Pose(orientation=Quaternion(x=x, y=y, z=z, w=w)) for x, y, z, w in quats.tolist()]
+    return _poses(_quaternions(frames).tolist())
 
 
 def pose_array(frames: np.ndarray, header: Header) -> PoseArray:
     """PoseArray of panel frames (n, 3, 3) in ``header.frame_id``."""
     return PoseArray(header=header, poses=poses(frames))
+
+
+def pose_arrays(frames: np.ndarray, header: Header) -> List[PoseArray]:
+    """The PoseArrays of a batch of panel frames (k, n, 3, 3), all with ``header`` (one
+    object): :func:`pose_array` of every row."""
+    return [PoseArray(header=header, poses=_poses(q)) for q in _quaternions(frames).tolist()]
+
+
+def _quaternions(frames: np.ndarray) -> np.ndarray:
+    """Unit quaternions (..., 4), scalar last, of rotation matrices (..., 3, 3)."""
+    return Rotation.from_matrix(frames.reshape(-1, 3, 3)).as_quat().reshape(
+        frames.shape[:-2] + (4,))
+
+
+def _poses(quaternions: List[List[float]]) -> List[Pose]:
+    """Poses at the origin with orientations ``[x, y, z, w]``: each a default Pose whose own
+    Quaternion is set in place (``Pose(orientation=q)`` builds a default one all the same and
+    drops it: 1.5 us a pose more)."""
+    out = []
+    for x, y, z, w in quaternions:
+        pose = Pose()
+        orientation = pose.orientation
+        orientation.x = x
+        orientation.y = y
+        orientation.z = z
+        orientation.w = w
+        out.append(pose)
+    return out
 
 
 def joint_state(names: Sequence[str], fold_angles: Sequence[float], header: Header) -> JointState:
@@ -117,29 +170,38 @@ def joint_state(names: Sequence[str], fold_angles: Sequence[float], header: Head
 def panel_markers(points: np.ndarray, sector_angles: np.ndarray, header: Header,
                   namespace: str) -> MarkerArray:
     """Panels as one TRIANGLE_LIST (fans of sectors of radius PANEL_RADIUS) and the creases
-    as one LINE_LIST, for RViz.  ``points`` are unit crease directions (n, 3)."""
+    as one LINE_LIST, for RViz.  ``points`` are unit crease directions (n, 3).
+
+    The triangles of a fan share their corner Point objects, as the panels share their
+    ColorRGBA (a third of the objects to build): publish the markers, do not edit them in
+    place.
+    """
     a = points
     b = np.roll(points, -1, axis=0)
     t = np.linspace(0.0, 1.0, _ARC_STEPS + 1)[None, :, None]
     alpha = sector_angles[:, None, None]
     arc = (np.sin((1 - t) * alpha) * a[:, None] + np.sin(t * alpha) * b[:, None]) \
         / np.sin(alpha) * PANEL_RADIUS                      # (n, steps + 1, 3)
-    tris = np.zeros((len(points), _ARC_STEPS, 3, 3))
-    tris[:, :, 1] = arc[:, :-1]
-    tris[:, :, 2] = arc[:, 1:]
+    apex = Point()
+    rims = [_xyz(Point, rim) for rim in arc.tolist()]
     panels = Marker(header=header, ns=namespace, id=0, type=Marker.TRIANGLE_LIST,
-                    action=Marker.ADD, points=[Point(x=x, y=y, z=z)
-                                               for x, y, z in tris.reshape(-1, 3).tolist()],
+                    action=Marker.ADD,
+                    points=[corner for rim in rims for j in range(_ARC_STEPS)
+                            for corner in (apex, rim[j], rim[j + 1])],
                     colors=[_COLOURS[i % 2] for i in range(len(points))
                             for _ in range(_ARC_STEPS * 3)])
     panels.pose.orientation.w = 1.0
     panels.scale = Vector3(x=1.0, y=1.0, z=1.0)
     panels.color = _COLOURS[0]
-    ends = np.zeros((len(points), 2, 3))
-    ends[:, 1] = points * PANEL_RADIUS * 1.05
+    tips = _xyz(Point, (points * PANEL_RADIUS * 1.05).tolist())
     creases = Marker(header=header, ns=namespace, id=1, type=Marker.LINE_LIST, action=Marker.ADD,
-                     points=[Point(x=x, y=y, z=z) for x, y, z in ends.reshape(-1, 3).tolist()],
+                     points=[end for tip in tips for end in (apex, tip)],
                      color=ColorRGBA(r=0.1, g=0.1, b=0.1, a=1.0))
     creases.pose.orientation.w = 1.0
     creases.scale.x = 0.004
     return MarkerArray(markers=[panels, creases])
+
+
+def _xyz(kind: Type[_XYZ], rows: List[List[float]]) -> List[_XYZ]:
+    """Messages of type ``kind`` (Point, Vector3) of ``[x, y, z]`` rows."""
+    return [kind(x=x, y=y, z=z) for x, y, z in rows]

@@ -43,8 +43,8 @@ from fold_planner_interfaces.msg import Deformation, FoldSpec
 EXECUTOR_THREADS = 4
 #: Longest wait of a shutdown (SIGINT, SIGTERM) for a running goal to end with its result, s.
 SHUTDOWN_TIMEOUT = 1.0
-#: Deformations turned into messages between two budget checks.
-_CHUNK = 256
+#: Panel poses turned into messages between two budget checks (about 40 ms of work).
+_CHUNK_POSES = 8192
 #: Garbage collector thresholds: a large batch of messages made the default ones run full
 #: collections that held the interpreter for up to 90 ms (the topics' thread waited);
 #: with these and the start-up objects frozen, 12 ms.
@@ -253,13 +253,14 @@ class FoldPlannerNode(Node):
                         frame_id=self._current.config.frame_id)
         deformations: List[Deformation] = []
         poses: List[PoseArray] = []
-        for k in range(0, len(frames), _CHUNK):    # large batches: stoppable in between
+        step = max(1, _CHUNK_POSES // batch.fold.n)
+        for k in range(0, len(frames), step):       # large batches: stoppable in between
             budget.check()
-            chunk = slice(k, k + _CHUNK)
-            deformations += [conversions.deformation_msg(*row) for row in zip(
+            chunk = slice(k, k + step)
+            deformations += conversions.deformation_msgs(
                 batch.diagonals[chunk], batch.signs[chunk], batch.fold_angles[chunk],
-                points[chunk], batch.singular[chunk])]
-            poses += [conversions.pose_array(f, header) for f in frames[chunk]]
+                points[chunk], batch.singular[chunk])
+            poses += conversions.pose_arrays(frames[chunk], header)
         return deformations, poses
 
     def message(self, deformation: Deformations) -> Tuple[Deformation, PoseArray]:
