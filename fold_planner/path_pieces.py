@@ -148,6 +148,11 @@ def build_piece(chart: SingleVertexFold, a: Deformations, b: Deformations, first
     if not segments:
         raise NoPathError('no path: start and goal have the same shape parameters in tree '
                           f'{chart.tree.spec} but are different states')
+    fewest = len(segments) * (timing.MIN_POINTS - 1) + 1
+    if fewest > timing.point_cap(chart.n):          # before the costly checks and timing
+        raise NoPathError(f'no path within the point cap: {len(segments)} segments need at '
+                          f'least {fewest} points, over the {timing.point_cap(chart.n)} '
+                          f'allowed at {chart.n} creases')
     waypoints = np.array(points)
     segment_signs = np.array([s.signs for s in segments])
     why = _coarse_violation(chart, waypoints, segment_signs, (a, b), settings)

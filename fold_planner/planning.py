@@ -199,20 +199,32 @@ def plan(fold: SingleVertexFold, start, goal: Goal, method: str = 'auto',
 
 def _search(fold: SingleVertexFold, a: Deformations, b: Deformations, residual, method: str,
             settings: Settings) -> Plan:
-    """The first valid candidate path from ``a`` to ``b``, or NoPathError."""
+    """The first valid candidate path from ``a`` to ``b`` within the point cap; else the
+    FoldInputError of the first candidate over the cap, else NoPathError.
+
+    A candidate over the cap is passed over (at many creases a staircase of one move per
+    diagonal needs far more points than a straight path).
+    """
     reasons: List[str] = []
+    too_long: List[FoldInputError] = []
     candidates = chain(_candidates(fold, a, b, method, settings, reasons),
                        _via(fold, a, b, method, settings, reasons))
     for pieces in islice(candidates, MAX_CANDIDATES):
         budget.check()
         result = _assemble(fold, pieces, residual, a, b)
-        timing.check_points(len(result.trajectory.time_from_start), fold.n,
-                            settings.resolution)
+        try:
+            timing.check_points(len(result.trajectory.time_from_start), fold.n,
+                                settings.resolution)
+        except FoldInputError as err:
+            too_long.append(err)
+            continue
         why = path_violation(fold, result.trajectory, b, settings.resolution,
                              settings.physical, settings.free_side)
         if why is None:
             return result
         reasons.append(f'no valid path: {why}')
+    if too_long:
+        raise too_long[0]
     raise NoPathError(_summary(reasons))
 
 

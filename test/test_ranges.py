@@ -22,6 +22,7 @@ from fold_planner.cli import main
 from fold_planner.errors import FoldInputError, NoPathError
 from fold_planner.physical_states import physical
 from fold_planner.speed_profile import MIN_INTERVAL
+from fold_planner.targets import FoldAngleGoal
 from test_controller_spline import check_controller
 
 QUERY_1 = (np.radians([60, 60, 80]), [1, -1, -1, -1])
@@ -163,6 +164,20 @@ def test_too_many_points_are_refused_with_the_figure_never_coarsened(paper_fold,
     again = planning.plan(paper_fold, QUERY_1, 'flat', resolution=1e-3, physical=False)
     assert len(again.trajectory.time_from_start) == needed
     check_trajectory(again.trajectory, 1.0, 2.0, 1e-3)
+
+
+def test_at_many_creases_a_fold_angle_goal_is_planned_within_the_point_cap():
+    n = 1000                        # a staircase of n - 3 moves needs >= 8 (n - 3) points
+    rng = np.random.default_rng(5)
+    alpha = rng.uniform(0.5, 1.5, n)
+    fold = SingleVertexFold(alpha * (2 * np.pi - 0.3) / alpha.sum())
+    start = fold.sample(1, rng=1)[0]
+    assert 8 * (n - 3) > timing.point_cap(n)
+    result = planning.plan(fold, start, FoldAngleGoal({1: 0.5}), physical=False)
+    assert len(result.trajectory.time_from_start) <= timing.point_cap(n)
+    assert abs(result.goal.fold_angles[1] - 0.5) < 1e-6
+    steps = np.abs(np.diff(result.trajectory.positions, axis=0)).max()
+    assert steps <= timing.RESOLUTION * (1 + 1e-9)
 
 
 def test_the_point_cap_shrinks_with_the_creases():
