@@ -10,6 +10,8 @@ Every figure is a ratio to its baseline with the absolute times beside it:
 * path planning vs crease-angle interpolation re-closed by least squares
   (``plan_bench.py``), and flat to classic bases with their assignments (``base_bench.py``);
 * fold-angle inverse kinematics against the previous SQP solver (``ik_bench.py``);
+* scale: sampling throughput against the core kernels and fold-angle goals at n = 100,
+  1000, 2000, and every core operation at the crease cap (``scale_bench.py``);
 * the node across processes (``ros_bench.py``).
 """
 
@@ -28,6 +30,7 @@ import base_bench
 import ik_bench
 import plan_bench
 import ros_bench
+import scale_bench
 
 SIZES = (10, 100, 1000)
 RESULTS = pathlib.Path(__file__).with_name('results.json')
@@ -86,6 +89,8 @@ def main() -> None:
     print('\n' + base_bench.table(bases))
     ik = ik_bench.run(rng)
     print('\n' + ik_bench.table(ik))
+    scale = scale_bench.run(rng)
+    print('\n' + scale_bench.table(scale))
     print('node benchmarks (a fresh process)', flush=True)
     out = subprocess.run([sys.executable, str(pathlib.Path(__file__).with_name('ros_bench.py'))],
                          check=True, stdout=subprocess.PIPE, text=True).stdout
@@ -94,7 +99,8 @@ def main() -> None:
     baseline = paths['plan_n6_across']['projection']['median_s']
     print(f"PlanPath round trip against the n = 6 joint-angle baseline: "
           f"{baseline / node['plan_path_n6']['median_s']:.0f}x faster")
-    results = {'solver': rows, 'planning': paths, 'bases': bases, 'ik': ik, 'node': node}
+    results = {'solver': rows, 'planning': paths, 'bases': bases, 'ik': ik, 'scale': scale,
+               'node': node}
     RESULTS.write_text(json.dumps(results, indent=2))
     print(f'\nJSON: {RESULTS}')
     print(json.dumps(results))

@@ -20,6 +20,11 @@ from fold_planner.targets import FoldAngleGoal
 from fold_planner.vertex_fold import Deformations, SingleVertexFold
 
 
+#: Widest constraint matrix ``stretch`` prints (and gives as a dense ``A`` in JSON); wider
+#: ones as their nonzeros only (``A_nonzeros``: row, column, value).
+DENSE_COLUMNS = 100
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:
         raise FoldInputError(message)
@@ -200,6 +205,32 @@ def _plan_table(plan: planning.Plan) -> List[str]:
     return lines
 
 
+def _stretch_out(fold: SingleVertexFold, as_json: bool) -> str:
+    """The output of ``stretch``: ranges, Chebyshev ball and ``A @ beta <= b``."""
+    stretch = fold.stretch
+    centre, radius = stretch.chebyshev_center
+    a, b = stretch.matrix
+    coo = a.tocoo()
+    dense = a.shape[1] <= DENSE_COLUMNS
+    if as_json:
+        nonzeros = np.column_stack([coo.row, coo.col, coo.data]).tolist()
+        return json.dumps({'fold': fold_json(fold), 'ranges': stretch.ranges.tolist(),
+                           'chebyshev_center': centre.tolist(), 'chebyshev_radius': radius,
+                           **({'A': a.toarray().tolist()} if dense else {}),
+                           'A_nonzeros': nonzeros, 'b': b.tolist()})
+    lines = _fold_table(fold) + ['diagonal ranges (deg):']
+    lines += [f'  ({i},{k}): [{lo:9.4f}, {hi:9.4f}]' for (i, k), (lo, hi)
+              in zip(fold.tree.diagonals, np.degrees(stretch.ranges))]
+    lines += [f'Chebyshev centre (deg): {_deg(centre)}  radius {np.degrees(radius):.4f}']
+    if not dense:
+        size = f'{a.shape[0]} x {a.shape[1]}, {coo.nnz} nonzeros'
+        return '\n'.join(lines + [f'A @ beta <= b: {size} (--json lists them)'])
+    lines += ['A @ beta <= b (beta in rad):']
+    lines += [f'  {" ".join(f"{v:5.1f}" for v in row)} | {bi:9.6f}'
+              for row, bi in zip(a.toarray(), b)]
+    return '\n'.join(lines)
+
+
 def _render(args, out: dict) -> str:
     fold = out['fold']
     if args.command == 'plan':
@@ -207,21 +238,7 @@ def _render(args, out: dict) -> str:
             return json.dumps({'fold': fold_json(fold), **plan_json(out['plan'])})
         return '\n'.join(_fold_table(fold) + _plan_table(out['plan']))
     if args.command == 'stretch':
-        stretch = fold.stretch
-        centre, radius = stretch.chebyshev_center
-        a, b = stretch.matrix
-        if args.json:
-            return json.dumps({'fold': fold_json(fold), 'ranges': stretch.ranges.tolist(),
-                               'chebyshev_center': centre.tolist(), 'chebyshev_radius': radius,
-                               'A': a.toarray().tolist(), 'b': b.tolist()})
-        lines = _fold_table(fold) + ['diagonal ranges (deg):']
-        lines += [f'  ({i},{k}): [{lo:9.4f}, {hi:9.4f}]' for (i, k), (lo, hi)
-                  in zip(fold.tree.diagonals, np.degrees(stretch.ranges))]
-        lines += [f'Chebyshev centre (deg): {_deg(centre)}  radius {np.degrees(radius):.4f}',
-                  'A @ beta <= b (beta in rad):']
-        lines += [f'  {" ".join(f"{v:5.1f}" for v in row)} | {bi:9.6f}'
-                  for row, bi in zip(a.toarray(), b)]
-        return '\n'.join(lines)
+        return _stretch_out(fold, args.json)
     batch = out['batch']
     if args.json:
         return json.dumps({'fold': fold_json(fold), 'deformations': deformations_json(batch)})

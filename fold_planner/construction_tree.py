@@ -117,6 +117,12 @@ class ConstructionTree:
             return f'fan:{self.fan_anchor}'
         return ';'.join(','.join(str(int(v)) for v in t) for t in self.triangles)
 
+    @property
+    def label(self) -> str:
+        """The tree for messages: :attr:`spec`, shortened past 60 characters."""
+        spec = self.spec
+        return spec if len(spec) <= 60 else f'{spec[:40]}... ({len(self.triangles)} triangles)'
+
     def edge_id(self, u: int, v: int) -> int:
         """Edge id of the side or tree diagonal joining vertices ``u`` and ``v``."""
         return self._edge_of[frozenset((u, v))]
@@ -235,12 +241,11 @@ def _build(n: int, tris: List[List[int]], fan_anchor: Optional[int]) -> Construc
     if len(diag) != n - 3:
         raise FoldInputError(f'tree: a triangulation of {n} creases has {n - 3} diagonals, '
                              f'got {len(diag)}')
-    a, b = diag[:, None, 0], diag[:, None, 1]
-    c, d = diag[None, :, 0], diag[None, :, 1]
-    crossing = ((a < c) & (c < b) & (b < d)) | ((c < a) & (a < d) & (d < b))
-    if np.any(crossing):
-        p, q = np.argwhere(crossing)[0]
-        raise FoldInputError(f'tree: diagonals {tuple(diag[p])} and {tuple(diag[q])} cross')
+    crossing = _crossing(diag)
+    if crossing is not None:
+        p, q = crossing
+        raise FoldInputError(f'tree: diagonals {tuple(diag[p].tolist())} and '
+                             f'{tuple(diag[q].tolist())} cross')
     owners = [[] for _ in range(len(diag))]
     for t in range(len(tris)):
         for e in edges[t]:
@@ -254,6 +259,27 @@ def _build(n: int, tris: List[List[int]], fan_anchor: Optional[int]) -> Construc
                             diagonals=diag, triangle_edges=edges,
                             diagonal_triangles=np.array(owners, dtype=int).reshape(-1, 2),
                             fan_anchor=fan_anchor)
+
+
+def _crossing(diag: np.ndarray) -> Optional[Tuple[int, int]]:
+    """Indices ``p < q`` of two crossing diagonals (rows ``(i, k)``, ``i < k``), or None.
+
+    Diagonals of a convex polygon cross iff their intervals interleave strictly
+    (``a < c < b < d``).  Sorted by ``(i, -k)``, a set without crossing is laminar: each
+    interval lies inside or after those still open, which a stack checks in O(d log d)
+    time and O(d) memory.
+    """
+    order = np.lexsort((-diag[:, 1], diag[:, 0]))
+    ends = diag[:, 1].tolist()
+    starts = diag[:, 0].tolist()
+    stack: List[int] = []
+    for p in order.tolist():
+        while stack and ends[stack[-1]] <= starts[p]:
+            stack.pop()
+        if stack and ends[p] > ends[stack[-1]]:
+            return min(stack[-1], p), max(stack[-1], p)
+        stack.append(p)
+    return None
 
 
 def _neighbours(tree: ConstructionTree) -> List[List[Tuple[int, int]]]:

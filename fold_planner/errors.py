@@ -33,13 +33,3 @@ class NoPathError(PlanningError):
 
 class GoalUnreachableError(PlanningError):
     """No deformation meets the goal (e.g. target fold angles out of reach)."""
-
-
-def shown(values, digits: int = 6, most: int = 8) -> str:
-    """Numbers for a message, rounded to ``digits``; past ``most`` the first and last few and
-    the count, so that a message stays one readable line however long the array."""
-    rounded = [round(float(v), digits) for v in values]
-    if len(rounded) <= most:
-        return str(rounded)
-    head, tail = ', '.join(map(str, rounded[:3])), ', '.join(map(str, rounded[-2:]))
-    return f'[{head}, ..., {tail}] ({len(rounded)} values)'

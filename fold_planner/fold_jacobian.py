@@ -1,47 +1,26 @@
-"""Fold angles of chosen creases from the tree's triangles alone, their exact Jacobian, and
-the least-squares solver in DStretch that uses them.
+"""The least-squares solver in DStretch that fold-angle goals use.
 
-The tree triangles that contain crease ``v`` form a fan round ``P[v]`` from the arc
-towards ``P[v + 1]`` to the arc towards ``P[v - 1]``.  Triangle ``t = (i, j, k)``
-(``i < j < k``, counter-clockwise) turns about ``+P[v]`` by ``s_t theta_t(v)``: its
-interior angle at ``P[v]`` (``[0, pi]``, half-angle formula) times its sign
-``s_t = sign(det[P[i], P[j], P[k]])`` (the rotation of ``(i, j, k)`` starting at ``v`` has
-the same determinant).  The normals of panels ``v - 1`` and ``v`` are the tangents towards
-``P[v - 1]`` and ``P[v + 1]`` turned by ``-pi / 2`` and ``+pi / 2``, so (DESIGN.md section 2)::
-
-    rho[v] = wrap(pi - A[v]),    A[v] = sum over triangles t containing v of s_t theta_t(v).
-
-No placement is needed.  An ear ``(v - 1, v, v + 1)`` gives ``rho[v] = pi - s theta``: its
-sign is the sign of ``rho[v]``, and ``v`` is fully folded (``theta = 0``) exactly when the
-ear is singular with its diagonal at ``|alpha[v - 1] - alpha[v]|``.  For a triangle with
-sides ``a, b, c`` opposite the angles ``A, B, C`` (spherical law of cosines)::
-
-    dA/da = sin a / (sin b sin c sin A),  dA/db = -cos C dA/da,  dA/dc = -cos B dA/da,
-
-so a fold angle depends on the diagonals of the triangles at its crease only, and near a
-singular triangle (``sin A -> 0``) like the square root of the slack.
+Residuals are fold angles of chosen creases (:class:`fold_planner.kinematics.CreaseAngles`,
+exact Jacobian, sparse), the constraints the polytope ``{x : a x <= b}`` (sparse).  Steps
+are Levenberg-Marquardt (or Newton) steps computed on the faces the point is on, from a
+sparse KKT system over the coordinates the residuals use and those tied to them through
+those faces, so that memory and time per step stay O(n) for a tree of n triangles.
 """
 
-from typing import Callable, Optional, Sequence, Tuple
+from typing import Callable, Optional, Tuple
 
 import numpy as np
+import scipy.linalg
+import scipy.sparse
+from scipy.sparse.csgraph import connected_components
+import scipy.sparse.linalg
 
+from fold_planner import budget
+from fold_planner.kinematics import SNAP
 from fold_planner.stretch import largest_ball
 
-
-#: Half slacks (s - jk, s - ik, s - ij, pi - s) = sides (ij, jk, ik) @ _HALF_SLACKS + offset.
-_HALF_SLACKS = 0.5 * np.array([[1.0, 1.0, -1.0, -1.0], [-1.0, 1.0, 1.0, -1.0],
-                               [1.0, -1.0, 1.0, -1.0]])
-_HALF_OFFSET = np.array([0.0, 0.0, 0.0, np.pi])
-#: Half slack (rad) below which a triangle is exactly singular, as in ``apex_angle``; a
-#: point with a slack up to twice that lies on a face.
-_SNAP = 1e-12
-ON_FACE = 2 * _SNAP
-#: Slot of the side opposite vertex position q (sides are (i, j), (j, k), (i, k)).
-_OPPOSITE_SIDE = np.array([1, 2, 0])
-#: For angle position q and side slot s: the vertex at the far end of side s from q
-#: (its angle is the one whose cosine multiplies dA/d(side)); -1 for the opposite side.
-_FAR = np.array([[1, -1, 2], [0, 2, -1], [-1, 1, 0]])
+#: A point with a triangle's half slack up to twice ``kinematics.SNAP`` lies on a face.
+ON_FACE = 2 * SNAP
 #: Residual (rad) at which a local solve stops.
 _CONVERGED = 1e-13
 #: Iterations of one local solve.
@@ -52,149 +31,22 @@ _LEAVE = 1e-12
 _HELD = 1e-9
 #: Fractions of the way to an interior point tried to escape from a face (see least_squares).
 _ESCAPES = (1e-2, 1e-4, 1e-6, 1e-8)
-#: Difference step of the finite-difference Hessian, rad.
-_PROBE = 1e-7
 #: Most repetitions of a step that beat its model.
 _EXTRAPOLATIONS = 8
 #: Levenberg-Marquardt damping: first, smallest and largest (then the solve stops).
 _DAMPING = (1e-4, 1e-14, 1e8)
+#: Regularisation of the face rows (unit norm) in a step's KKT system, and the refinements
+#: that remove it: faces met together at a vertex of DStretch may be dependent.
+_REGULARISE = 1e-8
+_REFINEMENTS = 3
+#: Largest step problem (coordinates) whose Newton shift is the least eigenvalue of its
+#: reduced Hessian; larger ones take a Gershgorin bound (O(d) memory).
+DENSE_SHIFT = 400
 
 
-def wrap(angle: np.ndarray) -> np.ndarray:
-    """Angles (rad) wrapped into ``(-pi, pi]``, shape kept."""
-    return np.pi - np.mod(np.pi - angle, 2 * np.pi)
-
-
-def ear_pin(fold, crease: int, target: float) -> Optional[Tuple[int, float, int]]:
-    """``(diagonal, value, ear)`` meeting ``|rho[crease]| = |target|`` (rad), or None (no ear)."""
-    tree, n = fold.tree, fold.n
-    before, after = (crease - 1) % n, (crease + 1) % n
-    try:
-        ear = tree.triangle_of(before, crease, after)
-        edge = tree.edge_id(before, after)
-    except KeyError:
-        return None
-    if edge < n:
-        return None
-    a, b = fold.sector_angles[before], fold.sector_angles[crease]
-    if abs(target) == np.pi:
-        value = abs(a - b)
-    else:                                   # haversine law of cosines, theta = pi - |t|
-        hav = np.sin(0.5 * (a - b)) ** 2 + np.sin(a) * np.sin(b) * np.cos(0.5 * abs(target)) ** 2
-        value = 2.0 * np.arcsin(np.sqrt(min(hav, 1.0)))
-    return edge - n, value, ear
-
-
-class CreaseAngles:
-    """Fold angles of some creases as functions of the shape parameters and signs.
-
-    Parameters
-    ----------
-    fold : SingleVertexFold
-    creases : sequence of int, length m
-        Creases whose fold angles are wanted, in the order of the outputs.
-
-    Attributes
-    ----------
-    triangles : ndarray of int, shape (T,)
-        The tree triangles at the creases: only their signs matter.
-    """
-
-    def __init__(self, fold, creases: Sequence[int]) -> None:
-        tree = fold.tree
-        self.fold, self.n, self.dof = fold, tree.n, fold.dof
-        self.creases = np.asarray(creases, dtype=int)
-        # incidences (crease row, tree triangle, position of the crease in it), by crease
-        self._row, self._tri, self._pos = np.nonzero(
-            self.creases[:, None, None] == tree.triangles[None])
-        self.triangles, local = np.unique(self._tri, return_inverse=True)
-        self._local = local.reshape(-1)             # index of the triangle in self.triangles
-        self._edges = tree.triangle_edges[self.triangles]
-        self._sum = np.zeros((len(self._row), len(self.creases)))
-        self._sum[np.arange(len(self._row)), self._row] = 1.0
-        slot_edges = self._edges[self._local]                       # (K, 3)
-        self._diag = slot_edges >= self.n
-        self._flat = (self._row[:, None] * self.dof + slot_edges - self.n)[self._diag]
-
-    def _lengths(self, beta: np.ndarray) -> np.ndarray:
-        """Sides of the triangles, shape (..., T, 3): (i, j), (j, k), (i, k), rad."""
-        return self.fold.stretch.lengths(beta)[..., self._edges]
-
-    @staticmethod
-    def _angles(sides: np.ndarray) -> np.ndarray:
-        """Interior angles at ``i``, ``j``, ``k`` of triangles with these sides, rad.
-
-        The half-angle formula of :func:`~fold_planner.spherical.apex_angle` for the
-        three angles at once (they share the half slacks ``s - a`` .. ``pi - s``), with
-        its snap: half slacks below ``_SNAP`` are 0, so a triangle that close to
-        singular has angles of exactly 0 or pi.  Shape (..., 3) -> (..., 3).
-        """
-        half = sides @ _HALF_SLACKS + _HALF_OFFSET         # s - jk, s - ik, s - ij, pi - s
-        sin = np.sin(np.where(half < _SNAP, 0.0, half))
-        num = sin[..., [1, 0, 0]] * sin[..., [2, 2, 1]]
-        return 2.0 * np.arctan2(np.sqrt(num), np.sqrt(sin[..., 3:] * sin[..., :3]))
-
-    def fold_angles(self, beta: np.ndarray, signs: np.ndarray) -> np.ndarray:
-        """Fold angles of the creases, rad in ``(-pi, pi]``.
-
-        Parameters
-        ----------
-        beta : ndarray, shape (..., n - 3)
-        signs : ndarray, shape (..., n - 2)
-
-        Returns
-        -------
-        ndarray, shape (..., m)
-        """
-        angles = self._angles(self._lengths(beta))[..., self._local, self._pos]
-        return wrap(np.pi - (np.asarray(signs)[..., self._tri] * angles) @ self._sum)
-
-    def triangle_angles(self, beta: np.ndarray) -> np.ndarray:
-        """Angle at its crease of each incidence (:meth:`incidences`), shape (..., K), rad."""
-        return self._angles(self._lengths(beta))[..., self._local, self._pos]
-
-    def incidences(self):
-        """Per incidence ``(row in creases, tree triangle)``: two int arrays of shape (K,)."""
-        return self._row, self._tri
-
-    def linearise(self, beta: np.ndarray, signs: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
-        """Fold angles and their derivatives with respect to the diagonals.
-
-        Parameters
-        ----------
-        beta : ndarray, shape (n - 3,)
-        signs : ndarray, shape (n - 2,)
-
-        Returns
-        -------
-        rho : ndarray, shape (m,)
-            Fold angles, rad in ``(-pi, pi]``.
-        jacobian : ndarray, shape (m, n - 3)
-            ``d rho[creases[k]] / d beta[d]``, rad / rad.  At a singular triangle (its
-            angles snapped to exactly 0 or pi) the derivatives of its angles are
-            one-sided and infinite; they are returned as 0.
-        """
-        sides = self._lengths(beta)
-        angles = self._angles(sides)
-        signs = np.asarray(signs, dtype=float)[self._tri]
-        rho = wrap(np.pi - (signs * angles[self._local, self._pos]) @ self._sum)
-        sin_side, sin_angle = np.sin(sides), np.sin(angles)
-        opposite = sin_side[:, _OPPOSITE_SIDE]                       # (T, 3) per angle
-        den = np.prod(sin_side, axis=-1)[:, None] / np.maximum(opposite, 1e-300) * sin_angle
-        regular = (angles > 0.0) & (angles < np.pi) & (den > 0.0)
-        rate = np.where(regular, opposite / np.where(regular, den, 1.0), 0.0)
-        far = np.where(_FAR < 0, 0, _FAR)
-        factor = np.where(_FAR < 0, 1.0, -np.cos(angles[:, far]))     # (T, 3, 3)
-        partial = rate[:, :, None] * factor                           # dA_q / d(side s)
-        values = -signs[:, None] * partial[self._local, self._pos]    # (K, 3)
-        m = len(self.creases)
-        flat = np.bincount(self._flat, weights=values[self._diag], minlength=m * self.dof)
-        return rho, flat.reshape(m, self.dof)
-
-
-def least_squares(residual: Callable, x: np.ndarray, a: np.ndarray, b: np.ndarray,
+def least_squares(residual: Callable, x: np.ndarray, a, b: np.ndarray,
                   interior: Callable[[], Optional[np.ndarray]], patience: int = _ITERATIONS,
-                  newton: bool = False) -> Tuple[np.ndarray, np.ndarray]:
+                  curvature: Optional[Callable] = None) -> Tuple[np.ndarray, np.ndarray]:
     """Minimise ``|residual(x)|^2`` over ``{x : a x <= b}`` from a point of it.
 
     Levenberg-Marquardt with Moré's scaling; steps are projected on the faces they would
@@ -203,41 +55,42 @@ def least_squares(residual: Callable, x: np.ndarray, a: np.ndarray, b: np.ndarra
     Gauss-Newton steps are too short and vanish on the face (the Jacobian reports the
     one-sided infinite slope as 0), so a step that beats its model is repeated while the
     cost drops, and when no step helps on a face the point moves a fraction
-    ``_ESCAPES`` of the way to an interior point.
+    ``_ESCAPES`` of the way to an interior point.  Each iteration calls ``budget.check``.
 
     Parameters
     ----------
     residual : callable
-        ``x -> (r, J)``, shapes (m,) and (m, d).
+        ``x -> (r, J)``, shapes (m,) and (m, d) (J dense or scipy.sparse).
     x : ndarray, shape (d,)
-    a, b : ndarray, shapes (K, d) and (K,)
+    a, b : scipy.sparse matrix or ndarray, shape (K, d), and ndarray, shape (K,)
     interior : callable
         ``() -> ndarray of shape (d,)`` with every slack positive, or None (then no
         escapes); called only when an escape is tried.
     patience : int
         Give up when ``patience`` iterations have not halved the cost.
-    newton : bool
-        Use the Hessian of the cost (finite differences of the exact gradient) instead
-        of Gauss-Newton's: for minima with large residuals (unreachable targets), where
-        Gauss-Newton zig-zags along curved valleys.
+    curvature : callable, optional
+        ``(x, r) -> sum_k r[k] * Hessian of r[k]`` (sparse, (d, d)): Newton steps are tried
+        first, for minima with large residuals (unreachable targets), where Gauss-Newton
+        zig-zags along curved valleys.
 
     Returns
     -------
     x : ndarray, shape (d,)
     r : ndarray, shape (m,)
     """
+    a, residual = scipy.sparse.csr_matrix(a), _sparse(residual)
     r, jac = residual(x)
     if not len(x):
         return x, r
     cost, damping, escape = float(r @ r), _DAMPING[0], True
     history, norms = [cost], np.zeros(len(x))
     for _ in range(_ITERATIONS):
-        if np.max(np.abs(r), initial=0.0) <= _CONVERGED or damping > _DAMPING[2] \
-                or (len(history) > patience and cost > 0.5 * history[-patience - 1]):
+        budget.check()
+        if _done(cost, r, damping, history, patience):
             break
-        norms = np.maximum(norms, np.sqrt(np.sum(jac * jac, axis=0)))
+        norms = np.maximum(norms, np.sqrt(np.asarray(jac.multiply(jac).sum(axis=0)).ravel()))
         better, moved = _iterate(residual, (x, r, jac, cost), a, b, damping, norms,
-                                 interior if escape else lambda: None, newton)
+                                 interior if escape else lambda: None, curvature)
         escape = better is not None             # escapes from one point are tried once
         if better is None:
             if not moved:
@@ -253,21 +106,36 @@ def least_squares(residual: Callable, x: np.ndarray, a: np.ndarray, b: np.ndarra
     return x, r
 
 
-def _iterate(residual: Callable, here: Tuple, a: np.ndarray, b: np.ndarray, damping: float,
-             norms: np.ndarray, interior: Callable, newton: bool):
+def _done(cost: float, r: np.ndarray, damping: float, history: list, patience: int) -> bool:
+    """Whether a solve stops: converged, no finite cost, damped out or out of patience."""
+    return (not np.isfinite(cost) or np.max(np.abs(r), initial=0.0) <= _CONVERGED
+            or damping > _DAMPING[2]
+            or (len(history) > patience and cost > 0.5 * history[-patience - 1]))
+
+
+def _sparse(residual: Callable) -> Callable:
+    """``residual`` with its Jacobian as a scipy.sparse.csr_matrix."""
+    def wrapped(x: np.ndarray):
+        r, jac = residual(x)
+        return np.asarray(r, dtype=float), scipy.sparse.csr_matrix(jac)
+    return wrapped
+
+
+def _iterate(residual: Callable, here: Tuple, a, b: np.ndarray, damping: float,
+             norms: np.ndarray, interior: Callable, curvature: Optional[Callable]):
     """One iteration from ``here = (x, r, J, cost)``: ``(better point or None, moved)``.
 
-    Tries the Newton step (when ``newton``), then the Gauss-Newton step, then escapes
-    from a face; a Gauss-Newton step that beats its model is extrapolated.  ``moved``
-    is False when no step could move at all.
+    Tries the Newton step (when ``curvature`` is given), then the Gauss-Newton step, then
+    escapes from a face; a Gauss-Newton step that beats its model is extrapolated.
+    ``moved`` is False when no step could move at all.
     """
     x, r, jac, cost = here
     slack = b - a @ x
     step = _step(r, jac, a, slack, damping, norms)
     steps = [step]
-    if newton:
-        hess = _hessian(residual, x, r, jac, a, slack, np.flatnonzero(norms))
-        steps.insert(0, _step(r, jac, a, slack, damping, norms, hess))
+    second = None if curvature is None else scipy.sparse.csr_matrix(curvature(x, r))
+    if second is not None and np.all(np.isfinite(second.data)):    # else Gauss-Newton only
+        steps.insert(0, _step(r, jac, a, slack, damping, norms, second))
     moved = any(np.any(s) for s in steps)
     better = _lower(residual, [x + s for s in steps if np.any(s)], cost)
     if better is None and np.min(slack) <= ON_FACE and interior() is not None:
@@ -290,7 +158,7 @@ def _lower(residual: Callable, points, cost: float):
     return None
 
 
-def _extrapolate(residual: Callable, best, step: np.ndarray, a: np.ndarray, b: np.ndarray):
+def _extrapolate(residual: Callable, best, step: np.ndarray, a, b: np.ndarray):
     """Repeat ``step`` from ``best = (x, r, J, cost)``, doubling it, while the cost drops."""
     for _ in range(_EXTRAPOLATIONS):
         x = best[0]
@@ -306,43 +174,33 @@ def _extrapolate(residual: Callable, best, step: np.ndarray, a: np.ndarray, b: n
     return best
 
 
-def _step(r: np.ndarray, jac: np.ndarray, a: np.ndarray, slack: np.ndarray, damping: float,
-          norms: np.ndarray, hess: Optional[np.ndarray] = None) -> np.ndarray:
+def _step(r: np.ndarray, jac, a, slack: np.ndarray, damping: float, norms: np.ndarray,
+          second=None) -> np.ndarray:
     """One damped Gauss-Newton (or Newton) step inside ``{step : a step <= slack}``.
 
     Coordinate ``j`` is scaled by ``norms[j]``, the largest norm its Jacobian column has
     had (Moré).  Faces the point is on (slack <= ``ON_FACE``) that the step would leave
-    join a working set and the step is recomputed in their null space; it is then cut
-    at the first other face it meets.  Shapes: ``r`` (m,), ``jac`` (m, d), ``a`` (K, d),
-    ``slack`` (K,), ``norms`` (d,), ``hess`` (d, d) the Hessian of ``|r|^2 / 2`` (None:
-    Gauss-Newton's ``J^T J``; with it the step moves only the coordinates the residuals
-    use and those sharing a face with them); returns (d,).
+    join a working set and the step is recomputed on them (:func:`_on_faces`); it is then
+    cut at the first other face it meets.  Shapes: ``r`` (m,), ``jac`` (m, d) and ``a``
+    (K, d) scipy.sparse, ``slack`` (K,), ``norms`` (d,), ``second`` the sparse (d, d)
+    second-order part of the Hessian of ``|r|^2 / 2`` (None: Gauss-Newton); returns (d,).
     """
-    m, d = jac.shape
+    d = jac.shape[1]
     face = np.flatnonzero(slack <= ON_FACE)
-    cols = np.arange(d)                 # Newton: the used coordinates and their faces' others
-    if hess is not None:
-        used = norms > 0.0
-        cols = np.flatnonzero(used | np.any(a[face][np.any(a[face][:, used] != 0, 1)] != 0, 0))
-    scale = 1.0 / np.maximum(norms[cols], 1e-6 * max(float(norms.max()), 1e-150))
-    scaled, rows = jac[:, cols] * scale, a[:, cols] * scale
-    if hess is not None:
-        hess = hess[np.ix_(cols, cols)] * scale * scale[:, None]
+    scale = 1.0 / np.maximum(norms, 1e-6 * max(float(norms.max()), 1e-150))
+    to_scaled = scipy.sparse.diags(scale)
+    jp = (jac @ to_scaled).tocsr()
+    sp = None if second is None else (to_scaled @ second @ to_scaled).tocsr()
+    on = a[face]
+    rows = (on @ to_scaled).tocsr()
     active = np.zeros(len(face), dtype=bool)
-    basis = None                                  # of the null space of the active faces
+    step = np.zeros(d)
     for _ in range(len(face) + 1):
-        jp = scaled if basis is None else scaled @ basis
-        if hess is None:
-            du = -jp.T @ np.linalg.solve(jp @ jp.T + damping * np.eye(m), r)
-        else:
-            du = _newton(hess if basis is None else basis.T @ hess @ basis, jp.T @ r, damping)
-        step = np.zeros(d)
-        step[cols] = scale * (du if basis is None else basis @ du)
-        leaving = (a[face] @ step > _LEAVE * np.linalg.norm(step)) & ~active
+        step = scale * _on_faces(r, jp, rows[np.flatnonzero(active)], damping, sp)
+        leaving = (on @ step > _LEAVE * np.linalg.norm(step)) & ~active
         if not leaving.any():
             break
         active |= leaving
-        basis = _null_space(rows[face[active]])
     rate = a @ step
     ahead = rate > _LEAVE * np.linalg.norm(step)
     ahead[face[active]] &= rate[face[active]] > _HELD * np.linalg.norm(step)
@@ -350,39 +208,87 @@ def _step(r: np.ndarray, jac: np.ndarray, a: np.ndarray, slack: np.ndarray, damp
     return min(cut, 1.0) * step
 
 
-def _newton(hess: np.ndarray, grad: np.ndarray, damping: float) -> np.ndarray:
-    """Minimiser of ``grad . p + p . (hess + shift I) p / 2``, shift >= damping (k,)."""
-    if not len(grad):
-        return grad
-    lowest = float(np.linalg.eigvalsh(hess)[0])
-    shift = damping + max(0.0, -lowest) + 1e-12 * max(1.0, float(np.abs(hess).max()))
-    return -np.linalg.solve(hess + shift * np.eye(len(grad)), grad)
+def _on_faces(r: np.ndarray, jac, rows, damping: float, second=None) -> np.ndarray:
+    """The scaled step ``u`` (d,): the minimiser of the model on ``rows @ u = 0``.
 
-
-def _hessian(residual: Callable, x: np.ndarray, r: np.ndarray, jac: np.ndarray,
-             a: np.ndarray, slack: np.ndarray, used: np.ndarray) -> np.ndarray:
-    """Hessian of ``|r|^2 / 2`` by one-sided differences of its exact gradient ``J^T r``.
-
-    Only coordinates in ``used`` (those the residuals depend on) are differenced, each
-    towards a side inside ``{x : a x <= b}`` (``slack = b - a x``; across a face fold
-    angles are snapped flat); one blocked both ways keeps ``J^T J``.  Shape (d, d).
+    The model is ``|r + J u|^2 / 2 + damping |u|^2 / 2`` (Gauss-Newton), or with
+    ``second`` (the rest of the Hessian) ``g u + u (second + J^T J + shift) u / 2``, the
+    shift making it convex (:func:`_shift`).  Only the coordinates the residuals use and
+    those tied to them through ``rows`` move (the others' equations are homogeneous); the
+    KKT system ``[[B, J^T, R^T], [J, -I, 0], [R, 0, -eps I]]`` is sparse, of the size of
+    that component, and solved by sparse LU with refinement.  A failed factorisation
+    (a singular system) gives no step.
     """
-    grad = jac.T @ r
-    hess = jac.T @ jac
-    for j in used:
-        for probe in (_PROBE, -_PROBE):
-            if np.all(a[:, j] * probe <= np.maximum(slack, 0.0)):
-                moved = x.copy()
-                moved[j] += probe
-                r_j, jac_j = residual(moved)
-                hess[:, j] = (jac_j.T @ r_j - grad) / probe
-                break
-    return 0.5 * (hess + hess.T)
+    d = jac.shape[1]
+    rows = scipy.sparse.diags(1.0 / np.sqrt(np.asarray(rows.multiply(rows).sum(axis=1))
+                                            .ravel())) @ rows
+    cols, keep = _component(jac, rows, second)
+    jc, rc = jac[:, cols], rows[keep][:, cols]
+    m, k, c = jc.shape[0], rc.shape[0], len(cols)
+    block = damping * scipy.sparse.identity(c) if second is None \
+        else second[cols][:, cols] + _shift(second[cols][:, cols], jc, rc, damping) \
+        * scipy.sparse.identity(c)
+    kkt = scipy.sparse.bmat([[block, jc.T, rc.T], [jc, -scipy.sparse.identity(m), None],
+                             [rc, None, None]], format='csc')
+    regular = kkt - scipy.sparse.diags(np.r_[np.zeros(c + m), np.full(k, _REGULARISE)])
+    rhs = np.r_[-(jc.T @ r), np.zeros(m + k)]
+    step = np.zeros(d)
+    try:
+        lu = scipy.sparse.linalg.splu(regular.tocsc())
+    except RuntimeError:
+        return step
+    z = lu.solve(rhs)
+    for _ in range(_REFINEMENTS):
+        z = z + lu.solve(rhs - kkt @ z)
+    if np.all(np.isfinite(z)):
+        step[cols] = z[:c]
+    return step
+
+
+def _component(jac, rows, second) -> Tuple[np.ndarray, np.ndarray]:
+    """Coordinates (c,) joined to those the residuals (and ``second``) use by ``rows``
+    sharing a coordinate, and which rows (k,) bool; O(nnz)."""
+    used = np.zeros(jac.shape[1], dtype=bool)
+    used[jac.indices] = True
+    if second is not None:
+        used[second.indices] = True
+    if not rows.shape[0]:
+        return np.flatnonzero(used), np.zeros(0, dtype=bool)
+    d, k = jac.shape[1], rows.shape[0]
+    link = scipy.sparse.bmat([[None, rows.T], [rows, None]], format='csr')
+    _, label = connected_components(abs(link).sign(), directed=False)
+    wanted = np.isin(label, np.unique(label[:d][used]))
+    return np.flatnonzero(wanted[:d]), wanted[d:d + k]
+
+
+def _shift(second, jac, rows, damping: float) -> float:
+    """Shift making ``second + J^T J + shift I`` positive definite on ``rows @ u = 0``.
+
+    Up to ``DENSE_SHIFT`` coordinates: the least eigenvalue of the reduced Hessian; above,
+    Gershgorin's bound on ``second`` (``J^T J`` is positive semidefinite).  Plus
+    ``damping`` and 1e-12 of the Hessian's size.
+    """
+    c = second.shape[0]
+    if c <= DENSE_SHIFT:
+        hess = second.toarray() + (jac.T @ jac).toarray()
+        basis = _null_space(rows.toarray()) if rows.shape[0] else np.eye(c)
+        reduced = basis.T @ hess @ basis
+        try:
+            lowest = float(np.linalg.eigvalsh(reduced)[0]) if len(reduced) else 0.0
+        except np.linalg.LinAlgError:              # no convergence: Gershgorin's bound below
+            lowest = -float(np.abs(reduced).sum(axis=1).max())
+        size = float(np.abs(hess).max(initial=0.0))
+    else:
+        magnitude = abs(second)
+        diagonal = second.diagonal()
+        lowest = float(np.min(2 * diagonal - np.asarray(magnitude.sum(axis=1)).ravel()))
+        size = float(magnitude.max())
+    return damping + max(0.0, -lowest) + 1e-12 * max(1.0, size)
 
 
 def _null_space(rows: np.ndarray) -> np.ndarray:
     """Orthonormal basis of the null space of ``rows`` (k, d), shape (d, d - rank)."""
-    _, singular, vt = np.linalg.svd(rows)
+    _, singular, vt = scipy.linalg.svd(rows, lapack_driver='gesvd')
     rank = int(np.sum(singular > 1e-10 * singular[0]))
     return vt[rank:].T
 

@@ -11,20 +11,24 @@ from typing import Optional, Sequence, Tuple, Union
 
 import numpy as np
 
+from fold_planner import budget
 from fold_planner.errors import (FoldInputError, GoalUnreachableError, PlanningError,
                                  SuperSingularError)
 from fold_planner.folded_states import flat_folded, is_flat_folded
+from fold_planner.inputs import shown
 from fold_planner.path_checks import state_violation
 from fold_planner.physical_states import physical as physical_mask
-from fold_planner.targets import FoldAngleGoal, solve_fold_angles
+from fold_planner.targets import FoldAngleGoal, goal_targets, solve_fold_angles
 from fold_planner.tolerances import ANGLE_ROUNDING
 from fold_planner.vertex_fold import Deformations, SingleVertexFold
 
 #: Most creases left free by a flat-folded goal whose completions are searched.
 _MAX_FREE = 8
-#: Samples drawn, and at most how many of the physical ones seed inverse kinematics again
-#: when a solution breaks the assignment.
+#: Samples drawn (at most, and IK_SAMPLE_WORK / n: large folds' samples are rarely free of
+#: penetration, and each costs O(n^2) to test), and at most how many of the physical ones
+#: seed inverse kinematics again when a solution breaks the assignment.
 IK_SAMPLES = 256
+IK_SAMPLE_WORK = 25_600
 IK_SEEDS = 12
 
 Goal = Union[str, FoldAngleGoal, Deformations, Tuple[Sequence[float], Sequence[int]]]
@@ -85,8 +89,10 @@ def goal_state(fold: SingleVertexFold, goal: Goal, start: Deformations, rng=0,
         named = np.zeros(fold.n, dtype=bool) if not isinstance(goal, str) \
             else np.ones(fold.n, dtype=bool)
         return state, None, _fully_folded(state) & ~named
-    angles = goal.fold_angles
-    named = np.isin(np.arange(fold.n), list(angles))
+    creases, targets = goal_targets(fold, goal)          # validated: refused before any work
+    angles = dict(zip(creases.tolist(), targets.tolist()))
+    goal = FoldAngleGoal(angles)
+    named = np.isin(np.arange(fold.n), creases)
     if np.all(named) and len(angles) == fold.n \
             and is_flat_folded(np.array([angles[i] for i in range(fold.n)], dtype=float)):
         return flat_folded(fold, [angles[i] for i in range(fold.n)]), 0.0, ~named
@@ -113,6 +119,7 @@ def _solve(fold: SingleVertexFold, goal: FoldAngleGoal, start: Deformations, rng
     angles = goal.fold_angles
     why, unreachable, tried = None, None, 0
     for seed in _seeds(fold, angles, start, rng):
+        budget.check()
         tried += 1
         own = np.where(seed.signs == 0, 1, seed.signs).astype(np.int8)
         try:
@@ -126,8 +133,8 @@ def _solve(fold: SingleVertexFold, goal: FoldAngleGoal, start: Deformations, rng
             return state, residual
     if why is None:
         raise unreachable
-    raise GoalUnreachableError(f'goal: fold angles {goal.fold_angles} rad are met only by '
-                               f'deformations that break the fold\'s rules, as far as '
+    raise GoalUnreachableError(f'goal: fold angles of creases {shown(list(angles), 4)} are met '
+                               f'only by deformations that break the fold\'s rules, as far as '
                                f'{tried} seeds found (the last: {why})')
 
 
@@ -135,7 +142,7 @@ def _seeds(fold: SingleVertexFold, angles: dict, start: Deformations, rng):
     """The start, then physical samples whose named creases are closest to the targets
     (drawn only when the start's solution is not kept, after the goal was validated)."""
     yield start
-    batch = fold.sample(IK_SAMPLES, rng=rng)
+    batch = fold.sample(int(np.clip(IK_SAMPLE_WORK // fold.n, IK_SEEDS, IK_SAMPLES)), rng=rng)
     keep = np.flatnonzero(physical_mask(batch))
     creases, target = list(angles), np.array(list(angles.values()), dtype=float)
     miss = np.max(np.abs(np.angle(np.exp(1j * (batch.fold_angles[keep][:, creases] - target)))),
@@ -175,6 +182,7 @@ def _flat_folded_completion(fold: SingleVertexFold, angles: dict) -> Optional[De
     options = [[0.0] + [a for a in (np.pi, -np.pi)
                         if fold.assignment[i] in ('U', 'V' if a > 0 else 'M')] for i in free]
     for values in sorted(product(*options), key=lambda v: np.count_nonzero(v)):
+        budget.check()
         rho = np.zeros(fold.n)
         rho[list(angles)] = given
         rho[free] = values

@@ -1,9 +1,13 @@
-"""Validation of user input shared by the fold model: sector angles and batches of values."""
+"""Validation of user input shared by the fold model: sector angles, batches of values and
+fold-angle targets."""
+
+from typing import List, Mapping, Tuple
 
 import numpy as np
 
+from fold_planner.budget import check_work, MAX_CREASES
 from fold_planner.errors import FoldInputError
-from fold_planner.tolerances import TOLERANCE
+from fold_planner.tolerances import ANGLE_ROUNDING, TOLERANCE
 
 
 def validate_sector_angles(sector_angles) -> np.ndarray:
@@ -12,9 +16,9 @@ def validate_sector_angles(sector_angles) -> np.ndarray:
     Raises
     ------
     FoldInputError
-        Not 1-D, fewer than 3, not finite, ``<= 0``, or ``>= pi``.  At exactly
-        ``pi`` the two creases of the panel are antipodal and do not fix the
-        panel's plane (its normal is undefined), so such folds are rejected.
+        Not 1-D, fewer than 3 or more than ``budget.MAX_CREASES``, not finite, ``<= 0``,
+        or ``>= pi``.  At exactly ``pi`` the two creases of the panel are antipodal and do
+        not fix the panel's plane (its normal is undefined), so such folds are rejected.
     """
     try:
         alpha = np.asarray(sector_angles, dtype=float)
@@ -24,6 +28,7 @@ def validate_sector_angles(sector_angles) -> np.ndarray:
     if alpha.ndim != 1 or alpha.size < 3:
         raise FoldInputError(f'sector_angles: need n >= 3 angles in a flat list, got shape '
                              f'{alpha.shape}')
+    check_work('sector_angles', alpha.size, MAX_CREASES, 'creases')
     bad = np.flatnonzero(~np.isfinite(alpha))
     if bad.size:
         raise FoldInputError(f'sector_angles[{bad[0]}] = {float(alpha[bad[0]])} is not finite')
@@ -53,3 +58,86 @@ def as_batch(values, width: int, name: str) -> np.ndarray:
     if not np.all(np.isfinite(arr)):
         raise FoldInputError(f'{name}: values must be finite')
     return arr
+
+
+#: Most values a message shows.
+SHOWN = 12
+
+
+def shown(values, digits: int = 6) -> str:
+    """Values for a message, ``', '``-separated: the first ``SHOWN`` and how many more."""
+    values = np.asarray(values, dtype=float).ravel()
+    text = ', '.join(f'{v:.{digits}g}' for v in values[:SHOWN])
+    return text + (f', ... ({len(values)} values)' if len(values) > SHOWN else '')
+
+
+def as_directions(values, n: int) -> np.ndarray:
+    """Unit crease directions of shape (..., n, 3) from user input, or a FoldInputError."""
+    try:
+        points = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise FoldInputError('crease_directions: not an array of 3-vectors') from None
+    if points.ndim < 2 or points.shape[-2:] != (n, 3):
+        raise FoldInputError(f'crease_directions: expected shape (..., {n}, 3), got '
+                             f'{points.shape}')
+    norms = np.linalg.norm(points, axis=-1, keepdims=True)
+    if not np.all(np.isfinite(points)) or np.any(norms < 1e-12):
+        raise FoldInputError('crease_directions: vectors must be finite and non-zero')
+    return points / norms
+
+
+def fold_angle_targets(fold_angles, n: int) -> Tuple[np.ndarray, np.ndarray]:
+    """Creases (m,) and target fold angles (m,) of a fold-angle goal, rad in ``[-pi, pi]``.
+
+    ``fold_angles`` maps crease indices to angles (a dict, or pairs).  Targets within
+    ``ANGLE_ROUNDING`` of 0 or +-pi are exactly flat or fully folded (``-pi`` stays ``-pi``,
+    a mountain fold; ``pi + 1e-7`` is ``pi``, rounded input).
+
+    Raises
+    ------
+    FoldInputError
+        An empty goal, a crease that is not an index ``0 .. n - 1`` or is named twice, or
+        an angle that is not a finite number in ``[-pi, pi]`` rad; the message names
+        ``goal.fold_angles[crease]`` and the allowed range.
+    """
+    items = fold_angles.items() if isinstance(fold_angles, Mapping) else fold_angles
+    try:
+        pairs = [(crease, angle) for crease, angle in items]
+    except (TypeError, ValueError):
+        raise FoldInputError('goal.fold_angles: give {crease index: fold angle in rad}, got '
+                             f'{fold_angles!r}') from None
+    if not pairs:
+        raise FoldInputError('goal.fold_angles: give at least one crease and its fold angle')
+    creases: List[int] = []
+    target = []
+    for crease, angle in pairs:
+        creases.append(_crease_index(crease, n, creases))
+        target.append(_target_angle(crease, angle))
+    target = np.array(target)
+    target = np.where(np.abs(target) <= ANGLE_ROUNDING, 0.0, target)
+    folded = np.abs(np.abs(target) - np.pi) <= ANGLE_ROUNDING
+    return np.array(creases, dtype=int), np.where(folded, np.copysign(np.pi, target), target)
+
+
+def _crease_index(crease, n: int, seen: List[int]) -> int:
+    """``crease`` as an index ``0 .. n - 1`` not in ``seen``, or a FoldInputError."""
+    if isinstance(crease, bool) or not isinstance(crease, (int, np.integer)) \
+            or not 0 <= crease < n:
+        raise FoldInputError(f'goal.fold_angles: crease {crease!r} is not a crease index in '
+                             f'[0, {n - 1}]')
+    if int(crease) in seen:
+        raise FoldInputError(f'goal.fold_angles: crease {int(crease)} is named twice')
+    return int(crease)
+
+
+def _target_angle(crease, angle) -> float:
+    """A target angle as a float in ``[-pi, pi]`` (ANGLE_ROUNDING beyond is +-pi), rad."""
+    try:
+        value = None if isinstance(angle, (bool, str, bytes)) else float(angle)
+    except (TypeError, ValueError):
+        value = None
+    if value is None or not np.isfinite(value) or abs(value) > np.pi + ANGLE_ROUNDING:
+        raise FoldInputError(f'goal.fold_angles[{crease}] = {angle!r}: a fold angle must be a '
+                             'finite number of rad in [-pi, pi] (+pi valley and -pi mountain '
+                             'fully folded)')
+    return float(np.clip(value, -np.pi, np.pi))

@@ -22,7 +22,8 @@ from typing import List, Optional
 import numpy as np
 
 from fold_planner import budget
-from fold_planner.errors import NoPathError, shown
+from fold_planner.errors import NoPathError
+from fold_planner.inputs import shown
 from fold_planner.spherical import triangle_slacks
 from fold_planner.stretch import DStretch, TOLERANCE
 
@@ -220,5 +221,6 @@ def _why(stretch: DStretch, start: np.ndarray, goal: np.ndarray, splits: int) ->
                        f'of moving its diagonals {own}')
     split = f', nor after splitting the segment {splits} times' if splits else ''
     return ('no Manhattan path: no order of single-diagonal moves from '
-            f'{shown(np.degrees(start))} deg to {shown(np.degrees(goal))} deg stays in DStretch '
+            f'[{shown(np.degrees(start))}] deg to [{shown(np.degrees(goal))}] deg stays in '
+            'DStretch '
             f"({'; '.join(reasons)}){split}; use method linear or auto")

@@ -147,12 +147,12 @@ def build_piece(chart: SingleVertexFold, a: Deformations, b: Deformations, first
                                                        bool(np.any(b.super_singular))))
     if not segments:
         raise NoPathError('no path: start and goal have the same shape parameters in tree '
-                          f'{chart.tree.spec} but are different states')
-    fewest = len(segments) * (timing.MIN_POINTS - 1) + 1
-    if fewest > timing.point_cap(chart.n):          # before the costly checks and timing
-        raise NoPathError(f'no path within the point cap: {len(segments)} segments need at '
-                          f'least {fewest} points, over the {timing.point_cap(chart.n)} '
-                          f'allowed at {chart.n} creases')
+                          f'{chart.tree.label} but are different states')
+    looked = len(segments) * timing.COARSE_POINTS     # the first look, then the timing
+    if looked > timing.point_cap(chart.n):
+        raise NoPathError(f'no path within the point cap: {len(segments)} segments need '
+                          f'{looked} points for a first look, over the '
+                          f'{timing.point_cap(chart.n)} allowed at {chart.n} creases')
     waypoints = np.array(points)
     segment_signs = np.array([s.signs for s in segments])
     why = _coarse_violation(chart, waypoints, segment_signs, (a, b), settings)
@@ -190,7 +190,7 @@ def _coarse_violation(chart: SingleVertexFold, waypoints: np.ndarray, signs: np.
     for end, near, sign in ((ends[0], waypoints[1], signs[0]),
                             (ends[1], waypoints[-2], signs[-1])):
         if np.any(end.super_singular) and _limit_miss(chart, end, near, sign) > LIMIT_TOLERANCE:
-            return (f'in tree {chart.tree.spec} the straight approach to a super-singular end '
+            return (f'in tree {chart.tree.label} the straight approach to a super-singular end '
                     'leads to another state')
     q, points = timing.sample_path(chart, waypoints, signs, ends)
     physical = settings.physical

@@ -40,9 +40,10 @@ from typing import List
 import numpy as np
 import scipy.optimize
 
+from fold_planner import budget
 from fold_planner.kinematics import edge_lengths, place_tree
 from fold_planner.spherical import TWO_PI
-from fold_planner.stretch import DStretch
+from fold_planner.stretch import DStretch, uniform_in
 
 METHODS = ('fast', 'uniform', 'lp')
 
@@ -52,37 +53,14 @@ BALANCED_ROUTE_SIZE = 20_000
 #: Default number of hit-and-run sweeps of the ``uniform`` sampler.
 UNIFORM_SWEEPS = 20
 
-
-def _uniform_in(u: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """Map uniforms ``u`` in ``[0, 1)`` into ``[lo, hi]`` (``lo`` where empty by rounding)."""
-    return lo + u * np.maximum(hi - lo, 0.0)
+#: Crease-deformations (samples x n) drawn at once: a chunk of ``fast`` draws takes about
+#: 10 ms, and :func:`fold_planner.budget.check` runs between chunks (and between sweeps).
+CHUNK_WORK = 100_000
 
 
 def _tree_draw(stretch: DStretch, count: int, rng: np.random.Generator) -> np.ndarray:
     """Root-to-leaves draws over ``stretch.tree``, shape (count, n - 3), rad."""
-    tree = stretch.tree
-    n = tree.n
-    below = stretch.below
-    uniforms = rng.random((2 * len(tree.triangles) + 1, count))
-    edges = np.empty((len(below), count))           # edge-major: rows gather contiguously
-    edges[:n] = stretch.sector_angles[:, None]
-    root = tree.root_edge
-    edges[root] = _uniform_in(uniforms[0], below[root, 0], below[root, 1])
-    row = 1
-    for parent, c1, c2, lo1, hi1, lo2, hi2 in stretch.level_data:
-        x = edges[parent]
-        u = uniforms[row:row + 2 * len(c1)]
-        row += 2 * len(c1)
-        # y <= hi1 and z <= hi2 only matter when rounding empties an interval; then they
-        # keep a polygon side (lo = hi = alpha) exact
-        y_lo = np.maximum(np.maximum(x - hi2, lo2 - x), lo1)
-        y_hi = np.minimum(np.minimum(x + hi2, (TWO_PI - lo2) - x), hi1)
-        y = np.minimum(_uniform_in(u[0::2], y_lo, y_hi), hi1)
-        z_lo = np.maximum(np.abs(x - y), lo2)
-        z_hi = np.minimum(np.pi - np.abs(np.pi - x - y), hi2)
-        edges[c1] = y
-        edges[c2] = np.minimum(_uniform_in(u[1::2], z_lo, z_hi), hi2)
-    return edges[n:].T
+    return stretch.draw(rng.random((2 * len(stretch.tree.triangles) + 1, count)))
 
 
 def _balanced_draw(stretch: DStretch, count: int, rng: np.random.Generator) -> np.ndarray:
@@ -128,12 +106,13 @@ def sample_uniform(stretch: DStretch, count: int, rng: np.random.Generator,
                               -1, tri_edges), axis=-1)[..., 1:]       # (d, 2, 2)
     classes = _colour_classes(stretch)
     for _ in range(sweeps):
+        budget.check()
         for diag in classes:
             side = edges[:, others[diag]]                             # (count, k, 2, 2)
             lo = np.abs(side[..., 0] - side[..., 1]).max(axis=-1)
             total = side[..., 0] + side[..., 1]
             hi = np.minimum(total, TWO_PI - total).min(axis=-1)
-            edges[:, n + diag] = np.clip(_uniform_in(rng.random(lo.shape), lo, hi), 0.0, np.pi)
+            edges[:, n + diag] = np.clip(uniform_in(rng.random(lo.shape), lo, hi), 0.0, np.pi)
     return edges[:, n:]
 
 
@@ -143,15 +122,47 @@ def sample_lp(stretch: DStretch, count: int, rng: np.random.Generator) -> np.nda
     centre, _ = stretch.chebyshev_center
     out = np.empty((count, stretch.dimension))
     for s in range(count):
+        budget.check()
         res = scipy.optimize.linprog(rng.standard_normal(stretch.dimension), A_ub=a, b_ub=b,
                                      bounds=(None, None), method='highs')
-        out[s] = centre + rng.random() * (res.x - centre)
+        vertex = res.x if res.status == 0 else centre      # a failed LP: the centre itself
+        out[s] = centre + rng.random() * (vertex - centre)
+    return out
+
+
+def in_chunks(compute, n: int, batched: bool, *arrays: np.ndarray) -> np.ndarray:
+    """``compute(*arrays)`` over chunks of their leading (batch) axis, joined.
+
+    Chunks hold ``CHUNK_WORK`` crease-deformations (``n`` creases each), with
+    :func:`fold_planner.budget.check` between them; a single deformation (``batched``
+    False) and small batches are computed at once.
+    """
+    step = max(1, CHUNK_WORK // n)
+    if not batched or len(arrays[0]) <= step:
+        return compute(*arrays)
+    first = compute(*(a[:step] for a in arrays))
+    out = np.empty((len(arrays[0]),) + first.shape[1:], dtype=first.dtype)
+    out[:step] = first
+    for start in range(step, len(arrays[0]), step):
+        budget.check()
+        out[start:start + step] = compute(*(a[start:start + step] for a in arrays))
     return out
 
 
 def sample(stretch: DStretch, count: int, method: str, rng: np.random.Generator) -> np.ndarray:
-    """Dispatch to a sampler by name (one of ``METHODS``)."""
+    """Dispatch to a sampler by name (one of ``METHODS``), in chunks of ``CHUNK_WORK``
+    crease-deformations with :func:`fold_planner.budget.check` between them.
+
+    Returns shape (count, n - 3), rad: O(count n) memory.
+    """
     if stretch.dimension == 0:
         return np.empty((count, 0))
-    samplers = {'fast': sample_fast, 'uniform': sample_uniform, 'lp': sample_lp}
-    return samplers[method](stretch, count, rng)
+    sampler = {'fast': sample_fast, 'uniform': sample_uniform, 'lp': sample_lp}[method]
+    step = max(1, CHUNK_WORK // stretch.tree.n)
+    if count <= step:
+        return sampler(stretch, count, rng)
+    out = np.empty((count, stretch.dimension))
+    for first in range(0, count, step):
+        budget.check()
+        out[first:first + step] = sampler(stretch, min(step, count - first), rng)
+    return out

@@ -7,7 +7,8 @@ strata are connected iff every triangle whose sign differs between them can be
 singular somewhere in DStretch (:attr:`DStretch.flippable`).  The planner walks
 the graph of strata greedily: each step is one computed singular deformation
 (an LP) at which as many of the remaining triangles as possible are singular
-together, so the walk ends after at most one step per triangle to flip.
+together, so the walk ends after at most one step per triangle to flip (each LP is
+sparse; :func:`fold_planner.budget.check` runs before each).
 """
 
 from functools import lru_cache
@@ -18,6 +19,7 @@ import numpy as np
 import scipy.optimize
 import scipy.sparse
 
+from fold_planner import budget
 from fold_planner.errors import NoPathError
 from fold_planner.stretch import DStretch, TOLERANCE
 
@@ -122,8 +124,8 @@ def _crossing_lp(stretch: DStretch, here: np.ndarray, goal: np.ndarray,
                            np.full(2 * d, _LENGTH_WEIGHT)])
     res = scipy.optimize.linprog(cost, A_ub=_crossing_matrix(stretch), b_ub=b_ub,
                                  bounds=(None, None), method='highs-ds')
-    if res.status != 0:
-        return here
+    if res.status != 0 or not np.all(np.isfinite(res.x)):
+        return here                   # no solution (any HiGHS status): no crossing found
     return np.clip(res.x[:d], 0.0, np.pi)
 
 
@@ -151,6 +153,7 @@ def crossings(stretch: DStretch, start: np.ndarray, goal: np.ndarray, start_sign
     here = start
     steps = []
     while pending.any():
+        budget.check()
         rows = _rows(stretch, here, np.flatnonzero(pending))
         for margin in MARGINS:
             w = _crossing_lp(stretch, here, goal, rows, margin)
@@ -179,6 +182,7 @@ def _single_crossing(stretch: DStretch, here: np.ndarray, goal: np.ndarray,
     """A singular deformation for triangle ``t`` alone, trying its faces and margins."""
     for margin in MARGINS:
         for k in np.argsort(stretch.least_slacks[t]):
+            budget.check()
             w = _crossing_lp(stretch, here, goal, np.array([4 * t + k]), margin)
             singular = stretch.singular(w)
             if stretch.contains(w) and singular[t]:

@@ -48,6 +48,46 @@ def largest_ball(a, b: np.ndarray, max_radius: Optional[float] = None
     return res.x[:-1], float(res.x[-1])
 
 
+def nearest_l1(a, b: np.ndarray, point: np.ndarray, cols: np.ndarray,
+               values: np.ndarray) -> Optional[np.ndarray]:
+    """The point of ``{x : a @ x <= b, x[cols] = values}`` nearest ``point`` in the L1 norm
+    (fewest, smallest changes; HiGHS LP), or None when the LP has no solution.
+
+    ``a`` sparse, shape (K, d); ``point`` shape (d,).  Variables ``x`` and ``t >= |x - point|``.
+    """
+    d = len(point)
+    eye = scipy.sparse.identity(d, format='csr')
+    a_ub = scipy.sparse.bmat([[a, None], [eye, -eye], [-eye, -eye]], format='csr')
+    bounds = np.column_stack([np.full(2 * d, -np.inf), np.full(2 * d, np.inf)])
+    bounds[cols] = np.asarray(values, dtype=float)[:, None]
+    res = scipy.optimize.linprog(np.r_[np.zeros(d), np.ones(d)], A_ub=a_ub,
+                                 b_ub=np.r_[b, point, -point], bounds=bounds, method='highs')
+    if res.status != 0 or not np.all(np.isfinite(res.x)):
+        return None
+    x = res.x[:d]
+    x[cols] = values
+    return x
+
+
+def uniform_in(u: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Map uniforms ``u`` in ``[0, 1)`` into ``[lo, hi]`` (``lo`` where empty by rounding)."""
+    return lo + u * np.maximum(hi - lo, 0.0)
+
+
+def toward(a, b: np.ndarray, centre: np.ndarray, point: np.ndarray,
+           inside: float = 0.0) -> np.ndarray:
+    """The point of the segment from ``centre`` to ``point`` where it leaves
+    ``{x : a @ x <= b}`` (``point`` itself when inside), ``inside`` of that way back.
+
+    ``a`` dense or sparse, shape (K, d); ``centre`` inside, ``point`` any, shape (d,).
+    """
+    step = a @ (point - centre)
+    room = b - a @ centre
+    ahead = step > 0
+    lam = float(np.min(room[ahead] / step[ahead], initial=np.inf))
+    return centre + (1.0 if lam >= 1.0 else (1.0 - inside) * lam) * (point - centre)
+
+
 class DStretch:
     """The set of feasible shape parameters of a tree for given sector angles.
 
@@ -105,6 +145,37 @@ class DStretch:
             bounds = (self.below[c, k][:, None] for c in (c1, c2) for k in (0, 1))
             data.append((tree.parent_edge[level], c1, c2, *bounds))
         return tuple(data)
+
+    def draw(self, uniforms: np.ndarray) -> np.ndarray:
+        """Root-to-leaves draws (the ``fast`` sampler's), shape (count, n - 3), rad.
+
+        ``uniforms`` in ``[0, 1)``, shape (2 (n - 2) + 1, count): the root diagonal, then
+        per triangle of each level its two child edges, each uniformly in what its parent
+        and the subtrees below leave.  Every draw is in DStretch by construction.
+        """
+        tree = self.tree
+        n = tree.n
+        below = self.below
+        count = uniforms.shape[1]
+        edges = np.empty((len(below), count))           # edge-major: rows gather contiguously
+        edges[:n] = self.sector_angles[:, None]
+        root = tree.root_edge
+        edges[root] = uniform_in(uniforms[0], below[root, 0], below[root, 1])
+        row = 1
+        for parent, c1, c2, lo1, hi1, lo2, hi2 in self.level_data:
+            x = edges[parent]
+            u = uniforms[row:row + 2 * len(c1)]
+            row += 2 * len(c1)
+            # y <= hi1 and z <= hi2 only matter when rounding empties an interval; then they
+            # keep a polygon side (lo = hi = alpha) exact
+            y_lo = np.maximum(np.maximum(x - hi2, lo2 - x), lo1)
+            y_hi = np.minimum(np.minimum(x + hi2, (TWO_PI - lo2) - x), hi1)
+            y = np.minimum(uniform_in(u[0::2], y_lo, y_hi), hi1)
+            z_lo = np.maximum(np.abs(x - y), lo2)
+            z_hi = np.minimum(np.pi - np.abs(np.pi - x - y), hi2)
+            edges[c1] = y
+            edges[c2] = np.minimum(uniform_in(u[1::2], z_lo, z_hi), hi2)
+        return edges[n:].T
 
     @cached_property
     def balanced(self) -> 'DStretch':
@@ -237,10 +308,21 @@ class DStretch:
 
     @cached_property
     def chebyshev_center(self) -> Tuple[np.ndarray, float]:
-        """Centre and radius of the largest ball inside DStretch (HiGHS LP), rad."""
+        """Centre and radius of the largest ball inside DStretch (HiGHS LP), rad.
+
+        Where HiGHS returns no solution (a polytope flat or empty to rounding, a numerical
+        status), the tree's middle draw (every interval of :meth:`draw` at its middle) and
+        its least distance to a face: a point of DStretch by construction.
+        """
         if self.dimension == 0:
             return np.empty(0), 0.0
-        return largest_ball(*self.matrix)
+        a, b = self.matrix
+        centre, radius = largest_ball(a, b)
+        if centre is not None and np.all(np.isfinite(centre)):
+            return centre, radius
+        centre = self.draw(np.full((2 * len(self.tree.triangles) + 1, 1), 0.5))[0]
+        norms = np.sqrt(np.asarray(a.multiply(a).sum(axis=1))).ravel()
+        return centre, max(0.0, float(np.min((b - a @ centre) / norms)))
 
     def lengths(self, beta: np.ndarray) -> np.ndarray:
         """All edge lengths, shape (..., 2 n - 3): sector angles then ``beta``."""
@@ -272,10 +354,4 @@ class DStretch:
         """
         if self.contains(beta):
             return beta
-        a, b = self.matrix
-        centre = self.chebyshev_center[0]
-        step = a @ (beta - centre)
-        room = b - a @ centre
-        ahead = step > 0
-        lam = min(1.0, float(np.min(room[ahead] / step[ahead]))) if ahead.any() else 1.0
-        return centre + lam * (beta - centre)
+        return toward(*self.matrix, self.chebyshev_center[0], beta)

@@ -12,7 +12,7 @@ in its own stratum, then in the sign patterns that miss least there, then sample
 keep the start's signs except on the triangles at the target creases (only those change
 the named fold angles).  Results are checked by forward kinematics.
 
-**+-pi.**  A target inside ``(-pi, pi)`` is met modulo ``2 pi``.  ``+pi`` (valley) and
+**+-pi.**  Targets lie in ``[-pi, pi]`` (others are refused).  ``+pi`` (valley) and
 ``-pi`` (mountain) both ask for the crease fully folded, panels ``c - 1`` and ``c``
 stacked: one configuration (residual ``pi - |rho|``); they differ by the side the motion
 arrives from.  The returned stratum sets that side where a stratum can: every triangle at
@@ -26,17 +26,24 @@ deformation (least Euclidean norm of the wrapped fold-angle errors, all signs fr
 sought by Newton steps from the best of a wider uniform batch, ``PER_PATTERN`` per sign
 pattern; :class:`GoalUnreachableError` reports its miss and fold angles.  The search is
 multi-start, not a proof: "the closest deformation found".
+
+**Scale.**  Every array is O(n) (the constraint matrix and Jacobians are sparse, steps solve
+sparse KKT systems), and the candidate and closest-deformation loops call
+:func:`fold_planner.budget.check` between solves.
 """
 
 from dataclasses import dataclass
-from typing import Dict, Iterator, Optional, Tuple
+from typing import Iterator, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
+from fold_planner import budget
 from fold_planner.errors import FoldInputError, GoalUnreachableError, SuperSingularError
-from fold_planner.fold_jacobian import chebyshev_centre, CreaseAngles, ear_pin, \
-    least_squares, ON_FACE, wrap
-from fold_planner.tolerances import ANGLE_ROUNDING, REGULAR, TOLERANCE
+from fold_planner.fold_jacobian import chebyshev_centre, least_squares, ON_FACE
+from fold_planner.inputs import fold_angle_targets, SHOWN
+from fold_planner.kinematics import CreaseAngles, ear_pin, wrap
+from fold_planner.stretch import nearest_l1
+from fold_planner.tolerances import REGULAR, TOLERANCE
 from fold_planner.vertex_fold import Deformations
 
 #: Largest fold-angle error of a solved fold-angle goal, rad (checked by forward kinematics).
@@ -64,10 +71,12 @@ class FoldAngleGoal:
     """Target fold angles (rad) of some creases: ``{crease index: angle}``.
 
     ``+pi`` (valley) and ``-pi`` (mountain) ask for the crease fully folded; see
-    :mod:`fold_planner.targets`.  Other angles are taken modulo ``2 pi``.
+    :mod:`fold_planner.targets`.  Angles must be finite and in ``[-pi, pi]``, creases
+    distinct indices ``0 .. n - 1`` (pairs ``(crease, angle)`` are accepted too); the
+    solvers check them (:func:`goal_targets`).
     """
 
-    fold_angles: Dict[int, float]
+    fold_angles: Union[Mapping[int, float], Sequence[Tuple[int, float]]]
 
 
 class _Goal:
@@ -75,8 +84,7 @@ class _Goal:
 
     def __init__(self, fold, creases: np.ndarray, target: np.ndarray) -> None:
         self.fold, self.creases, self.target = fold, creases, target
-        a, self.b = fold.stretch.matrix
-        self.a = a.toarray()
+        self.a, self.b = fold.stretch.matrix                     # sparse, O(n) entries
         self.centre = fold.stretch.chebyshev_center[0] if fold.dof else np.empty(0)
         pins = [ear_pin(fold, int(c), float(t)) for c, t in zip(creases, target)]
         self.super_singular: Optional[SuperSingularError] = None
@@ -95,10 +103,9 @@ class _Goal:
         self.free = CreaseAngles(fold, creases[~pinned])
         self.free_target = target[~pinned]
         self.relevant = np.setdiff1d(self.all.triangles, self.ear_tris)
-        self.pin_jac = np.eye(fold.dof)[self.pin_cols]
         # DStretch with the pinned diagonals at their values, in the other diagonals
         self.free_cols = np.setdiff1d(np.arange(fold.dof), self.pin_cols)
-        keep = np.any(self.a[:, self.free_cols] != 0.0, axis=1)
+        keep = np.diff(self.a[:, self.free_cols].tocsr().indptr) > 0
         self.slice_a = self.a[keep][:, self.free_cols]
         self.slice_b = (self.b - self.a[:, self.pin_cols] @ self.pin_vals)[keep]
         self._slice_centre: Optional[Tuple[Optional[np.ndarray]]] = None
@@ -121,17 +128,16 @@ class _Goal:
     def reach(self, x: np.ndarray, signs: np.ndarray) -> Optional[np.ndarray]:
         """A deformation of stratum ``signs`` meeting the targets, from ``x``, or None.
 
-        First the pinned diagonals are moved to their values (a linear residual), then
-        they are held there exactly and the free creases' fold angles are solved in
-        the other diagonals: a pinned ear at 0 or +-pi is singular, and would couple its
-        square root into the fold angles of its neighbours if it were still moving.
+        First the pinned diagonals are set to their values with the least change of the
+        others (in L1, one sparse LP: :func:`~fold_planner.stretch.nearest_l1`), then they
+        are held there exactly and the free creases' fold angles are solved in the other
+        diagonals: a pinned ear at 0 or +-pi is singular, and would couple its square root
+        into the fold angles of its neighbours if it were still moving.
         """
         if len(self.pin_cols):
-            x, r = least_squares(self._pins, x, self.a, self.b, lambda: self.centre, _PATIENCE)
-            if np.max(np.abs(r)) > IK_TOLERANCE:
+            x = nearest_l1(self.a, self.b, x, self.pin_cols, self.pin_vals)
+            if x is None:
                 return None
-            x = x.copy()
-            x[self.pin_cols] = self.pin_vals
         if not len(self.free.creases):
             return x
 
@@ -143,15 +149,11 @@ class _Goal:
 
         y, r = least_squares(residual, x[self.free_cols], self.slice_a, self.slice_b,
                              self.slice_interior, _PATIENCE)
-        if np.max(np.abs(r)) > IK_TOLERANCE:
+        if not np.all(np.abs(r) <= IK_TOLERANCE):
             return None
         x = x.copy()
         x[self.free_cols] = y
         return x
-
-    def _pins(self, x: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
-        """Residuals of the pinned diagonals (rad) and their Jacobian."""
-        return x[self.pin_cols] - self.pin_vals, self.pin_jac
 
     def angles(self, x: np.ndarray, signs: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
         """Wrapped fold-angle errors of all named creases (rad) and their Jacobian."""
@@ -248,7 +250,7 @@ class _Goal:
         i, k = self.fold.tree.diagonals[diagonal].tolist()
         return SuperSingularError(
             f'goal: fold angles {_describe(self.creases, self.target)} {verb} diagonal '
-            f'({i},{k}) of tree {self.fold.tree.spec} at {np.degrees(value):.6g} deg: creases '
+            f'({i},{k}) of tree {self.fold.tree.label} at {np.degrees(value):.6g} deg: creases '
             f'{i} and {k} {"coincide" if value < 1.0 else "are opposite"} there, and '
             '(diagonals, signs) of this tree do not determine such a deformation; give the '
             f'fold a tree without the diagonal ({i},{k})')
@@ -295,7 +297,7 @@ def solve_fold_angles(fold, goal: FoldAngleGoal, start_beta: np.ndarray,
         ``(beta, signs)`` of this tree cannot describe the deformation; the message
         names the diagonal.
     """
-    creases, target = _targets(fold, goal)
+    creases, target = goal_targets(fold, goal)
     problem = _Goal(fold, creases, target)
     if problem.super_singular is not None:
         raise problem.super_singular
@@ -304,6 +306,7 @@ def solve_fold_angles(fold, goal: FoldAngleGoal, start_beta: np.ndarray,
     for count, (signs, x0) in enumerate(problem.candidates(start_beta, start_signs, rng)):
         if count > EXTRA_STRATA:
             break
+        budget.check()
         beta = problem.reach(x0, signs)
         if beta is not None:
             out, error = problem.finish(beta, signs, start_signs)
@@ -324,51 +327,39 @@ def _closest(problem: _Goal, start_beta: np.ndarray, start_signs: np.ndarray, rn
                                                            reach=False)):
         if count >= CLOSEST_STARTS:
             break
+        budget.check()
         beta, _ = least_squares(lambda x: problem.angles(x, signs), x0, problem.a, problem.b,
-                                lambda: problem.centre, newton=True)
+                                lambda: problem.centre,
+                                curvature=lambda x, r: problem.all.curvature(x, signs, r))
         out, error = problem.finish(beta, signs, start_signs)
         if error <= IK_TOLERANCE and problem.regular(beta):
             return beta, out, error
         rho = Deformations(problem.fold, beta, out).fold_angles[problem.creases]
         miss = float(np.linalg.norm(wrap(rho - problem.target)))
-        if best is None or miss < best[0]:
+        if np.isfinite(miss) and (best is None or miss < best[0]):
             best = (miss, rho)
+    described = _describe(problem.creases, problem.target)
+    if best is None:
+        raise GoalUnreachableError(f'goal: fold angles {described} are unreachable: no '
+                                   'candidate deformation could be solved for them')
     miss, rho = best
     if miss <= IK_TOLERANCE and problem.super_singular is not None:
         raise problem.super_singular
-    reached = ', '.join(f'{c}: {np.degrees(a):.6g} deg' for c, a in zip(problem.creases, rho))
     raise GoalUnreachableError(
-        f'goal: fold angles {_describe(problem.creases, problem.target)} are unreachable: '
-        f'the closest deformation found misses them by {miss:.9g} rad '
-        f'({np.degrees(miss):.6g} deg; Euclidean norm of the fold-angle errors), reaching '
-        f'{reached}')
+        f'goal: fold angles {described} are unreachable: the closest deformation found '
+        f'misses them by {miss:.9g} rad ({np.degrees(miss):.6g} deg; Euclidean norm of the '
+        f'fold-angle errors), reaching {_describe(problem.creases, rho)}')
 
 
-def _targets(fold, goal: FoldAngleGoal) -> Tuple[np.ndarray, np.ndarray]:
-    """Creases (m,) and targets (m,), rad in ``[-pi, pi]``.
-
-    Angles outside ``[-pi, pi]`` are wrapped; within ``ANGLE_ROUNDING`` of 0 or +-pi they
-    are exactly flat or fully folded, and ``-pi`` stays ``-pi`` (a mountain fold).
-    """
-    if not goal.fold_angles:
-        raise FoldInputError('goal.fold_angles: give at least one crease and its fold angle')
-    creases, target = [], []
-    for crease, angle in goal.fold_angles.items():
-        if isinstance(crease, bool) or not isinstance(crease, (int, np.integer)) \
-                or not 0 <= crease < fold.n:
-            raise FoldInputError(f'goal.fold_angles: crease {crease!r} is not one of '
-                                 f'0 .. {fold.n - 1}')
-        if not np.isfinite(angle):
-            raise FoldInputError(f'goal.fold_angles: crease {crease} angle {angle!r} is not '
-                                 'finite')
-        creases.append(int(crease))
-        target.append(float(angle))
-    target = np.array(target)
-    target = np.where(np.abs(target) <= np.pi, target, wrap(target))
-    target = np.where(np.abs(target) <= ANGLE_ROUNDING, 0.0, target)
-    folded = np.abs(np.abs(target) - np.pi) <= ANGLE_ROUNDING
-    return np.array(creases), np.where(folded, np.copysign(np.pi, target), target)
+def goal_targets(fold, goal: FoldAngleGoal) -> Tuple[np.ndarray, np.ndarray]:
+    """Validated creases (m,) and targets (m,) of a goal, rad in ``[-pi, pi]``
+    (:func:`fold_planner.inputs.fold_angle_targets`)."""
+    if not isinstance(goal, FoldAngleGoal):
+        raise FoldInputError(f'goal: {goal!r} is not a FoldAngleGoal')
+    return fold_angle_targets(goal.fold_angles, fold.n)
 
 
-def _describe(creases: np.ndarray, target: np.ndarray) -> str:
-    return ', '.join(f'{c}: {np.degrees(a):.6g} deg' for c, a in zip(creases, target))
+def _describe(creases: np.ndarray, angles: np.ndarray) -> str:
+    """``'c: angle deg'`` for the first ``SHOWN`` creases, and how many there are."""
+    text = ', '.join(f'{c}: {np.degrees(a):.6g} deg' for c, a in zip(creases[:SHOWN], angles))
+    return text + (f', ... ({len(creases)} creases)' if len(creases) > SHOWN else '')

@@ -58,7 +58,8 @@ ACCELERATION_RANGE = (1e-3, 1e4)
 MAX_TRAJECTORY_POINTS, MAX_TRAJECTORY_VALUES = 200_000, 4_000_000
 #: Fewest points per segment before the grading at its ends.
 MIN_POINTS = 9
-_COARSE = 33
+#: Points per segment of the planner's first, coarse look at a path.
+COARSE_POINTS = 33
 _LIMITS = {'max_velocity': (VELOCITY_RANGE, 'rad/s'),
            'max_acceleration': (ACCELERATION_RANGE, 'rad/s^2')}
 #: Fractions of a step at which the first and last step of a segment are split: short
@@ -234,7 +235,7 @@ def _fine_grids(fold, evaluate, count: int, resolution: float):
     NoPathError
         A step that no split shortens: the fold angles jump.
     """
-    grids: List[np.ndarray] = [np.linspace(0.0, 1.0, _COARSE)] * count
+    grids: List[np.ndarray] = [np.linspace(0.0, 1.0, COARSE_POINTS)] * count
     evaluation = evaluate(grids)
     for attempt in range(_PASSES + _SPLITS):
         coarse = ~(_longest(evaluation) <= resolution)          # NaN: undetermined
@@ -250,7 +251,7 @@ def _fine_grids(fold, evaluate, count: int, resolution: float):
     if np.all(longest <= resolution):
         return grids, evaluation
     j = int(np.argmax(~(longest <= resolution)))
-    raise NoPathError(f'no valid path: in tree {fold.tree.spec} a fold angle jumps by '
+    raise NoPathError(f'no valid path: in tree {fold.tree.label} a fold angle jumps by '
                       f'{np.degrees(longest[j]):.4g} deg within segment {j} (more than the '
                       f'resolution {np.degrees(resolution):.4g} deg however finely sampled)')
 
@@ -305,7 +306,7 @@ def _evaluator(fold, waypoints: np.ndarray, signs: np.ndarray, ends: Tuple[Defor
 
 
 def sample_path(fold, waypoints: np.ndarray, signs: np.ndarray, ends: Tuple[Deformations, ...],
-                count: int = _COARSE) -> Tuple[np.ndarray, np.ndarray]:
+                count: int = COARSE_POINTS) -> Tuple[np.ndarray, np.ndarray]:
     """Unwrapped fold angles (N, n) and crease directions (N, n, 3) at ``count`` evenly
     spaced (warped) points per segment, the ends exact: a cheap look at a path."""
     _, _, q, points, _ = _evaluator(fold, waypoints, signs, ends)(

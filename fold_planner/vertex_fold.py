@@ -5,22 +5,25 @@ from typing import Optional, Sequence, Tuple
 
 import numpy as np
 
-from fold_planner import kinematics, sampling
+from fold_planner import budget, kinematics, sampling
 from fold_planner.assignment import validate_assignment
 from fold_planner.construction_tree import make_tree, TreeSpec
 from fold_planner.errors import EmptyStretchError, FoldInputError, SuperSingularError
-from fold_planner.inputs import as_batch, validate_sector_angles
+from fold_planner.inputs import as_batch, as_directions, shown, validate_sector_angles
 from fold_planner.spherical import unit
 from fold_planner.stretch import DStretch
 from fold_planner.tolerances import ROUNDING, TOLERANCE
 
-#: Largest count one ``sample`` call accepts.
+#: Largest count one ``sample`` call accepts (and count x n <= budget.MAX_SAMPLE_WORK).
 MAX_SAMPLES = 1_000_000
+#: Most crease-deformations (count x n) of one ``method='lp'`` request (an LP per sample).
+MAX_LP_SAMPLE_WORK = 20_000
+#: Digits up to which ``strata_text`` writes the strata count out.
+STRATA_DIGITS = 30
 
 
 def at_zero_or_pi(beta: np.ndarray) -> np.ndarray:
-    """Which diagonals (shape (..., n - 3), rad) are super-singular: within TOLERANCE of 0
-    or pi; same shape, bool."""
+    """Which diagonals (..., n - 3), rad, are within TOLERANCE of 0 or pi; bool, same shape."""
     return (beta <= TOLERANCE) | (beta >= np.pi - TOLERANCE)
 
 
@@ -40,9 +43,10 @@ class Deformations:
     Notes
     -----
     A deformation made from crease directions (:meth:`SingleVertexFold.configuration`,
-    the flat state, fully folded states) carries them, and its fold angles, as given:
-    they stay exact where the tree's placement is not determined (a diagonal at 0 or pi)
-    and where a fold angle of exactly +pi or -pi says which side a crease folded from.
+    the flat state, fully folded states) carries them, and its fold angles, as given: exact
+    where the tree's placement is not determined (a diagonal at 0 or pi) and where a fold
+    angle of exactly +-pi says which side a crease folded from.  Batches are computed in
+    chunks (:func:`fold_planner.sampling.in_chunks`).
     """
 
     def __init__(self, fold: 'SingleVertexFold', diagonals: np.ndarray, signs: np.ndarray,
@@ -56,10 +60,14 @@ class Deformations:
             if value is not None:
                 self.__dict__[name] = value      # the cached_property's value
 
+    def _chunked(self, compute, *arrays: np.ndarray) -> np.ndarray:
+        """``compute(*arrays)`` over chunks of the batch (:func:`sampling.in_chunks`)."""
+        return sampling.in_chunks(compute, self.fold.n, self.diagonals.ndim > 1, *arrays)
+
     @cached_property
     def singular(self) -> np.ndarray:
         """Which triangles are singular, shape (..., n - 2), bool."""
-        return self.fold.stretch.singular(self.diagonals)
+        return self._chunked(self.fold.stretch.singular, self.diagonals)
 
     @property
     def singular_triangles(self) -> list:
@@ -77,18 +85,20 @@ class Deformations:
     def crease_directions(self) -> np.ndarray:
         """Unit crease directions in the base panel frame, shape (..., n, 3)."""
         fold = self.fold
-        return kinematics.crease_directions(fold.tree, fold.stretch.lengths(self.diagonals),
-                                            self._signs)
+
+        def place(beta, signs):
+            return kinematics.crease_directions(fold.tree, fold.stretch.lengths(beta), signs)
+        return self._chunked(place, self.diagonals, self._signs)
 
     @cached_property
     def fold_angles(self) -> np.ndarray:
         """Fold angle of every crease, shape (..., n), rad in ``(-pi, pi]``."""
-        return kinematics.fold_angles(self.crease_directions)
+        return self._chunked(kinematics.fold_angles, self.crease_directions)
 
     @cached_property
     def panel_frames(self) -> np.ndarray:
         """Panel rotations in the base panel frame, shape (..., n, 3, 3)."""
-        return kinematics.panel_frames(self.crease_directions)
+        return self._chunked(kinematics.panel_frames, self.crease_directions)
 
     @cached_property
     def super_singular(self) -> np.ndarray:
@@ -149,16 +159,14 @@ class SingleVertexFold:
         self.stretch = DStretch(self.sector_angles, self.tree)
         if self.stretch.is_empty:
             raise EmptyStretchError(
-                'sector_angles ' + ', '.join(f'{a:.6g}' for a in np.degrees(self.sector_angles))
-                + ' deg: DStretch is empty, the fold has no deformation at all (the spherical '
-                'polygon of its panels cannot close)')
+                f'sector_angles {shown(np.degrees(self.sector_angles))} deg: DStretch is empty, '
+                'the fold has no deformation at all (the spherical polygon cannot close)')
         self._charts = {self.tree.spec: self}
 
     def with_tree(self, tree: TreeSpec) -> 'SingleVertexFold':
         """The same fold (sector angles, assignment) over another construction tree (cached)."""
         new = make_tree(tree, self.n)
-        same = {tuple(t) for t in new.triangles.tolist()} == \
-            {tuple(t) for t in self.tree.triangles.tolist()}
+        same = np.array_equal(*(np.unique(t.triangles, axis=0) for t in (new, self.tree)))
         spec = self.tree.spec if same else new.spec
         if spec not in self._charts:
             chart = SingleVertexFold(self.sector_angles, spec, self.assignment)
@@ -166,15 +174,18 @@ class SingleVertexFold:
             self._charts[spec] = chart
         return self._charts[spec]
 
-    @property
-    def dof(self) -> int:
-        """Degrees of freedom of the deformation space, ``n - 3``."""
-        return self.n - 3
+    dof = property(lambda self: self.n - 3, doc='Degrees of freedom of DSpace, ``n - 3``.')
 
     @property
     def strata(self) -> int:
-        """Number of strata (copies of DStretch, one per sign vector), ``2 ** (n - 2)``."""
+        """Number of strata (one per sign vector), ``2 ** (n - 2)``: see ``strata_text``."""
         return 2 ** (self.n - 2)
+
+    @property
+    def strata_text(self) -> str:
+        """The strata count to print: its digits, or ``'2^1998'`` past ``STRATA_DIGITS``."""
+        digits = int((self.n - 2) * np.log10(2)) + 1
+        return str(self.strata) if digits <= STRATA_DIGITS else f'2^{self.n - 2}'
 
     @property
     def developable(self) -> bool:
@@ -183,29 +194,29 @@ class SingleVertexFold:
 
     @property
     def flat_foldable(self) -> bool:
-        """Kawasaki: developable, even n and alternating sum of sector angles 0 (to 1e-6 rad
-        per angle)."""
+        """Kawasaki: developable, even n, alternating sum 0 (to 1e-6 rad per angle)."""
         alternating = self.sector_angles[0::2].sum() - self.sector_angles[1::2].sum()
         return bool(self.developable and self.n % 2 == 0
                     and abs(alternating) <= ROUNDING * self.n)
 
     def validate_signs(self, signs) -> np.ndarray:
         """Signs as an int8 array of shape (..., n - 2) with values in {-1, 0, +1}."""
-        m = self.n - 2
-        arr = as_batch(signs, m, 'signs')
-        if not np.all(np.isin(arr, (-1, 0, 1))):
-            raise FoldInputError(f'signs: every sign must be -1, 0 or +1, got {arr.tolist()}')
+        arr = as_batch(signs, self.n - 2, 'signs')
+        bad = np.argwhere(~np.isin(arr, (-1, 0, 1)))
+        if bad.size:
+            raise FoldInputError(f'signs: every sign must be -1, 0 or +1, got '
+                                 f'{float(arr[tuple(bad[0])]):g} at {tuple(bad[0].tolist())}')
         return arr.astype(np.int8)
 
-    def sample(self, count: int = 1, method: str = 'fast',
-               rng: Optional[np.random.Generator] = None,
+    def sample(self, count: int = 1, method: str = 'fast', rng=None,
                signs: Optional[Sequence[int]] = None) -> Deformations:
         """Draw ``count`` deformations.
 
         Parameters
         ----------
         count : int
-            Number of deformations, ``1 .. MAX_SAMPLES``.
+            Number of deformations, ``1 .. MAX_SAMPLES``, with ``count * n`` at most
+            ``budget.MAX_SAMPLE_WORK`` (``MAX_LP_SAMPLE_WORK`` for ``'lp'``).
         method : {'fast', 'uniform', 'lp'}
             Sampler of the shape parameters, see :mod:`fold_planner.sampling`.
         rng : numpy.random.Generator or int, optional
@@ -216,15 +227,18 @@ class SingleVertexFold:
         Returns
         -------
         Deformations
-            ``.diagonals`` of shape (count, n - 3), ``.signs`` (count, n - 2).
-            ``fast`` and ``uniform`` samples are interior (no singular
-            triangle) unless DStretch itself has no interior.
+            ``.diagonals`` of shape (count, n - 3), ``.signs`` (count, n - 2).  ``fast``
+            and ``uniform`` samples are interior unless DStretch has no interior.
         """
-        if isinstance(count, bool) or not isinstance(count, (int, np.integer)) \
+        if not isinstance(count, (int, np.integer)) or isinstance(count, bool) \
                 or not 1 <= count <= MAX_SAMPLES:
             raise FoldInputError(f'count: {count!r} must be an integer in [1, {MAX_SAMPLES}]')
         if method not in sampling.METHODS:
             raise FoldInputError(f"method: {method!r} is not one of {', '.join(sampling.METHODS)}")
+        cap = MAX_LP_SAMPLE_WORK if method == 'lp' else budget.MAX_SAMPLE_WORK
+        budget.check_work('count', int(count) * self.n, cap,
+                          f'crease-deformations ({count} samples x {self.n} creases'
+                          + (', one LP each)' if method == 'lp' else ')'))
         try:
             rng = np.random.default_rng(rng)
         except (TypeError, ValueError):
@@ -290,29 +304,29 @@ class SingleVertexFold:
         near = at_zero_or_pi(beta)
         if not np.any(near):
             return
-        d = int(np.argwhere(near)[0][-1])
+        at = np.argwhere(near)[0]
+        d, value = int(at[-1]), float(beta[tuple(at)])
         i, k = self.tree.diagonals[d].tolist()
-        value = float(beta[tuple(np.argwhere(near)[0])])
         end = 'coincide' if value < 1.0 else 'are opposite'
         raise SuperSingularError(
             f'diagonals[{d}] ({i},{k}) = {np.degrees(value):.6g} deg is super-singular: creases '
             f'{i} and {k} {end}, so the two halves of the vertex turn freely about them and '
-            f'(diagonals, signs) of tree {self.tree.spec} do not determine the deformation; '
+            f'(diagonals, signs) of tree {self.tree.label} do not determine the deformation; '
             'give it in another tree, or as crease directions or fold angles')
 
     def _check_inside(self, beta: np.ndarray) -> None:
-        inside = self.stretch.contains(beta)
-        if np.all(inside):
+        outside = np.argwhere(~self.stretch.contains(beta).reshape(-1))
+        if not outside.size:
             return
-        worst = np.argwhere(~inside)[0]
-        row = beta[tuple(worst)] if beta.ndim > 1 else beta
+        row = beta.reshape(-1, beta.shape[-1])[outside[0, 0]]
         slack = self.stretch.slacks(row)
         t = int(np.argmin(slack.min(axis=-1)))
-        where = (f'triangle {t} {self.tree.triangles[t].tolist()} misses a spherical triangle '
-                 f'inequality by {-slack[t].min():.3g} rad' if slack.min() < -TOLERANCE
-                 else 'a diagonal is outside [0, pi]')
-        raise FoldInputError(f'diagonals {np.round(np.degrees(row), 6).tolist()} deg are outside '
-                             f'DStretch: {where}')
+        own = self.tree.triangle_edges[t] - self.n
+        where = 'a diagonal is outside [0, pi]' if slack.min() >= -TOLERANCE else (
+            f'triangle {t} {self.tree.triangles[t].tolist()} (diagonals '
+            f'{np.round(np.degrees(row[own[own >= 0]]), 6).tolist()} deg) misses a spherical '
+            f'triangle inequality by {-slack[t].min():.3g} rad')
+        raise FoldInputError(f'diagonals are outside DStretch: {where}')
 
     def inverse(self, crease_directions, atol: float = 1e-6) -> Tuple[np.ndarray, np.ndarray]:
         """Shape parameters and signs from crease directions.
@@ -332,17 +346,7 @@ class SingleVertexFold:
         """
         if not (np.isfinite(atol) and atol >= 0):
             raise FoldInputError(f'atol: {atol!r} must be a finite angle >= 0, rad')
-        try:
-            points = np.asarray(crease_directions, dtype=float)
-        except (TypeError, ValueError):
-            raise FoldInputError('crease_directions: not an array of 3-vectors') from None
-        if points.ndim < 2 or points.shape[-2:] != (self.n, 3):
-            raise FoldInputError(f'crease_directions: expected shape (..., {self.n}, 3), got '
-                                 f'{points.shape}')
-        norms = np.linalg.norm(points, axis=-1, keepdims=True)
-        if not np.all(np.isfinite(points)) or np.any(norms < 1e-12):
-            raise FoldInputError('crease_directions: vectors must be finite and non-zero')
-        points = points / norms
+        points = as_directions(crease_directions, self.n)
         lengths = kinematics.edge_lengths(self.tree, points)
         miss = np.abs(lengths[..., :self.n] - self.sector_angles)
         if np.any(miss > atol):

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from conftest import PAPER_TREE
+from fold_planner.cli import main
 
 
 def run(*args: str) -> subprocess.CompletedProcess:
@@ -48,6 +49,24 @@ def test_stretch_reports_ranges_centre_and_matrix():
     a, b = np.array(data['A']), np.array(data['b'])
     assert np.all(a @ np.array(data['chebyshev_center']) <= b)
     assert 'Chebyshev centre' in run('stretch').stdout
+    rows, cols, values = np.array(data['A_nonzeros']).T
+    dense = np.zeros_like(a)
+    dense[rows.astype(int), cols.astype(int)] = values
+    assert np.array_equal(dense, a)
+
+
+def test_stretch_of_a_wide_fold_gives_the_nonzeros_only(capsys):
+    n = 150
+    angles = ','.join([f'{(2 * np.pi - 0.2) / n:.12f}'] * n)
+    assert main(['stretch', '--sector-angles', angles, '--json']) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert 'A' not in data
+    rows, cols, values = np.array(data['A_nonzeros']).T
+    a = np.zeros((len(data['b']), n - 3))
+    a[rows.astype(int), cols.astype(int)] = values
+    assert np.all(a @ np.array(data['chebyshev_center']) <= np.array(data['b']))
+    assert main(['stretch', '--sector-angles', angles]) == 0
+    assert 'nonzeros (--json lists them)' in capsys.readouterr().out
 
 
 @pytest.mark.parametrize('args', [

@@ -28,7 +28,9 @@ def test_fast_sampler_routes_agree_on_validity(count):
     fold = SingleVertexFold(alpha * 2 * np.pi / alpha.sum())
     batch = fold.sample(count, rng=rng)
     assert np.all(fold.stretch.contains(batch.diagonals))
-    assert not np.any(fold.stretch.singular(batch.diagonals, tol=1e-7))
+    # singular by the library's tolerance (1e-9 rad): a deep tree's draws come within 1e-7
+    # of a face about once in 3000 samples of 200 creases (the law pinches towards faces)
+    assert not np.any(fold.stretch.singular(batch.diagonals))
 
 
 def test_given_signs_are_used_and_seeds_repeat():

@@ -17,11 +17,14 @@ from typing import Optional, Tuple
 
 import numpy as np
 
+from fold_planner import budget
 from fold_planner.errors import FoldInputError
 from fold_planner.spherical import cross
 
-#: Entries of the (configs, n, n) side matrices computed at once; bounds the memory.
+#: Entries of the (configs, arcs, n) side blocks computed at once; bounds the memory.
 CHUNK_ENTRIES = 1 << 21
+#: Arcs ``i`` whose crossings with all others are computed in one block.
+BLOCK_ARCS = 128
 
 
 def _sides(values: np.ndarray, tol: float) -> np.ndarray:
@@ -111,36 +114,47 @@ def arcs_cross(a, b, c, d, tol: float = 1e-9) -> np.ndarray:
     return _proper(side(u_ab, c), side(u_ab, d), side(u_cd, a), side(u_cd, b))
 
 
-def _pair_mask(n: int) -> np.ndarray:
-    """Non-adjacent arc pairs ``i < j`` of a closed n-gon, shape (n, n) bool."""
-    mask = np.triu(np.ones((n, n), dtype=bool), 2)
-    mask[0, n - 1] = False
-    return mask
+def _block_crossings(points: np.ndarray, normals: np.ndarray, first: int, stop: int,
+                     tol: float) -> np.ndarray:
+    """Which arcs ``i`` in ``[first, stop)`` cross which arcs ``j > i + 1`` (non-adjacent)
+    in a chunk of polygons: shape (c, stop - first, n) bool.
 
-
-def _chunk_crossings(points: np.ndarray, normals: np.ndarray, tol: float) -> np.ndarray:
-    """Crossing matrix of a chunk of polygons, shape (c, n, n) bool, upper triangle only.
-
-    ``points`` and the arc normals ``normals`` have shape (c, n, 3).
-    ``side[k, m]`` is the side of ``P[m]`` w.r.t. arc ``k``; arcs ``i`` and
-    ``j`` have ends ``(P[i], P[i+1])`` and ``(P[j], P[j+1])``.
+    ``points`` and the arc normals ``normals`` have shape (c, n, 3); arcs ``i`` and ``j``
+    have ends ``(P[i], P[i+1])`` and ``(P[j], P[j+1])``.  Memory O(c (stop - first) n).
     """
-    side = _sides(normals @ np.swapaxes(points, -1, -2), tol)         # (c, n, n)
-    side_next = np.roll(side, -1, axis=-1)                              # side[k, m + 1]
-    hit = _proper(side, side_next, np.swapaxes(side, -1, -2), np.swapaxes(side_next, -1, -2))
-    return hit & _pair_mask(points.shape[-2])
+    n = points.shape[-2]
+    rows = np.arange(first, stop)
+    ahead = _sides(normals[:, rows] @ np.swapaxes(points, -1, -2), tol)   # P[j] w.r.t. arc i
+    back = _sides(points[:, rows] @ np.swapaxes(normals, -1, -2), tol)    # P[i] w.r.t. arc j
+    back_next = _sides(points[:, (rows + 1) % n] @ np.swapaxes(normals, -1, -2), tol)
+    hit = _proper(ahead, np.roll(ahead, -1, axis=-1), back, back_next)
+    j = np.arange(n)[None, :]
+    apart = (j > rows[:, None] + 1) & ~((rows[:, None] == 0) & (j == n - 1))
+    return hit & apart
+
+
+def _blocks(n: int) -> Tuple[int, int]:
+    """Polygons per chunk and arcs per block: at most ``BLOCK_ARCS`` arcs (a tangled polygon
+    leaves at its first block with a crossing) and ``CHUNK_ENTRIES`` entries a block."""
+    rows = min(n, BLOCK_ARCS)
+    return max(1, CHUNK_ENTRIES // (rows * n)), rows
 
 
 def _first_pairs(points: np.ndarray, tol: float, stop_early: bool) -> np.ndarray:
     """First crossing pair ``(i, j)`` of every polygon of a flat batch, -1 where none.
+
+    Arcs are tried in blocks of rows ``i`` (O(CHUNK_ENTRIES) memory, O(n^2) time per
+    polygon); a polygon leaves the search at its first block with a crossing, which holds
+    its lexicographically first pair.  :func:`fold_planner.budget.check` runs per block.
 
     Parameters
     ----------
     points : ndarray, shape (N, n, 3)
         Unit crease directions.
     stop_early : bool
-        Skip the chunks after the first one that has a crossing (their rows
-        stay -1): enough to find the first crossing of a path.
+        Only the first polygon with a crossing is wanted (the first crossing of a path):
+        polygons after one with a crossing are not searched further (their rows may stay
+        -1).
 
     Returns
     -------
@@ -152,14 +166,22 @@ def _first_pairs(points: np.ndarray, tol: float, stop_early: bool) -> np.ndarray
         return pairs                  # every pair of arcs of a triangle is adjacent
     normals = _arc_normals(points, np.roll(points, -1, axis=-2),
                            'points at (configuration, arc)')
-    step = max(1, CHUNK_ENTRIES // (n * n))
-    for start in range(0, count, step):
-        part = slice(start, start + step)
-        flat = _chunk_crossings(points[part], normals[part], tol).reshape(-1, n * n)
-        found = flat.any(axis=1)
-        first = np.argmax(flat, axis=1)                   # row-major: least i, then least j
-        pairs[part][found] = np.stack(np.divmod(first[found], n), axis=-1)
-        if stop_early and found.any():
+    configs, rows = _blocks(n)
+    for start in range(0, count, configs):
+        open_ = np.arange(start, min(count, start + configs))
+        for first in range(0, n, rows):
+            budget.check()
+            hit = _block_crossings(points[open_], normals[open_], first,
+                                   min(n, first + rows), tol).reshape(len(open_), -1)
+            found = hit.any(axis=1)
+            at = np.divmod(np.argmax(hit[found], axis=1), n)    # row-major: least i, then j
+            pairs[open_[found]] = np.stack([at[0] + first, at[1]], axis=-1)
+            open_ = open_[~found]
+            if stop_early and found.any():
+                open_ = open_[open_ < np.flatnonzero(pairs[:, 0] >= 0)[0]]
+            if not open_.size:
+                break
+        if stop_early and np.any(pairs[:, 0] >= 0):
             break
     return pairs
 
@@ -227,8 +249,14 @@ def crossing_pairs(points, tol: float = 1e-9) -> np.ndarray:
                              f'{pts.shape}')
     if pts.shape[0] < 4:
         return np.zeros((0, 2), dtype=np.intp)
-    normals = _arc_normals(pts, np.roll(pts, -1, axis=0), 'points at arc')
-    return np.argwhere(_chunk_crossings(pts[None], normals[None], tol)[0])
+    normals = _arc_normals(pts, np.roll(pts, -1, axis=0), 'points at arc')[None]
+    n, rows = len(pts), _blocks(len(pts))[1]
+    found = []
+    for first in range(0, n, rows):
+        budget.check()
+        block = _block_crossings(pts[None], normals, first, min(n, first + rows), tol)[0]
+        found.append(np.argwhere(block) + [first, 0])
+    return np.concatenate(found).astype(np.intp)
 
 
 def first_crossing(points, tol: float = 1e-9) -> Optional[Tuple[int, int, int]]:
