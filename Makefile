@@ -1,6 +1,7 @@
 # fold_planner: ROS 2 Jazzy (ros-jazzy-* PyPI wheels) in a repo-local venv.
 #   make setup  - create/refresh .venv (fast no-op when nothing changed)
-#   make test   - pytest + flake8
+#   make test   - pytest + flake8 (with test/test_fuzz.py at its default size: ~2,500 requests)
+#   make fuzz   - the seeded property-based fuzz of the node and the CLI at ~10^4 requests
 #   make run    - sample deformations of the built-in default fold
 #   make bench  - benchmarks
 #   make clean  - remove .venv and build output
@@ -39,7 +40,7 @@ IFACE_STAMP := $(VENV)/.interfaces.stamp
 IFACE_SRCS  := $(shell find $(IFACE) -type f 2>/dev/null)
 endif
 
-.PHONY: setup test run bench clean FORCE
+.PHONY: setup test fuzz run bench clean FORCE
 
 setup: $(PKG_STAMP)
 
@@ -71,6 +72,11 @@ test: setup
 	@echo "ROS_DOMAIN_ID=$(ROS_DOMAIN_ID) ROS_AUTOMATIC_DISCOVERY_RANGE=$(ROS_AUTOMATIC_DISCOVERY_RANGE)"
 	$(PY) -m pytest test/ -q
 	$(PY) -m flake8 --max-line-length=99 $(PKG) test bench
+
+# FUZZ_EXAMPLES scales every fuzz test; 250 (the default) sends about 2,500 requests.
+FUZZ_EXAMPLES ?= 1000
+fuzz: setup
+	FUZZ_EXAMPLES=$(FUZZ_EXAMPLES) $(PY) -m pytest test/test_fuzz.py -q -s
 
 run: setup
 	$(VENV)/lib/$(PKG)/fold_planner_node

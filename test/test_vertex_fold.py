@@ -66,3 +66,18 @@ def test_bad_rng_inverse_input_and_tiny_panels():
         SingleVertexFold([1e-200, 2, 2.5, 1.5])
     with pytest.raises(FoldInputError, match='one sign vector'):
         fold.sample(2, signs=[[1, 1, 1, 1]])
+
+
+@pytest.mark.parametrize('signs', [[1], [-1]])
+def test_a_sliver_next_to_pi_closes_with_its_snapped_sector_angles(signs):
+    """Sum 2 pi - 1e-7 (within rounding: scaled to 2 pi, which the creases then reproduce to
+    1e-9 rad, measured with atan2), one sector 1e-7 from pi: the fuzz's near-degenerate case."""
+    given = np.array([np.pi - 1e-3 - 1e-16, 1e-3, np.pi - 1e-7])
+    fold = SingleVertexFold(given)
+    assert fold.developable and abs(fold.closure_snap + 1e-7) < 1e-12
+    assert np.allclose(fold.sector_angles, given * 2 * np.pi / given.sum(), atol=1e-15, rtol=0)
+    p = fold.forward([], signs).crease_directions
+    q = np.roll(p, -1, axis=0)
+    sides = np.arctan2(np.linalg.norm(np.cross(p, q), axis=-1), np.sum(p * q, axis=-1))
+    assert np.abs(sides - fold.sector_angles).max() < 1e-9
+    assert np.abs(np.linalg.norm(p, axis=-1) - 1).max() < 1e-12
