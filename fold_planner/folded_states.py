@@ -16,6 +16,7 @@ from typing import Optional
 import numpy as np
 
 from fold_planner.errors import FoldInputError, GoalUnreachableError
+from fold_planner.inputs import shown
 from fold_planner.tolerances import ANGLE_ROUNDING, TOLERANCE
 from fold_planner.vertex_fold import Deformations, SingleVertexFold
 
@@ -106,7 +107,7 @@ def flat_folded(fold: SingleVertexFold, fold_angles) -> Deformations:
     rho = np.asarray(fold_angles, dtype=float)
     if rho.shape != (fold.n,) or not is_flat_folded(rho):
         raise FoldInputError(f'fold_angles: a flat-folded state needs {fold.n} angles, each 0 '
-                             f'or +-pi, got {np.round(np.degrees(rho), 6).tolist()} deg')
+                             f'or +-pi, got [{shown(np.degrees(rho))}] deg')
     folded = np.abs(rho) > 0.5 * np.pi
     exact = np.where(folded, np.where(rho > 0, np.pi, -np.pi), 0.0)
     turn = np.where(folded[1:], -1.0, 1.0)
@@ -115,7 +116,9 @@ def flat_folded(fold: SingleVertexFold, fold_angles) -> Deformations:
     phi = np.concatenate([[0.0], np.cumsum(steps[:-1])])
     why = _impossible(exact, steps.sum(), fold.sector_angles)
     if why is not None:
-        shown = ', '.join(f'{c}: {np.degrees(a):+.0f}' for c, a in enumerate(exact))
-        raise GoalUnreachableError(f'goal: fold angles {shown} deg cannot all lie flat: {why}')
+        listed = ', '.join(f'{c}: {np.degrees(a):+.0f}' for c, a in enumerate(exact[:12]))
+        more = f', ... ({fold.n} creases)' if fold.n > 12 else ''
+        raise GoalUnreachableError(f'goal: fold angles {listed}{more} deg cannot all lie flat: '
+                                   f'{why}')
     points = np.stack([np.cos(phi), np.sin(phi), np.zeros(fold.n)], axis=-1)
     return fold.configuration(points, exact)

@@ -315,6 +315,10 @@ class SingleVertexFold:
             'give it in another tree, or as crease directions or fold angles')
 
     def _check_inside(self, beta: np.ndarray) -> None:
+        far = np.argwhere((beta < -TOLERANCE) | (beta > np.pi + TOLERANCE))
+        if far.size:
+            raise FoldInputError(f'diagonals[{far[0][-1]}] = {beta[tuple(far[0])]:.6g} rad is '
+                                 'outside [0, pi]')
         outside = np.argwhere(~self.stretch.contains(beta).reshape(-1))
         if not outside.size:
             return
@@ -324,7 +328,7 @@ class SingleVertexFold:
         own = self.tree.triangle_edges[t] - self.n
         where = 'a diagonal is outside [0, pi]' if slack.min() >= -TOLERANCE else (
             f'triangle {t} {self.tree.triangles[t].tolist()} (diagonals '
-            f'{np.round(np.degrees(row[own[own >= 0]]), 6).tolist()} deg) misses a spherical '
+            f'[{shown(np.degrees(row[own[own >= 0]]))}] deg) misses a spherical '
             f'triangle inequality by {-slack[t].min():.3g} rad')
         raise FoldInputError(f'diagonals are outside DStretch: {where}')
 

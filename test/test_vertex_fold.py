@@ -1,5 +1,7 @@
 """Input validation of the Python API: ValueErrors that name the field."""
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -81,3 +83,12 @@ def test_a_sliver_next_to_pi_closes_with_its_snapped_sector_angles(signs):
     sides = np.arctan2(np.linalg.norm(np.cross(p, q), axis=-1), np.sum(p * q, axis=-1))
     assert np.abs(sides - fold.sector_angles).max() < 1e-9
     assert np.abs(np.linalg.norm(p, axis=-1) - 1).max() < 1e-12
+
+
+@pytest.mark.parametrize('diagonals', [[-6.97e138, 6.0, -3.16e305], [1.0, 1.5, 1.7e308]])
+def test_huge_diagonals_are_refused_by_name_without_warnings(diagonals):
+    fold = SingleVertexFold(np.radians(PAPER_DEG))
+    with warnings.catch_warnings():
+        warnings.simplefilter('error')
+        with pytest.raises(FoldInputError, match=r'diagonals\[[02]\] = .* outside \[0, pi\]'):
+            fold.forward(diagonals, [1, 0, 1, 0])
