@@ -35,7 +35,8 @@
     Chebyshev centre and ``u`` uniform in ``[0, 1)``.
 """
 
-from typing import List
+from functools import partial
+from typing import List, Optional
 
 import numpy as np
 import scipy.optimize
@@ -72,11 +73,17 @@ def _balanced_draw(stretch: DStretch, count: int, rng: np.random.Generator) -> n
     return edge_lengths(stretch.tree, points)[:, stretch.tree.n:]
 
 
-def sample_fast(stretch: DStretch, count: int, rng: np.random.Generator) -> np.ndarray:
-    """Exact structured samples of DStretch, shape (count, n - 3), rad."""
+def sample_fast(stretch: DStretch, count: int, rng: np.random.Generator,
+                total: Optional[int] = None) -> np.ndarray:
+    """Exact structured samples of DStretch, shape (count, n - 3), rad.
+
+    ``total``: the size of the whole batch when this is a chunk of it (default ``count``);
+    it chooses the route (a balanced tree for small batches of deep trees), the same for
+    every chunk, so that all samples of a batch have one distribution.
+    """
     deep = len(stretch.tree.levels) > 2 * len(stretch.balanced.tree.levels)
-    draw = (_balanced_draw if deep and count * stretch.tree.n <= BALANCED_ROUTE_SIZE
-            else _tree_draw)(stretch, count, rng)
+    small = (count if total is None else total) * stretch.tree.n <= BALANCED_ROUTE_SIZE
+    draw = (_balanced_draw if deep and small else _tree_draw)(stretch, count, rng)
     centre, _ = stretch.chebyshev_center
     return centre + rng.random((count, 1)) * (draw - centre)
 
@@ -94,13 +101,14 @@ def _colour_classes(stretch: DStretch) -> List[np.ndarray]:
 
 
 def sample_uniform(stretch: DStretch, count: int, rng: np.random.Generator,
-                   sweeps: int = UNIFORM_SWEEPS) -> np.ndarray:
-    """Approximately uniform samples of DStretch by hit-and-run, shape (count, n - 3), rad."""
+                   sweeps: int = UNIFORM_SWEEPS, total: Optional[int] = None) -> np.ndarray:
+    """Approximately uniform samples of DStretch by hit-and-run, shape (count, n - 3), rad,
+    started from :func:`sample_fast` draws (``total`` as there)."""
     tree = stretch.tree
     n = tree.n
     edges = np.empty((count, n + stretch.dimension))
     edges[:, :n] = stretch.sector_angles
-    edges[:, n:] = sample_fast(stretch, count, rng)
+    edges[:, n:] = sample_fast(stretch, count, rng, total)
     tri_edges = tree.triangle_edges[tree.diagonal_triangles]          # (d, 2, 3)
     others = np.sort(np.where(tri_edges == (n + np.arange(stretch.dimension))[:, None, None],
                               -1, tri_edges), axis=-1)[..., 1:]       # (d, 2, 2)
@@ -157,7 +165,8 @@ def sample(stretch: DStretch, count: int, method: str, rng: np.random.Generator)
     """
     if stretch.dimension == 0:
         return np.empty((count, 0))
-    sampler = {'fast': sample_fast, 'uniform': sample_uniform, 'lp': sample_lp}[method]
+    sampler = {'fast': partial(sample_fast, total=count),
+               'uniform': partial(sample_uniform, total=count), 'lp': sample_lp}[method]
     step = max(1, CHUNK_WORK // stretch.tree.n)
     if count <= step:
         return sampler(stretch, count, rng)

@@ -2,8 +2,9 @@
 
 import numpy as np
 import pytest
+import scipy.stats
 
-from fold_planner import SingleVertexFold
+from fold_planner import sampling, SingleVertexFold
 from conftest import fold_cases, PAPER_DEG
 
 CASES = fold_cases(seed=11, count=15)
@@ -65,3 +66,18 @@ def test_bad_sample_arguments_name_the_field(kwargs, field):
     fold = SingleVertexFold(np.radians(PAPER_DEG))
     with pytest.raises(ValueError, match=field):
         fold.sample(**{'count': 1, **kwargs})
+
+
+@pytest.mark.parametrize('method', ['fast', 'uniform'])
+def test_every_chunk_of_a_large_batch_has_the_same_distribution(method):
+    """A batch worked in chunks (here 2500 + 400 rows of a 40-crease fan) is one sample:
+    its first and last chunk agree (two-sample KS; a route chosen per chunk gave p ~ 1e-50)."""
+    n = 40
+    alpha = np.full(n, 2 * np.pi / n) * np.linspace(0.7, 1.3, n)
+    fold = SingleVertexFold(alpha * (2 * np.pi / alpha.sum()), 'fan:0')
+    step = sampling.CHUNK_WORK // n
+    count = step + 400
+    draws = np.stack([fold.sample(count, method=method, rng=s).diagonals for s in range(10)])
+    for k in (5, 20):
+        assert scipy.stats.ks_2samp(draws[:, :step, k].ravel(),
+                                    draws[:, step:, k].ravel()).pvalue > 1e-3
