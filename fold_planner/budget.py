@@ -24,8 +24,10 @@ from fold_planner.errors import FoldInputError
 MAX_CREASES = 2_000
 #: Most crease-deformations (count x n) one sampling request may ask for.
 MAX_SAMPLE_WORK = 2_000_000
-__all__ = ['Budget', 'check', 'check_work', 'limit', 'MAX_CREASES', 'MAX_SAMPLE_WORK',
-           'WorkStopped']
+#: The same for ``method='lp'`` (one LP per sample, about 0.2 s each at 2000 creases).
+MAX_LP_SAMPLE_WORK = 20_000
+__all__ = ['Budget', 'check', 'check_work', 'limit', 'MAX_CREASES', 'MAX_LP_SAMPLE_WORK',
+           'MAX_SAMPLE_WORK', 'WorkStopped']
 
 
 class WorkStopped(RuntimeError):

@@ -16,8 +16,6 @@ from fold_planner.tolerances import ROUNDING, TOLERANCE
 
 #: Largest count one ``sample`` call accepts (and count x n <= budget.MAX_SAMPLE_WORK).
 MAX_SAMPLES = 1_000_000
-#: Most crease-deformations (count x n) of one ``method='lp'`` request (an LP per sample).
-MAX_LP_SAMPLE_WORK = 20_000
 #: Digits up to which ``strata_text`` writes the strata count out.
 STRATA_DIGITS = 30
 
@@ -216,7 +214,7 @@ class SingleVertexFold:
         ----------
         count : int
             Number of deformations, ``1 .. MAX_SAMPLES``, with ``count * n`` at most
-            ``budget.MAX_SAMPLE_WORK`` (``MAX_LP_SAMPLE_WORK`` for ``'lp'``).
+            ``budget.MAX_SAMPLE_WORK`` (``budget.MAX_LP_SAMPLE_WORK`` for ``'lp'``).
         method : {'fast', 'uniform', 'lp'}
             Sampler of the shape parameters, see :mod:`fold_planner.sampling`.
         rng : numpy.random.Generator or int, optional
@@ -235,7 +233,7 @@ class SingleVertexFold:
             raise FoldInputError(f'count: {count!r} must be an integer in [1, {MAX_SAMPLES}]')
         if method not in sampling.METHODS:
             raise FoldInputError(f"method: {method!r} is not one of {', '.join(sampling.METHODS)}")
-        cap = MAX_LP_SAMPLE_WORK if method == 'lp' else budget.MAX_SAMPLE_WORK
+        cap = budget.MAX_LP_SAMPLE_WORK if method == 'lp' else budget.MAX_SAMPLE_WORK
         budget.check_work('count', int(count) * self.n, cap,
                           f'crease-deformations ({count} samples x {self.n} creases'
                           + (', one LP each)' if method == 'lp' else ')'))
