@@ -7,7 +7,9 @@ sparse KKT system over the coordinates the residuals use and those tied to them 
 those faces, so that memory and time per step stay O(n) for a tree of n triangles.
 """
 
+from functools import partial
 from typing import Callable, Optional, Tuple
+import warnings
 
 import numpy as np
 import scipy.linalg
@@ -42,6 +44,8 @@ _REFINEMENTS = 3
 #: Largest step problem (coordinates) whose Newton shift is the least eigenvalue of its
 #: reduced Hessian; larger ones take a Gershgorin bound (O(d) memory).
 DENSE_SHIFT = 400
+#: Largest KKT system (rows) solved densely: below it sparse assembly costs more than it saves.
+DENSE_KKT = 120
 
 
 def least_squares(residual: Callable, x: np.ndarray, a, b: np.ndarray,
@@ -228,21 +232,45 @@ def _on_faces(r: np.ndarray, jac, rows, damping: float, second=None) -> np.ndarr
     block = damping * scipy.sparse.identity(c) if second is None \
         else second[cols][:, cols] + _shift(second[cols][:, cols], jc, rc, damping) \
         * scipy.sparse.identity(c)
-    kkt = scipy.sparse.bmat([[block, jc.T, rc.T], [jc, -scipy.sparse.identity(m), None],
-                             [rc, None, None]], format='csc')
-    regular = kkt - scipy.sparse.diags(np.r_[np.zeros(c + m), np.full(k, _REGULARISE)])
     rhs = np.r_[-(jc.T @ r), np.zeros(m + k)]
     step = np.zeros(d)
-    try:
-        lu = scipy.sparse.linalg.splu(regular.tocsc())
-    except RuntimeError:
-        return step
-    z = lu.solve(rhs)
-    for _ in range(_REFINEMENTS):
-        z = z + lu.solve(rhs - kkt @ z)
-    if np.all(np.isfinite(z)):
+    z = _kkt_solve(block, jc, rc, rhs)
+    if z is not None and np.all(np.isfinite(z)):
         step[cols] = z[:c]
     return step
+
+
+def _kkt_solve(block, jc, rc, rhs: np.ndarray) -> Optional[np.ndarray]:
+    """The solution of ``[[B, J^T, R^T], [J, -I, 0], [R, 0, 0]] z = rhs`` by LU of the
+    system with ``-_REGULARISE`` on the R block, refined; dense up to ``DENSE_KKT`` rows.
+    None when the factorisation fails (a singular system)."""
+    c, m, k = block.shape[0], jc.shape[0], rc.shape[0]
+    kkt = scipy.sparse.bmat([[block, jc.T, rc.T], [jc, -scipy.sparse.identity(m), None],
+                             [rc, None, None]], format='csc') if c + m + k > DENSE_KKT \
+        else np.block([[_dense(block), _dense(jc).T, _dense(rc).T],
+                       [_dense(jc), -np.eye(m), np.zeros((m, k))],
+                       [_dense(rc), np.zeros((k, m)), np.zeros((k, k))]])
+    shift = np.r_[np.zeros(c + m), np.full(k, _REGULARISE)]
+    try:
+        if isinstance(kkt, np.ndarray):
+            with warnings.catch_warnings():            # a zero pivot: checked below
+                warnings.simplefilter('ignore', scipy.linalg.LinAlgWarning)
+                factors = scipy.linalg.lu_factor(kkt - np.diag(shift), check_finite=False)
+            if not np.all(np.abs(np.diag(factors[0])) > 0):
+                return None
+            solve = partial(scipy.linalg.lu_solve, factors, check_finite=False)
+        else:
+            solve = scipy.sparse.linalg.splu((kkt - scipy.sparse.diags(shift)).tocsc()).solve
+    except RuntimeError:
+        return None
+    z = solve(rhs)
+    for _ in range(_REFINEMENTS):
+        z = z + solve(rhs - kkt @ z)
+    return z
+
+
+def _dense(matrix) -> np.ndarray:
+    return matrix.toarray() if scipy.sparse.issparse(matrix) else np.asarray(matrix)
 
 
 def _component(jac, rows, second) -> Tuple[np.ndarray, np.ndarray]:

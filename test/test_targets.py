@@ -229,3 +229,25 @@ def test_minus_180_is_shown_as_minus_180():
     fold = SingleVertexFold(np.radians([100, 80, 90, 90]))
     with pytest.raises(GoalUnreachableError, match=r'fold angles 3: -180 deg are unreachable'):
         solve_fold_angles(fold, FoldAngleGoal({3: -P}), *_flat_pair(fold))
+
+
+@pytest.mark.parametrize('seed', range(2))
+def test_dense_and_sparse_step_solves_agree(seed, monkeypatch):
+    """The KKT systems of small steps are solved densely, large ones by sparse LU: the same
+    goals solved both ways reach the same deformations."""
+    from fold_planner import fold_jacobian
+    rng = np.random.default_rng(40 + seed)
+    folds = [SingleVertexFold(random_sector_angles(rng, int(rng.integers(5, 12)), k % 2 == 0))
+             for k in range(6)]
+    goals = [random_goal(fold, rng) for fold in folds]
+    answers = {}
+    for size in (fold_jacobian.DENSE_KKT, 0):
+        monkeypatch.setattr(fold_jacobian, 'DENSE_KKT', size)
+        answers[size] = []
+        for fold, goal in zip(folds, goals):
+            start = fold.sample(1, rng=5)[0]
+            beta, signs, _ = solve_fold_angles(fold, FoldAngleGoal(goal), start.diagonals,
+                                               start.signs, rng=3)
+            answers[size].append(Deformations(fold, beta, signs).fold_angles)
+    for dense, sparse in zip(*answers.values()):
+        assert np.allclose(dense, sparse, atol=1e-7, rtol=0)
