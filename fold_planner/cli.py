@@ -74,8 +74,7 @@ def _signs_text(signs) -> str:
 
 def _fold_table(fold: SingleVertexFold) -> List[str]:
     tris = ' '.join('Tri(' + ','.join(map(str, t)) + ')' for t in fold.tree.triangles)
-    strata = fold.strata if fold.n <= 66 else f'2^{fold.n - 2}'     # at most 20 digits
-    return [f'fold: n = {fold.n}, {fold.dof} dof, {strata} strata, '
+    return [f'fold: n = {fold.n}, {fold.dof} dof, {fold.strata_text} strata, '
             f'developable = {fold.developable}, flat-foldable = {fold.flat_foldable}',
             f'sector angles (deg): {_deg(fold.sector_angles)}',
             f'tree {fold.tree.spec}: {tris}']
