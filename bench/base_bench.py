@@ -13,8 +13,9 @@ import numpy as np
 
 from baselines import interpolate_and_close
 from common import seconds
-from fold_planner import planning, SingleVertexFold, timing
-from fold_planner.targets import FoldAngleGoal
+from fold_planner import SingleVertexFold
+from fold_planner.planning import planner, timing
+from fold_planner.planning.targets import FoldAngleGoal
 
 PI = np.pi
 #: name, sector angles (deg), assignment, target fold angles (rad).
@@ -29,10 +30,10 @@ BASES = (
 def _base(sectors, assignment: str, target) -> Dict[str, object]:
     fold = SingleVertexFold(np.radians(sectors), assignment=assignment)
     goal = FoldAngleGoal(dict(enumerate(target)))
-    result = planning.plan(fold, 'flat', goal)
+    result = planner.plan(fold, 'flat', goal)
     closed = interpolate_and_close(fold, np.zeros(fold.n), np.array(target, dtype=float),
                                    timing.RESOLUTION, warm=True)
-    return {'plan_s': seconds(lambda: planning.plan(fold, 'flat', goal), repeat=5),
+    return {'plan_s': seconds(lambda: planner.plan(fold, 'flat', goal), repeat=5),
             'points': len(result.trajectory.time_from_start),
             'duration_s': result.trajectory.duration,
             'bound_s': result.trajectory.time_optimal_bound,

@@ -1,6 +1,6 @@
 """The fold-angle IK of commit 42762f8 (before issue 8), kept only as the benchmark baseline.
 
-A frozen copy of ``fold_planner/targets.py`` as it was: SQP over the shape
+A frozen copy of ``fold_planner/planning/targets.py`` as it was: SQP over the shape
 parameters with central finite differences of full forward kinematics for the
 Jacobian and OSQP for constrained steps, one stratum at a time.  Do not use it
 outside ``bench/ik_bench.py``.
@@ -13,8 +13,8 @@ import osqp
 import scipy.sparse
 
 from fold_planner.errors import FoldInputError, GoalUnreachableError
-from fold_planner.targets import FoldAngleGoal
-from fold_planner.vertex_fold import Deformations
+from fold_planner.planning.targets import FoldAngleGoal
+from fold_planner.systems.vertex_fold import Deformations
 
 #: Largest fold-angle error of a solved fold-angle goal, rad.
 IK_TOLERANCE = 1e-6

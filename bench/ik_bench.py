@@ -3,7 +3,7 @@
 * goals: on a random developable fold (``fan:0``) per size, random reachable fold-angle
   goals: 1 to 3 creases whose targets are the fold angles of a sampled deformation (random
   stratum), solved from another sample;
-* :func:`fold_planner.targets.solve_fold_angles` on every goal, and the baseline
+* :func:`fold_planner.planning.targets.solve_fold_angles` on every goal, and the baseline
   (``ik_baseline.py``: the SQP with finite-difference Jacobians of full forward kinematics
   and OSQP steps, as it was before issue 8) on the first ones;
 * per size: median and worst wall time, goals met to ``IK_TOLERANCE`` (1e-9 rad, checked by
@@ -22,7 +22,7 @@ import ik_baseline
 from common import developable_fold
 from fold_planner import SingleVertexFold
 from fold_planner.errors import FoldInputError, PlanningError
-from fold_planner.targets import FoldAngleGoal, IK_TOLERANCE, solve_fold_angles
+from fold_planner.planning.targets import FoldAngleGoal, IK_TOLERANCE, solve_fold_angles
 
 #: (n, goals, baseline goals) per fold size.
 SIZES = ((6, 40, 40), (12, 40, 40), (40, 40, 20), (100, 10, 4))

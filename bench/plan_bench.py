@@ -1,10 +1,10 @@
 """Path planning against the joint-angle baseline, measured in the same run.
 
-* ``plan``: :func:`fold_planner.planning.plan` (method ``auto``, default limits and
+* ``plan``: :func:`fold_planner.planning.planner.plan` (method ``auto``, default limits and
   resolution) between random deformations of a random developable fold, n = 6 and
   n = 100, within one stratum and across strata, as a linkage (``physical=False``: half
   the random samples penetrate, which a physical plan refuses);
-* the trajectory of about 1000 points: :func:`fold_planner.timing.parametrise` alone;
+* the trajectory of about 1000 points: :func:`fold_planner.planning.timing.parametrise` alone;
 * the baseline on the same pairs: the crease angles interpolated at the same
   resolution and re-closed by ``least_squares`` at every point, from the interpolated
   point (projection) or from the previous closed point (continuation).  It has no
@@ -17,7 +17,8 @@ import numpy as np
 
 from baselines import interpolate_and_close
 from common import developable_fold, seconds
-from fold_planner import planning, SingleVertexFold, timing
+from fold_planner import SingleVertexFold
+from fold_planner.planning import planner, timing
 
 #: (n, planned pairs, baseline pairs) per fold size.
 SIZES = ((6, 20, 5), (100, 5, 1))
@@ -28,9 +29,9 @@ TRAJECTORY_POINTS = 1000
 def _plans(fold: SingleVertexFold, pairs: List, baseline_pairs: int) -> Dict[str, object]:
     plan_s, points, ends = [], [], []
     for start, goal in pairs:
-        plan_s.append(seconds(lambda: planning.plan(fold, start, goal, physical=False),
+        plan_s.append(seconds(lambda: planner.plan(fold, start, goal, physical=False),
                               repeat=3))
-        positions = planning.plan(fold, start, goal, physical=False).trajectory.positions
+        positions = planner.plan(fold, start, goal, physical=False).trajectory.positions
         points.append(len(positions))
         ends.append(positions[[0, -1]])
     row: Dict[str, object] = {'plan_median_s': float(np.median(plan_s)),
@@ -55,10 +56,10 @@ def _trajectory(rng: np.random.Generator) -> Dict[str, object]:
     """Parametrise a 6-crease path to flat with about TRAJECTORY_POINTS points."""
     fold = developable_fold(6, rng)
     start = fold.sample(1, rng=rng)[0]
-    result = planning.plan(fold, start, 'flat', method='linear', physical=False)
+    result = planner.plan(fold, start, 'flat', method='linear', physical=False)
     signs = np.array([s.signs for s in result.segments])
-    limits = np.full(fold.n, planning.DEFAULT_MAX_VELOCITY), \
-        np.full(fold.n, planning.DEFAULT_MAX_ACCELERATION)
+    limits = np.full(fold.n, planner.DEFAULT_MAX_VELOCITY), \
+        np.full(fold.n, planner.DEFAULT_MAX_ACCELERATION)
     names = result.trajectory.joint_names
     resolution = timing.RESOLUTION * len(result.trajectory.time_from_start) / TRAJECTORY_POINTS
 
@@ -80,7 +81,7 @@ def run(rng: np.random.Generator) -> Dict[str, object]:
     for n, count, baseline_pairs in SIZES:
         fold = developable_fold(n, rng)
         batch = fold.sample(2 * count, rng=rng)
-        planning.plan(fold, batch[0], batch[1], physical=False)    # build caches
+        planner.plan(fold, batch[0], batch[1], physical=False)    # build caches
         across = [(batch[2 * k], batch[2 * k + 1]) for k in range(count)]
         within = [(a, (b.diagonals, a.signs)) for a, b in across]
         for name, pairs in (('within', within), ('across', across)):

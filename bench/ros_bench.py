@@ -42,10 +42,13 @@ from std_msgs.msg import ColorRGBA, Header
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from visualization_msgs.msg import Marker, MarkerArray
 
-from fold_planner import budget, DEFAULT_SECTOR_ANGLES_DEG, kinematics, planning
-from fold_planner import SingleVertexFold, timing
+from fold_planner import budget, DEFAULT_SECTOR_ANGLES_DEG
+from fold_planner import SingleVertexFold
+from fold_planner.planning import planner
+from fold_planner.planning import timing
 from fold_planner.ros import conversions, node as fold_node
-from fold_planner.vertex_fold import Deformations
+from fold_planner.simplex import kinematics
+from fold_planner.systems.vertex_fold import Deformations
 from fold_planner_interfaces.msg import Deformation, FoldGoal, FoldSpec
 from fold_planner_interfaces.srv import PlanPath, SampleDeformations
 from common import developable_fold
@@ -268,7 +271,7 @@ def _plan_requests(calls: int, rng: np.random.Generator):
     requests, local = [], []
     for start, goal in zip(batch[::2], batch[1::2]):
         began = time.perf_counter()
-        planning.plan(fold, start, goal, physical=False)
+        planner.plan(fold, start, goal, physical=False)
         local.append(time.perf_counter() - began)
         requests.append(PlanPath.Request(
             start=Deformation(diagonals=start.diagonals.tolist(), signs=start.signs.tolist()),

@@ -22,10 +22,11 @@ from typing import Callable, Dict, List, Tuple
 
 import numpy as np
 
-from fold_planner import budget, kinematics, SingleVertexFold
+from fold_planner import budget, SingleVertexFold
 from fold_planner.errors import PlanningError
-from fold_planner.planning import plan
-from fold_planner.targets import FoldAngleGoal, solve_fold_angles
+from fold_planner.planning.planner import plan
+from fold_planner.planning.targets import FoldAngleGoal, solve_fold_angles
+from fold_planner.simplex import kinematics
 
 SIZES = (100, 1000, 2000)
 #: Goals per fold and start (reachable, random).

@@ -10,10 +10,10 @@ The solver is pure numpy/scipy: import it without ROS::
     batch.fold_angles          # (100, 6), rad
 """
 
-from fold_planner.construction_tree import ConstructionTree, make_tree
 from fold_planner.errors import EmptyStretchError, FoldInputError
-from fold_planner.stretch import DStretch
-from fold_planner.vertex_fold import Deformations, SingleVertexFold
+from fold_planner.simplex.construction_tree import ConstructionTree, make_tree
+from fold_planner.simplex.stretch import DStretch
+from fold_planner.systems.vertex_fold import Deformations, SingleVertexFold
 
 #: The paper's 6-crease flat origami vertex, degrees: the default fold of the CLI and node.
 DEFAULT_SECTOR_ANGLES_DEG = (45.0, 30.0, 65.0, 50.0, 70.0, 100.0)

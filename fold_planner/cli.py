@@ -12,12 +12,14 @@ from typing import List, Optional, Sequence
 
 import numpy as np
 
-from fold_planner import cli_pattern, DEFAULT_SECTOR_ANGLES_DEG, planning, sampling
+from fold_planner import cli_pattern, DEFAULT_SECTOR_ANGLES_DEG
 from fold_planner.cli_args import add_motion_arguments, floats, motion_arguments, \
     parse_fold_angles, parse_signs
 from fold_planner.errors import FoldInputError
-from fold_planner.targets import FoldAngleGoal
-from fold_planner.vertex_fold import Deformations, SingleVertexFold
+from fold_planner.planning import planner
+from fold_planner.planning.targets import FoldAngleGoal
+from fold_planner.simplex import sampling
+from fold_planner.systems.vertex_fold import Deformations, SingleVertexFold
 
 
 #: Widest constraint matrix ``stretch`` prints (and gives as a dense ``A`` in JSON); wider
@@ -154,12 +156,12 @@ def _cmd_plan(args) -> dict:
     start = _given(args, 'start')
     if start is None:
         raise FoldInputError('start: --start-diagonals[-deg] and --start-signs are required')
-    result = planning.plan(fold, start, _plan_goal(args), method=args.method,
-                           physical=not args.linkage, **motion_arguments(args))
+    result = planner.plan(fold, start, _plan_goal(args), method=args.method,
+                          physical=not args.linkage, **motion_arguments(args))
     return {'fold': fold, 'plan': result}
 
 
-def plan_json(plan: planning.Plan) -> dict:
+def plan_json(plan: planner.Plan) -> dict:
     """The JSON object of a plan: waypoints, segments and trajectory (rad, s).
 
     Waypoints are given in the fold's own tree (at a super-singular waypoint its diagonals
@@ -185,7 +187,7 @@ def plan_json(plan: planning.Plan) -> dict:
         'ik_residual': plan.ik_residual}
 
 
-def _plan_table(plan: planning.Plan) -> List[str]:
+def _plan_table(plan: planner.Plan) -> List[str]:
     traj = plan.trajectory
     states = plan.waypoint_states
     lines = [f'waypoints (tree {plan.fold.tree.spec}; diagonals and fold angles in deg):']
@@ -274,7 +276,7 @@ def _parser() -> argparse.ArgumentParser:
     plan.add_argument('--goal', help="'flat': the unfolded state of a developable fold")
     plan.add_argument('--goal-fold-angles', help="target fold angles, rad: '2:0.5,3:-0.2'")
     plan.add_argument('--goal-fold-angles-deg', help="target fold angles, deg: '2:30,3:-10'")
-    plan.add_argument('--method', default='auto', choices=planning.METHODS)
+    plan.add_argument('--method', default='auto', choices=planner.METHODS)
     add_motion_arguments(plan)
     plan.add_argument('--linkage', action='store_true',
                       help='plan a spherical linkage, as the paper does: creases may pass '

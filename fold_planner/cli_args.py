@@ -4,8 +4,8 @@ from typing import Dict, List
 
 import numpy as np
 
-from fold_planner import planning, timing
 from fold_planner.errors import FoldInputError
+from fold_planner.planning import planner, timing
 
 _SIGN_WORDS = {'+': 1, '+1': 1, '1': 1, '-': -1, '-1': -1, '0': 0}
 
@@ -58,10 +58,10 @@ def _range(bounds) -> str:
 def add_motion_arguments(parser) -> None:
     """``--max-velocity``, ``--max-acceleration`` and ``--resolution`` of a planning command
     (strings: see :func:`motion_arguments`)."""
-    parser.add_argument('--max-velocity', default=str(planning.DEFAULT_MAX_VELOCITY),
+    parser.add_argument('--max-velocity', default=str(planner.DEFAULT_MAX_VELOCITY),
                         help='per-crease limit, rad/s in '
                         f'{_range(timing.VELOCITY_RANGE)}: one value or n comma-separated')
-    parser.add_argument('--max-acceleration', default=str(planning.DEFAULT_MAX_ACCELERATION),
+    parser.add_argument('--max-acceleration', default=str(planner.DEFAULT_MAX_ACCELERATION),
                         help='per-crease limit, rad/s^2 in '
                         f'{_range(timing.ACCELERATION_RANGE)}: one value or n comma-separated')
     parser.add_argument('--resolution', default=str(timing.RESOLUTION),
@@ -71,7 +71,7 @@ def add_motion_arguments(parser) -> None:
 
 def motion_arguments(args) -> Dict[str, object]:
     """``max_velocity``, ``max_acceleration`` and ``resolution`` of the parsed arguments of
-    :func:`add_motion_arguments`, as keyword arguments of ``planning.plan``."""
+    :func:`add_motion_arguments`, as keyword arguments of ``planner.plan``."""
     return {'max_velocity': floats(args.max_velocity, '--max-velocity'),
             'max_acceleration': floats(args.max_acceleration, '--max-acceleration'),
             'resolution': number(args.resolution, '--resolution')}

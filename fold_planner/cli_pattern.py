@@ -15,7 +15,7 @@ from fold_planner.cli_args import add_motion_arguments, motion_arguments, parse_
 from fold_planner.errors import FoldInputError
 from fold_planner.patterns import pattern_plan
 from fold_planner.patterns.vertex_pattern import write_fold
-from fold_planner.targets import FoldAngleGoal
+from fold_planner.planning.targets import FoldAngleGoal
 
 
 def add_parser(sub) -> None:

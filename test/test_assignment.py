@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from fold_planner import FoldInputError, SingleVertexFold
-from fold_planner.assignment import (ASSIGNMENTS, KINDS, respects, validate_assignment,
-                                     Violation, violations)
+from fold_planner.systems.assignment import (ASSIGNMENTS, KINDS, respects, validate_assignment,
+                                             Violation, violations)
 
 DEG = np.pi / 180
 

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from fold_planner import FoldInputError, SingleVertexFold
+from fold_planner.geometry.spherical import central_angle
 from fold_planner.patterns import collision
 from fold_planner.patterns.collision import (arc_crossings, arcs_cross, crossing_pairs,
                                              first_crossing, first_crossings, path_collision)
-from fold_planner.spherical import central_angle
 from conftest import PAPER_DEG, PAPER_TREE, random_sector_angles
 
 # ---------------------------------------------------------------- brute-force reference

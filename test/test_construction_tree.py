@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from fold_planner.construction_tree import balanced, fan, make_tree
 from fold_planner.errors import FoldInputError
+from fold_planner.simplex.construction_tree import balanced, fan, make_tree
 from conftest import PAPER_TREE, random_tree
 
 

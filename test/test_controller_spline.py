@@ -15,8 +15,8 @@ import pytest
 
 from conftest import PAPER_DEG, random_sector_angles
 from fold_planner import SingleVertexFold
-from fold_planner.planning import plan
-from fold_planner.targets import FoldAngleGoal
+from fold_planner.planning.planner import plan
+from fold_planner.planning.targets import FoldAngleGoal
 
 PI = np.pi
 WATERBOMB = (45, 90, 45, 45, 90, 45)

@@ -18,8 +18,9 @@ from rclpy.serialization import deserialize_message, serialize_message
 from scipy.spatial.transform import Rotation
 from std_msgs.msg import Header
 
-from fold_planner import kinematics, SingleVertexFold
+from fold_planner import SingleVertexFold
 from fold_planner.ros import conversions
+from fold_planner.simplex import kinematics
 from conftest import fold_cases
 
 BENCH = pathlib.Path(__file__).resolve().parents[1] / 'bench'

@@ -13,14 +13,14 @@ import pytest
 
 from conftest import random_tree
 from fold_planner import SingleVertexFold
-from fold_planner.charts import best_triangulation, chart_for, tree_margin
-from fold_planner.construction_tree import make_tree
 from fold_planner.errors import FoldInputError, GoalUnreachableError, NoPathError
 from fold_planner.errors import SuperSingularError
-from fold_planner.folded_states import flat_folded
-from fold_planner.physical_states import physical_sample
-from fold_planner.planning import plan
-from fold_planner.targets import FoldAngleGoal
+from fold_planner.planning.planner import plan
+from fold_planner.planning.targets import FoldAngleGoal
+from fold_planner.simplex.charts import best_triangulation, chart_for, tree_margin
+from fold_planner.simplex.construction_tree import make_tree
+from fold_planner.systems.folded_states import flat_folded
+from fold_planner.systems.physical_states import physical_sample
 from physical import check_physical_plan, dihedral_fold_angles
 
 PI = np.pi

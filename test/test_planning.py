@@ -14,14 +14,16 @@ import pytest
 
 from conftest import (chain_closure_error, closure_error, PAPER_DEG, random_sector_angles,
                       random_tree)
-from fold_planner import kinematics, SingleVertexFold, timing
+from fold_planner import SingleVertexFold
 from fold_planner.errors import FoldInputError, GoalUnreachableError, NoPathError
-from fold_planner.manhattan import moves
-from fold_planner import planning
-from fold_planner.spherical import central_angle
-from fold_planner.targets import FoldAngleGoal
+from fold_planner.geometry.spherical import central_angle
+from fold_planner.planning import timing
+from fold_planner.planning import planner
+from fold_planner.planning.manhattan import moves
+from fold_planner.planning.targets import FoldAngleGoal
+from fold_planner.simplex import kinematics
 
-plan = functools.partial(planning.plan, physical=False)
+plan = functools.partial(planner.plan, physical=False)
 
 # The paper lists the signs of Fig. 6 with Tri(1,3,5) last; ours follow the tree's order,
 # Tri(1,3,5) first: the paper's (a, b, c, d) is our (d, a, b, c).

@@ -17,12 +17,13 @@ import pytest
 
 import fold_bases as fb
 from conftest import PAPER_DEG, PAPER_TREE, random_sector_angles
-from fold_planner import budget, planning, SingleVertexFold, timing
+from fold_planner import budget, SingleVertexFold
 from fold_planner.cli import main
 from fold_planner.errors import FoldInputError, NoPathError
-from fold_planner.physical_states import physical
-from fold_planner.speed_profile import MIN_INTERVAL
-from fold_planner.targets import FoldAngleGoal
+from fold_planner.planning import planner, timing
+from fold_planner.planning.speed_profile import MIN_INTERVAL
+from fold_planner.planning.targets import FoldAngleGoal
+from fold_planner.systems.physical_states import physical
 from test_controller_spline import check_controller
 
 QUERY_1 = (np.radians([60, 60, 80]), [1, -1, -1, -1])
@@ -84,8 +85,8 @@ BAD_VALUES = [(field, value) for field, (bounds, _) in RANGES.items()
 @pytest.mark.parametrize('field, value', BAD_VALUES)
 def test_bad_values_are_refused_naming_the_field_even_at_rest(paper_fold, field, value, goal):
     with pytest.raises(FoldInputError, match=field) as caught:
-        planning.plan(paper_fold, QUERY_1, QUERY_1 if goal == 'start' else 'flat',
-                      **{'physical': False, field: value})
+        planner.plan(paper_fold, QUERY_1, QUERY_1 if goal == 'start' else 'flat',
+                     **{'physical': False, field: value})
     bounds, unit = RANGES.get(field, ((None, None), None))
     if bounds[0] is not None and np.ndim(value) == 0 and isinstance(value, float):
         assert f'[{bounds[0]:g}, {bounds[1]:g}] {unit}' in str(caught.value)
@@ -97,16 +98,16 @@ def test_bad_values_are_refused_naming_the_field_even_at_rest(paper_fold, field,
 def test_the_extremes_of_every_range_plan_sane_trajectories(paper_fold, vmax, amax,
                                                             resolution):
     for method in ('linear', 'manhattan'):
-        result = planning.plan(paper_fold, QUERY_1, 'flat', method=method, max_velocity=vmax,
-                               max_acceleration=amax, resolution=resolution, physical=False)
+        result = planner.plan(paper_fold, QUERY_1, 'flat', method=method, max_velocity=vmax,
+                              max_acceleration=amax, resolution=resolution, physical=False)
         check_trajectory(result.trajectory, vmax, amax, resolution)
 
 
 def test_per_crease_limits_at_both_ends_of_their_ranges(paper_fold):
     vmax = np.array(timing.VELOCITY_RANGE * 3)
     amax = np.array(timing.ACCELERATION_RANGE[::-1] * 3)
-    result = planning.plan(paper_fold, QUERY_1, 'flat', max_velocity=vmax,
-                           max_acceleration=amax, physical=False)
+    result = planner.plan(paper_fold, QUERY_1, 'flat', max_velocity=vmax,
+                          max_acceleration=amax, physical=False)
     check_trajectory(result.trajectory, vmax, amax, timing.RESOLUTION)
 
 
@@ -121,8 +122,8 @@ def test_random_physical_plans_honour_the_resolution_exactly(seed):
     vmax, amax = rng.uniform(0.3, 2.0, fold.n), rng.uniform(0.5, 5.0, fold.n)
     for goal in ('flat', other):
         try:
-            result = planning.plan(fold, start, goal, max_velocity=vmax,
-                                   max_acceleration=amax, resolution=resolution)
+            result = planner.plan(fold, start, goal, max_velocity=vmax,
+                                  max_acceleration=amax, resolution=resolution)
         except NoPathError:
             continue
         check_trajectory(result.trajectory, vmax, amax, resolution)
@@ -132,25 +133,25 @@ def test_random_physical_plans_honour_the_resolution_exactly(seed):
 def test_the_resolution_holds_with_fewer_regridding_passes(paper_fold, monkeypatch, passes):
     monkeypatch.setattr(timing, '_PASSES', passes)      # steps too long are split instead
     for resolution in (1e-4, 0.02, 0.5):
-        result = planning.plan(paper_fold, QUERY_1, 'flat', method='manhattan',
-                               resolution=resolution, physical=False)
+        result = planner.plan(paper_fold, QUERY_1, 'flat', method='manhattan',
+                              resolution=resolution, physical=False)
         check_trajectory(result.trajectory, 1.0, 2.0, resolution)
 
 
 def test_a_jump_is_no_path_however_fine_the_sampling(paper_fold):
-    result = planning.plan(paper_fold, QUERY_1, 'flat', method='linear', physical=False)
+    result = planner.plan(paper_fold, QUERY_1, 'flat', method='linear', physical=False)
     signs = np.array([s.signs for s in result.segments])
     elsewhere = result.state_at(0.5 * result.trajectory.duration)      # not the path's end
     assert np.abs(elsewhere.fold_angles - result.goal.fold_angles).max() > 1.0
     for resolution in timing.RESOLUTION_RANGE:
         with pytest.raises(NoPathError, match='jumps'):
             timing.parametrise(paper_fold, result.waypoints, signs, np.ones(6),
-                               np.full(6, 2.0), planning.default_joint_names(6), resolution,
+                               np.full(6, 2.0), planner.default_joint_names(6), resolution,
                                ends=(result.start, elsewhere))
 
 
 def test_too_many_points_are_refused_with_the_figure_never_coarsened(paper_fold, monkeypatch):
-    fine = planning.plan(paper_fold, QUERY_1, 'flat', resolution=1e-3, physical=False)
+    fine = planner.plan(paper_fold, QUERY_1, 'flat', resolution=1e-3, physical=False)
     needed = len(fine.trajectory.time_from_start)
     turn = np.angle(np.exp(1j * (fine.goal.fold_angles - fine.start.fold_angles)))
     fewest = int(np.ceil(np.abs(turn).max() / 1e-3)) + 1       # no path needs fewer
@@ -159,9 +160,9 @@ def test_too_many_points_are_refused_with_the_figure_never_coarsened(paper_fold,
         monkeypatch.setattr(timing, 'MAX_TRAJECTORY_POINTS', cap)
         figure = f'resolution: .* trajectory points .*budget of {cap:.4g}'
         with pytest.raises(FoldInputError, match=figure):
-            planning.plan(paper_fold, QUERY_1, 'flat', resolution=1e-3, physical=False)
+            planner.plan(paper_fold, QUERY_1, 'flat', resolution=1e-3, physical=False)
     monkeypatch.setattr(timing, 'MAX_TRAJECTORY_POINTS', needed)
-    again = planning.plan(paper_fold, QUERY_1, 'flat', resolution=1e-3, physical=False)
+    again = planner.plan(paper_fold, QUERY_1, 'flat', resolution=1e-3, physical=False)
     assert len(again.trajectory.time_from_start) == needed
     check_trajectory(again.trajectory, 1.0, 2.0, 1e-3)
 
@@ -173,7 +174,7 @@ def test_at_many_creases_a_fold_angle_goal_is_planned_within_the_point_cap():
     fold = SingleVertexFold(alpha * (2 * np.pi - 0.3) / alpha.sum())
     start = fold.sample(1, rng=1)[0]
     assert 8 * (n - 3) > timing.point_cap(n)
-    result = planning.plan(fold, start, FoldAngleGoal({1: 0.5}), physical=False)
+    result = planner.plan(fold, start, FoldAngleGoal({1: 0.5}), physical=False)
     assert len(result.trajectory.time_from_start) <= timing.point_cap(n)
     assert abs(result.goal.fold_angles[1] - 0.5) < 1e-6
     steps = np.abs(np.diff(result.trajectory.positions, axis=0)).max()
@@ -188,8 +189,8 @@ def test_the_point_cap_shrinks_with_the_creases():
 
 def test_a_plan_stops_at_its_deadline(paper_fold):
     with budget.limit(0.0, 'plan'), pytest.raises(budget.WorkStopped, match='plan'):
-        planning.plan(paper_fold, QUERY_1, 'flat', method='manhattan', resolution=1e-4,
-                      physical=False)
+        planner.plan(paper_fold, QUERY_1, 'flat', method='manhattan', resolution=1e-4,
+                     physical=False)
 
 
 def cli(capsys, *args: str):

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 import scipy.stats
 
-from fold_planner import sampling, SingleVertexFold
+from fold_planner import SingleVertexFold
+from fold_planner.simplex import sampling
 from conftest import fold_cases, PAPER_DEG
 
 CASES = fold_cases(seed=11, count=15)

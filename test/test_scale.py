@@ -15,8 +15,8 @@ from conftest import chain_closure_error
 from fold_planner import budget, SingleVertexFold
 from fold_planner.errors import FoldInputError, PlanningError
 from fold_planner.patterns.collision import arc_crossings
-from fold_planner.planning import plan
-from fold_planner.targets import FoldAngleGoal, solve_fold_angles
+from fold_planner.planning.planner import plan
+from fold_planner.planning.targets import FoldAngleGoal, solve_fold_angles
 
 N = budget.MAX_CREASES
 P = np.pi

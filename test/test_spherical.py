@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from fold_planner.spherical import (apex_angle, central_angle, place_third_vertex,
-                                    spherical_sum, third_side_interval, triangle_slacks)
+from fold_planner.geometry.spherical import (apex_angle, central_angle, place_third_vertex,
+                                             spherical_sum, third_side_interval, triangle_slacks)
 
 
 def test_spherical_sum_is_the_largest_third_side():

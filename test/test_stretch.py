@@ -5,7 +5,7 @@ import pytest
 import scipy.optimize
 
 from fold_planner import EmptyStretchError, SingleVertexFold
-from fold_planner.spherical import spherical_sum
+from fold_planner.geometry.spherical import spherical_sum
 from conftest import fold_cases, PAPER_DEG, PAPER_TREE
 
 

@@ -15,7 +15,7 @@ import scipy.optimize
 from conftest import PAPER_DEG, PAPER_TREE, random_sector_angles, random_tree
 from fold_planner import Deformations, SingleVertexFold
 from fold_planner.errors import GoalUnreachableError, SuperSingularError
-from fold_planner.targets import FoldAngleGoal, IK_TOLERANCE, solve_fold_angles
+from fold_planner.planning.targets import FoldAngleGoal, IK_TOLERANCE, solve_fold_angles
 
 EXACT = 1e-9
 P = np.pi
@@ -235,7 +235,7 @@ def test_minus_180_is_shown_as_minus_180():
 def test_dense_and_sparse_step_solves_agree(seed, monkeypatch):
     """The KKT systems of small steps are solved densely, large ones by sparse LU: the same
     goals solved both ways reach the same deformations."""
-    from fold_planner import fold_jacobian
+    from fold_planner.planning import fold_jacobian
     rng = np.random.default_rng(40 + seed)
     folds = [SingleVertexFold(random_sector_angles(rng, int(rng.integers(5, 12)), k % 2 == 0))
              for k in range(6)]

@@ -19,7 +19,7 @@ import numpy as np
 
 from fold_planner import budget
 from fold_planner.errors import FoldInputError
-from fold_planner.spherical import cross
+from fold_planner.geometry.spherical import cross
 
 #: Entries of the (configs, arcs, n) side blocks computed at once; bounds the memory.
 CHUNK_ENTRIES = 1 << 21

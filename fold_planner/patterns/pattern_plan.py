@@ -11,13 +11,15 @@ from typing import Dict, Sequence
 
 import numpy as np
 
-from fold_planner import budget, kinematics, planning, timing
-from fold_planner.construction_tree import TreeSpec
+from fold_planner import budget
 from fold_planner.errors import FoldInputError
 from fold_planner.patterns.fold_format import FoldDocument, frames_with_class, read_fold
 from fold_planner.patterns.vertex_pattern import animation, vertex_pattern, VertexPattern
-from fold_planner.targets import FoldAngleGoal
-from fold_planner.vertex_fold import SingleVertexFold
+from fold_planner.planning import planner, timing
+from fold_planner.planning.targets import FoldAngleGoal
+from fold_planner.simplex import kinematics
+from fold_planner.simplex.construction_tree import TreeSpec
+from fold_planner.systems.vertex_fold import SingleVertexFold
 
 #: Largest change of any crease between consecutive frames of an animation, rad.
 FRAME_STEP = 0.05
@@ -85,18 +87,18 @@ def frame_points(positions: np.ndarray, step: float = FRAME_STEP) -> np.ndarray:
     return np.array(keep)
 
 
-def plan_pattern(loaded: LoadedPattern, goal, max_velocity=planning.DEFAULT_MAX_VELOCITY,
-                 max_acceleration=planning.DEFAULT_MAX_ACCELERATION,
-                 resolution: float = timing.RESOLUTION) -> planning.Plan:
+def plan_pattern(loaded: LoadedPattern, goal, max_velocity=planner.DEFAULT_MAX_VELOCITY,
+                 max_acceleration=planner.DEFAULT_MAX_ACCELERATION,
+                 resolution: float = timing.RESOLUTION) -> planner.Plan:
     """A fold path of the pattern from flat to ``goal`` ('target', 'flat' or a goal); the
-    limits (rad/s, rad/s^2) and resolution (rad) as in ``planning.plan``."""
+    limits (rad/s, rad/s^2) and resolution (rad) as in ``planner.plan``."""
     if isinstance(goal, str) and goal == 'target':
         goal = loaded.target()
-    return planning.plan(loaded.fold, 'flat', goal, max_velocity=max_velocity,
-                         max_acceleration=max_acceleration, resolution=resolution)
+    return planner.plan(loaded.fold, 'flat', goal, max_velocity=max_velocity,
+                        max_acceleration=max_acceleration, resolution=resolution)
 
 
-def summary(loaded: LoadedPattern, result: planning.Plan, goal: FoldAngleGoal,
+def summary(loaded: LoadedPattern, result: planner.Plan, goal: FoldAngleGoal,
             frames: int) -> dict:
     """What was planned: reached, the largest target error (deg), duration, frames."""
     final = result.trajectory.positions[-1]
@@ -111,7 +113,7 @@ def summary(loaded: LoadedPattern, result: planning.Plan, goal: FoldAngleGoal,
             'closure_error': loaded.pattern.closure_error}
 
 
-def fold_animation(loaded: LoadedPattern, result: planning.Plan,
+def fold_animation(loaded: LoadedPattern, result: planner.Plan,
                    keep: Sequence[int]) -> dict:
     """The FOLD document of a plan: frame 0 flat, one foldedForm frame per kept point."""
     traj = result.trajectory

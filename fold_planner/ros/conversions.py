@@ -14,9 +14,9 @@ from std_msgs.msg import ColorRGBA, Header
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from visualization_msgs.msg import Marker, MarkerArray
 
-from fold_planner import planning, timing
 from fold_planner.errors import FoldInputError
-from fold_planner.targets import FoldAngleGoal
+from fold_planner.planning import planner, timing
+from fold_planner.planning.targets import FoldAngleGoal
 from fold_planner_interfaces.msg import Deformation, FoldGoal, FoldSpec, PathSegment
 
 #: Radius of the panel sectors drawn in ``~/markers``, m.
@@ -76,7 +76,7 @@ def _row_indices(mask: np.ndarray) -> List[List[int]]:
     return [columns[a:b] for a, b in zip(bounds[:-1], bounds[1:])]
 
 
-def goal_of(msg: FoldGoal) -> planning.Goal:
+def goal_of(msg: FoldGoal) -> planner.Goal:
     """The planner goal of a FoldGoal message (``target`` needs the node's pattern file:
     see ``PathInterface``)."""
     if msg.type == FoldGoal.TYPE_FLAT:
@@ -100,7 +100,7 @@ def goal_of(msg: FoldGoal) -> planning.Goal:
     raise FoldInputError(f'goal.type: {msg.type!r} is not one of {kinds}')
 
 
-def segment_msgs(segments: Sequence[planning.Segment]) -> List[PathSegment]:
+def segment_msgs(segments: Sequence[planner.Segment]) -> List[PathSegment]:
     """PathSegment messages of a plan's segments."""
     return [PathSegment(type=s.kind, tree=s.chart.tree.spec,
                         moving_diagonals=list(s.moving_diagonals),

@@ -13,7 +13,7 @@ from rclpy.callback_groups import CallbackGroup
 
 from fold_planner import budget
 from fold_planner.errors import FoldInputError
-from fold_planner.vertex_fold import Deformations, SingleVertexFold
+from fold_planner.systems.vertex_fold import Deformations, SingleVertexFold
 from fold_planner_interfaces.srv import (DescribeFold, ForwardKinematics, SampleDeformations,
                                          SetDeformation)
 

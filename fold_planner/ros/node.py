@@ -24,10 +24,9 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 from visualization_msgs.msg import MarkerArray
 
-from fold_planner import budget, kinematics
+from fold_planner import budget
 from fold_planner.errors import FoldInputError
-from fold_planner.physical_states import physical_sample
-from fold_planner.planning import default_joint_names
+from fold_planner.planning.planner import default_joint_names
 from fold_planner.ros import conversions, parameters
 from fold_planner.ros.controller import ControllerOutput
 from fold_planner.ros.executor import TimelyExecutor
@@ -35,7 +34,9 @@ from fold_planner.ros.fold_services import FoldServices
 from fold_planner.ros.parameters import FOLD_PARAMETERS, Pattern, PARAMETERS, same_fold
 from fold_planner.ros.path_interface import PathInterface
 from fold_planner.ros.requests import ANSWER_TIMEOUT, Requests
-from fold_planner.vertex_fold import Deformations, SingleVertexFold
+from fold_planner.simplex import kinematics
+from fold_planner.systems.physical_states import physical_sample
+from fold_planner.systems.vertex_fold import Deformations, SingleVertexFold
 from fold_planner_interfaces.msg import Deformation, FoldSpec
 
 #: Executor threads for services and actions (one may be busy executing a path for its whole

@@ -17,12 +17,13 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.exceptions import ParameterUninitializedException
 from rclpy.parameter import Parameter
 
-from fold_planner import DEFAULT_SECTOR_ANGLES_DEG, timing
+from fold_planner import DEFAULT_SECTOR_ANGLES_DEG
 from fold_planner.errors import FoldInputError
 from fold_planner.patterns import pattern_plan
-from fold_planner.planning import (DEFAULT_MAX_ACCELERATION, DEFAULT_MAX_VELOCITY,
-                                   default_joint_names)
-from fold_planner.vertex_fold import SingleVertexFold
+from fold_planner.planning import timing
+from fold_planner.planning.planner import (DEFAULT_MAX_ACCELERATION, DEFAULT_MAX_VELOCITY,
+                                           default_joint_names)
+from fold_planner.systems.vertex_fold import SingleVertexFold
 
 #: The node's parameters (``use_sim_time`` is rclpy's own).
 PARAMETERS = ('sector_angles', 'pattern_file', 'construction_tree', 'base_panel', 'frame_id',

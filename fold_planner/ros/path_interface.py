@@ -21,11 +21,12 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory
 
-from fold_planner import budget, planning, timing
+from fold_planner import budget
 from fold_planner.errors import FoldInputError
+from fold_planner.planning import planner, timing
 from fold_planner.ros import conversions
 from fold_planner.ros.playback import CHECK_PERIOD, ExecutionTime
-from fold_planner.vertex_fold import Deformations, SingleVertexFold
+from fold_planner.systems.vertex_fold import Deformations, SingleVertexFold
 from fold_planner_interfaces.action import ExecutePath
 from fold_planner_interfaces.msg import FoldGoal
 from fold_planner_interfaces.srv import PlanPath
@@ -94,7 +95,7 @@ class PathInterface:
 
     # --- planning ---------------------------------------------------------------------
 
-    def _goal(self, fold: SingleVertexFold, msg: FoldGoal) -> planning.Goal:
+    def _goal(self, fold: SingleVertexFold, msg: FoldGoal) -> planner.Goal:
         """The planner goal of a FoldGoal; ``target`` is the node's pattern file's."""
         if msg.type != FoldGoal.TYPE_TARGET:
             return conversions.goal_of(msg)
@@ -109,11 +110,11 @@ class PathInterface:
         return current.pattern.loaded.target()
 
     def _plan(self, fold: SingleVertexFold, start, request,
-              header: Header) -> Tuple[planning.Plan, JointTrajectory]:
+              header: Header) -> Tuple[planner.Plan, JointTrajectory]:
         """Plan a PlanPath request or ExecutePath goal (its goal, method, limits and
         resolution; empty fields take the node's defaults): the plan and its message."""
         node = self._node
-        result = planning.plan(
+        result = planner.plan(
             fold, start, self._goal(fold, request.goal), method=request.method or 'auto',
             max_velocity=list(request.max_velocity)
             or node.get_parameter('max_velocity').value,
@@ -229,7 +230,7 @@ class PathInterface:
         return self._end(goal_handle, transition, success=False, message=message,
                          duration=t, final=node.message(deformation)[0])
 
-    def _announce(self, result: planning.Plan, message: JointTrajectory,
+    def _announce(self, result: planner.Plan, message: JointTrajectory,
                   names: Tuple[str, ...]) -> Tuple[ExecutionTime, Optional[Tuple[str, ...]]]:
         """Stamp the plan with the start time on the node's clock and publish it (on
         ``~/trajectory``, and to the controller with ``names``); the execution's clock
@@ -293,7 +294,7 @@ class PathInterface:
                          final=node.message(final)[0])
 
 
-def _summary(result: planning.Plan) -> str:
+def _summary(result: planner.Plan) -> str:
     traj = result.trajectory
     return (f'{len(result.segments)} segments, {len(traj.time_from_start)} points, '
             f'{traj.duration:.3f} s (time-optimal bound {traj.time_optimal_bound:.3f} s)')

@@ -12,8 +12,8 @@ from typing import Optional
 
 import numpy as np
 
-from fold_planner.assignment import respects, violations
 from fold_planner.patterns.collision import path_collision
+from fold_planner.systems.assignment import respects, violations
 from fold_planner.tolerances import TOLERANCE
 
 #: Largest step of one crease between consecutive points, in units of the resolution; a

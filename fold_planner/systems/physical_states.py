@@ -2,10 +2,10 @@
 
 import numpy as np
 
-from fold_planner.assignment import respects
 from fold_planner.patterns.collision import arc_crossings
+from fold_planner.systems.assignment import respects
+from fold_planner.systems.vertex_fold import Deformations, SingleVertexFold
 from fold_planner.tolerances import TOLERANCE
-from fold_planner.vertex_fold import Deformations, SingleVertexFold
 
 #: Samples drawn in one batch when looking for a physical one.
 SAMPLE_BATCH = 64

@@ -3,25 +3,25 @@
 A plan goes from a start deformation to a goal (a deformation, ``'flat'``, or
 target fold angles) in four steps:
 
-1. The goal is resolved to shape parameters and signs (:mod:`fold_planner.targets`).
+1. The goal is resolved to shape parameters and signs (:mod:`fold_planner.planning.targets`).
 2. Triangles whose signs differ are flipped at computed singular deformations
-   (:mod:`fold_planner.strata`), which splits the path into legs, each inside
+   (:mod:`fold_planner.planning.strata`), which splits the path into legs, each inside
    the closure of one stratum.
 3. Each leg is straight (``linear``), or a sequence of single-diagonal moves
-   (``manhattan``, :mod:`fold_planner.manhattan`); ``auto`` takes Manhattan
+   (``manhattan``, :mod:`fold_planner.planning.manhattan`); ``auto`` takes Manhattan
    moves where an order exists and a straight leg elsewhere.  Every leg lies in
    DStretch because DStretch is convex.
-4. The path is time-parametrised under per-crease limits (:mod:`fold_planner.timing`).
+4. The path is time-parametrised under per-crease limits (:mod:`fold_planner.planning.timing`).
 
-The path is computed in charts (:mod:`fold_planner.charts`): the construction tree of the
+The path is computed in charts (:mod:`fold_planner.simplex.charts`): the construction tree of the
 fold, or another triangulation of the same vertex where that one is super-singular at the
 start or the goal.  When no chart is regular at both ends but each end has one, the path
-changes chart at a state regular in both (:mod:`fold_planner.path_pieces`).  Ends that are
+changes chart at a state regular in both (:mod:`fold_planner.planning.path_pieces`).  Ends that are
 super-singular in every chart (the flat state of 90-90-90-90, some fully folded states)
 are reached as limits of a straight leg.  The triangles singular at an end may take
 either sign next to it: the planner tries these sign choices in turn.
 Every candidate is checked on its own trajectory
-(:mod:`fold_planner.path_checks`): it must end exactly at the goal, be continuous, keep
+(:mod:`fold_planner.planning.path_checks`): it must end exactly at the goal, be continuous, keep
 the assignment, never pass +-pi and never penetrate; the first valid one is returned.
 
 Moving one diagonal changes the shapes of its two triangles only, so only the
@@ -34,15 +34,17 @@ from typing import Iterator, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from fold_planner import budget, charts, strata, timing
+from fold_planner import budget
 from fold_planner.errors import FoldInputError, NoPathError
-from fold_planner.goals import Goal, goal_state, state_of
-from fold_planner.path_checks import path_violation, state_violation
-from fold_planner.path_pieces import build_piece, default_joint_names, METHODS, Piece, \
+from fold_planner.planning import strata, timing
+from fold_planner.planning.goals import Goal, goal_state, state_of
+from fold_planner.planning.path_checks import path_violation, state_violation
+from fold_planner.planning.path_pieces import build_piece, default_joint_names, METHODS, Piece, \
     Segment, Settings
-from fold_planner.physical_states import physical
+from fold_planner.simplex import charts
+from fold_planner.systems.physical_states import physical
+from fold_planner.systems.vertex_fold import Deformations, SingleVertexFold
 from fold_planner.tolerances import REGULAR
-from fold_planner.vertex_fold import Deformations, SingleVertexFold
 
 #: Default per-crease limits: rad/s and rad/s^2.
 DEFAULT_MAX_VELOCITY = 1.0

@@ -17,8 +17,8 @@ import numpy as np
 
 from fold_planner.errors import FoldInputError, GoalUnreachableError
 from fold_planner.inputs import shown
+from fold_planner.systems.vertex_fold import Deformations, SingleVertexFold
 from fold_planner.tolerances import ANGLE_ROUNDING, TOLERANCE
-from fold_planner.vertex_fold import Deformations, SingleVertexFold
 
 
 def _impossible(exact: np.ndarray, total: float, sectors: np.ndarray) -> Optional[str]:

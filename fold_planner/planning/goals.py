@@ -1,6 +1,6 @@
 """Starts and goals of a plan as exact states of the fold.
 
-A state is a :class:`~fold_planner.vertex_fold.Deformations` that carries its crease
+A state is a :class:`~fold_planner.systems.vertex_fold.Deformations` that carries its crease
 directions and fold angles, so it stays exact where a construction tree is
 super-singular (the flat state of 90-90-90-90, fully folded states) and where a crease at
 +-pi needs the side it folded from.
@@ -14,13 +14,13 @@ import numpy as np
 from fold_planner import budget
 from fold_planner.errors import (FoldInputError, GoalUnreachableError, PlanningError,
                                  SuperSingularError)
-from fold_planner.folded_states import flat_folded, is_flat_folded
 from fold_planner.inputs import shown
-from fold_planner.path_checks import state_violation
-from fold_planner.physical_states import physical as physical_mask
-from fold_planner.targets import FoldAngleGoal, goal_targets, solve_fold_angles
+from fold_planner.planning.path_checks import state_violation
+from fold_planner.planning.targets import FoldAngleGoal, goal_targets, solve_fold_angles
+from fold_planner.systems.folded_states import flat_folded, is_flat_folded
+from fold_planner.systems.physical_states import physical as physical_mask
+from fold_planner.systems.vertex_fold import Deformations, SingleVertexFold
 from fold_planner.tolerances import ANGLE_ROUNDING
-from fold_planner.vertex_fold import Deformations, SingleVertexFold
 
 #: Most creases left free by a flat-folded goal whose completions are searched.
 _MAX_FREE = 8

@@ -5,13 +5,14 @@ from typing import Optional, Sequence, Tuple
 
 import numpy as np
 
-from fold_planner import budget, kinematics, sampling
-from fold_planner.assignment import validate_assignment
-from fold_planner.construction_tree import make_tree, TreeSpec
+from fold_planner import budget
 from fold_planner.errors import EmptyStretchError, FoldInputError, SuperSingularError
+from fold_planner.geometry.spherical import unit
 from fold_planner.inputs import as_batch, as_directions, shown, validate_sector_angles
-from fold_planner.spherical import unit
-from fold_planner.stretch import DStretch
+from fold_planner.simplex import kinematics, sampling
+from fold_planner.simplex.construction_tree import make_tree, TreeSpec
+from fold_planner.simplex.stretch import DStretch
+from fold_planner.systems.assignment import validate_assignment
 from fold_planner.tolerances import ROUNDING, TOLERANCE
 
 #: Largest count one ``sample`` call accepts (and count x n <= budget.MAX_SAMPLE_WORK).
@@ -44,7 +45,7 @@ class Deformations:
     the flat state, fully folded states) carries them, and its fold angles, as given: exact
     where the tree's placement is not determined (a diagonal at 0 or pi) and where a fold
     angle of exactly +-pi says which side a crease folded from.  Batches are computed in
-    chunks (:func:`fold_planner.sampling.in_chunks`).
+    chunks (:func:`fold_planner.simplex.sampling.in_chunks`).
     """
 
     def __init__(self, fold: 'SingleVertexFold', diagonals: np.ndarray, signs: np.ndarray,
@@ -216,7 +217,7 @@ class SingleVertexFold:
             Number of deformations, ``1 .. MAX_SAMPLES``, with ``count * n`` at most
             ``budget.MAX_SAMPLE_WORK`` (``budget.MAX_LP_SAMPLE_WORK`` for ``'lp'``).
         method : {'fast', 'uniform', 'lp'}
-            Sampler of the shape parameters, see :mod:`fold_planner.sampling`.
+            Sampler of the shape parameters, see :mod:`fold_planner.simplex.sampling`.
         rng : numpy.random.Generator or int, optional
             Source of randomness, or a seed (a fresh unseeded one by default).
         signs : sequence of int, shape (n - 2,), optional

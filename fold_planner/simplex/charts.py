@@ -19,8 +19,9 @@ from typing import Callable, List, Sequence, Tuple, Union
 
 import numpy as np
 
-from fold_planner import budget, kinematics
-from fold_planner.spherical import central_angle
+from fold_planner import budget
+from fold_planner.geometry.spherical import central_angle
+from fold_planner.simplex import kinematics
 from fold_planner.tolerances import REGULAR
 
 #: Largest n for the O(n^3) search over all triangulations; larger folds try the fans.

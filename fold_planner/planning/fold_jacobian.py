@@ -1,6 +1,6 @@
 """The least-squares solver in DStretch that fold-angle goals use.
 
-Residuals are fold angles of chosen creases (:class:`fold_planner.kinematics.CreaseAngles`,
+Residuals are fold angles of chosen creases (:class:`fold_planner.simplex.kinematics.CreaseAngles`,
 exact Jacobian, sparse), the constraints the polytope ``{x : a x <= b}`` (sparse).  Steps
 are Levenberg-Marquardt (or Newton) steps computed on the faces the point is on, from a
 sparse KKT system over the coordinates the residuals use and those tied to them through
@@ -18,8 +18,8 @@ from scipy.sparse.csgraph import connected_components
 import scipy.sparse.linalg
 
 from fold_planner import budget
-from fold_planner.kinematics import SNAP
-from fold_planner.stretch import largest_ball
+from fold_planner.simplex.kinematics import SNAP
+from fold_planner.simplex.stretch import largest_ball
 
 #: A point with a triangle's half slack up to twice ``kinematics.SNAP`` lies on a face.
 ON_FACE = 2 * SNAP

@@ -21,7 +21,7 @@ import scipy.sparse
 
 from fold_planner import budget
 from fold_planner.errors import NoPathError
-from fold_planner.stretch import DStretch, TOLERANCE
+from fold_planner.simplex.stretch import DStretch, TOLERANCE
 
 #: Weight of the L1 path length against the slacks in the crossing LP (unitless).
 _LENGTH_WEIGHT = 1e-3

@@ -16,7 +16,7 @@ step of every segment are split into shorter ones (``_GRADING``), where the spee
 and reaches rest.  A plan needing more than ``point_cap(n)`` points is refused as soon
 as the count is known, never coarsened.
 
-The timing of each segment (:mod:`fold_planner.speed_profile`) runs along the
+The timing of each segment (:mod:`fold_planner.planning.speed_profile`) runs along the
 joint-space arc length of its points: a speed profile under per-crease velocity and
 acceleration limits, smooth and jerk-limited at rest, and the velocities and
 accelerations of the points are those of the spline that ros2_control's
@@ -36,8 +36,8 @@ import numpy as np
 
 from fold_planner import budget
 from fold_planner.errors import FoldInputError, NoPathError
-from fold_planner.speed_profile import rest_to_rest
-from fold_planner.vertex_fold import Deformations
+from fold_planner.planning.speed_profile import rest_to_rest
+from fold_planner.systems.vertex_fold import Deformations
 
 #: Default largest fold-angle change between consecutive trajectory points, rad.
 RESOLUTION = 0.02

@@ -32,8 +32,9 @@ from typing import Optional, Sequence, Tuple
 import numpy as np
 import scipy.sparse
 
-from fold_planner.construction_tree import ConstructionTree
-from fold_planner.spherical import apex_angle, central_angle, cross, place_third_vertex, unit
+from fold_planner.geometry.spherical import (apex_angle, central_angle, cross,
+                                             place_third_vertex, unit)
+from fold_planner.simplex.construction_tree import ConstructionTree
 
 #: Half slacks (s - jk, s - ik, s - ij, pi - s) = sides (ij, jk, ik) @ _HALF_SLACKS + offset.
 _HALF_SLACKS = 0.5 * np.array([[1.0, 1.0, -1.0, -1.0], [-1.0, 1.0, 1.0, -1.0],
@@ -232,7 +233,7 @@ class CreaseAngles:
     def _angles(sides: np.ndarray) -> np.ndarray:
         """Interior angles at ``i``, ``j``, ``k`` of triangles with these sides, rad.
 
-        The half-angle formula of :func:`~fold_planner.spherical.apex_angle` for the
+        The half-angle formula of :func:`~fold_planner.geometry.spherical.apex_angle` for the
         three angles at once (they share the half slacks ``s - a`` .. ``pi - s``), with
         its snap: half slacks below ``SNAP`` are 0, so a triangle that close to
         singular has angles of exactly 0 or pi.  Shape (..., 3) -> (..., 3).

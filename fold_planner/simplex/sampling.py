@@ -2,7 +2,7 @@
 
 ``fast``
     Exact structured sampler (the paper's "own solving method").  The tree is
-    rooted at a central diagonal; :class:`~fold_planner.stretch.DStretch`
+    rooted at a central diagonal; :class:`~fold_planner.simplex.stretch.DStretch`
     already holds, for every diagonal, the exact interval allowed by the
     triangles below it.  Drawing goes root to leaves, one tree level at a
     time: the root diagonal uniformly in its range, then in each triangle,
@@ -42,9 +42,8 @@ import numpy as np
 import scipy.optimize
 
 from fold_planner import budget
-from fold_planner.kinematics import edge_lengths, place_tree
-from fold_planner.spherical import TWO_PI
-from fold_planner.stretch import DStretch, uniform_in
+from fold_planner.simplex.kinematics import edge_lengths, place_tree
+from fold_planner.simplex.stretch import DStretch, uniform_in
 
 METHODS = ('fast', 'uniform', 'lp')
 
@@ -107,21 +106,32 @@ def sample_uniform(stretch: DStretch, count: int, rng: np.random.Generator,
     tree = stretch.tree
     n = tree.n
     edges = np.empty((count, n + stretch.dimension))
-    edges[:, :n] = stretch.sector_angles
+    edges[:, :n] = stretch.sides
     edges[:, n:] = sample_fast(stretch, count, rng, total)
+    diagonals = n + np.arange(stretch.dimension)
     tri_edges = tree.triangle_edges[tree.diagonal_triangles]          # (d, 2, 3)
-    others = np.sort(np.where(tri_edges == (n + np.arange(stretch.dimension))[:, None, None],
+    others = np.sort(np.where(tri_edges == diagonals[:, None, None],
                               -1, tri_edges), axis=-1)[..., 1:]       # (d, 2, 2)
     classes = _colour_classes(stretch)
     for _ in range(sweeps):
         budget.check()
         for diag in classes:
-            side = edges[:, others[diag]]                             # (count, k, 2, 2)
-            lo = np.abs(side[..., 0] - side[..., 1]).max(axis=-1)
-            total = side[..., 0] + side[..., 1]
-            hi = np.minimum(total, TWO_PI - total).min(axis=-1)
-            edges[:, n + diag] = np.clip(uniform_in(rng.random(lo.shape), lo, hi), 0.0, np.pi)
+            chord = _chord(stretch, diagonals[diag], others[diag], edges)
+            edges[:, n + diag] = np.clip(uniform_in(rng.random(chord[0].shape), *chord),
+                                         *stretch.bounds[n + diag].T)
     return edges[:, n:]
+
+
+def _chord(stretch: DStretch, diagonals: np.ndarray, others: np.ndarray, edges: np.ndarray):
+    """The values diagonals ``diagonals`` (ids, shape (k,)) can take with every other edge
+    fixed at ``edges`` (shape (count, 2 n - 3)): the intersection over their two
+    triangles (other edges ``others``, shape (k, 2, 2)) of the kind's third side.
+    Returns ``(lo, hi)``, each shape (count, k)."""
+    side = edges[:, others]                                           # (count, k, 2, 2)
+    third = stretch.kind.third_side
+    lo, hi = third(others[..., 0], others[..., 1], diagonals[:, None],
+                   side[..., 0], side[..., 0], side[..., 1], side[..., 1])
+    return lo.max(axis=-1), hi.min(axis=-1)
 
 
 def sample_lp(stretch: DStretch, count: int, rng: np.random.Generator) -> np.ndarray:

@@ -1,11 +1,11 @@
 """One chart's share of a fold path: legs through strata crossings, segments, trajectory.
 
 A piece runs in one chart (construction tree) from an exact state to another.  Triangles
-whose signs differ flip at computed singular deformations (:mod:`fold_planner.strata`),
+whose signs differ flip at computed singular deformations (:mod:`fold_planner.planning.strata`),
 which splits the piece into legs; each leg is straight, or a sequence of single-diagonal
-moves (:mod:`fold_planner.manhattan`).  Before the piece is time-parametrised, a cheap look
-at a coarse sampling rejects it when the chart's limit at a super-singular end is another
-state, or when it breaks the assignment, passes +-pi or penetrates.
+moves (:mod:`fold_planner.planning.manhattan`).  Before the piece is time-parametrised, a
+cheap look at a coarse sampling rejects it when the chart's limit at a super-singular end is
+another state, or when it breaks the assignment, passes +-pi or penetrates.
 """
 
 from collections import Counter
@@ -14,13 +14,13 @@ from typing import List, Optional, Tuple
 
 import numpy as np
 
-from fold_planner import manhattan, strata, timing
-from fold_planner.assignment import violations
 from fold_planner.errors import FoldInputError, NoPathError
-from fold_planner.path_checks import arrival_miss
 from fold_planner.patterns.collision import path_collision
+from fold_planner.planning import manhattan, strata, timing
+from fold_planner.planning.path_checks import arrival_miss
+from fold_planner.systems.assignment import violations
+from fold_planner.systems.vertex_fold import Deformations, SingleVertexFold
 from fold_planner.tolerances import TOLERANCE
-from fold_planner.vertex_fold import Deformations, SingleVertexFold
 
 #: Path types.
 METHODS = ('auto', 'linear', 'manhattan')

@@ -3,7 +3,7 @@
 A fold-angle goal (creases and targets ``t``) is solved in the shape parameters (in the
 polytope DStretch) and a stratum.  Fold angles and their exact Jacobian come from the
 triangles' angles, without placement, and local solves are Levenberg-Marquardt steps kept
-in DStretch (:mod:`fold_planner.fold_jacobian`).  A target crease that is an ear of the
+in DStretch (:mod:`fold_planner.planning.fold_jacobian`).  A target crease that is an ear of the
 tree pins the ear's diagonal (spherical law of cosines) and sign (``sign(t)``); the pins
 are met first and then held exactly while the other targets are solved on that slice, so
 a fully folded ear (the ear singular, its diagonal at ``|alpha[c - 1] - alpha[c]|``) is
@@ -39,12 +39,12 @@ import numpy as np
 
 from fold_planner import budget
 from fold_planner.errors import FoldInputError, GoalUnreachableError, SuperSingularError
-from fold_planner.fold_jacobian import chebyshev_centre, least_squares, ON_FACE
 from fold_planner.inputs import fold_angle_targets, SHOWN
-from fold_planner.kinematics import CreaseAngles, ear_pin, wrap
-from fold_planner.stretch import nearest_l1
+from fold_planner.planning.fold_jacobian import chebyshev_centre, least_squares, ON_FACE
+from fold_planner.simplex.kinematics import CreaseAngles, ear_pin, wrap
+from fold_planner.simplex.stretch import nearest_l1
+from fold_planner.systems.vertex_fold import Deformations
 from fold_planner.tolerances import REGULAR, TOLERANCE
-from fold_planner.vertex_fold import Deformations
 
 #: Largest fold-angle error of a solved fold-angle goal, rad (checked by forward kinematics).
 IK_TOLERANCE = 1e-9
@@ -71,7 +71,7 @@ class FoldAngleGoal:
     """Target fold angles (rad) of some creases: ``{crease index: angle}``.
 
     ``+pi`` (valley) and ``-pi`` (mountain) ask for the crease fully folded; see
-    :mod:`fold_planner.targets`.  Angles must be finite and in ``[-pi, pi]``, creases
+    :mod:`fold_planner.planning.targets`.  Angles must be finite and in ``[-pi, pi]``, creases
     distinct indices ``0 .. n - 1`` (pairs ``(crease, angle)`` are accepted too); the
     solvers check them (:func:`goal_targets`).
     """
@@ -129,7 +129,7 @@ class _Goal:
         """A deformation of stratum ``signs`` meeting the targets, from ``x``, or None.
 
         First the pinned diagonals are set to their values with the least change of the
-        others (in L1, one sparse LP: :func:`~fold_planner.stretch.nearest_l1`), then they
+        others (in L1, one sparse LP: :func:`~fold_planner.simplex.stretch.nearest_l1`), then they
         are held there exactly and the free creases' fold angles are solved in the other
         diagonals: a pinned ear at 0 or +-pi is singular, and would couple its square root
         into the fold angles of its neighbours if it were still moving.

@@ -23,9 +23,9 @@ import numpy as np
 
 from fold_planner import budget
 from fold_planner.errors import NoPathError
+from fold_planner.geometry.spherical import triangle_slacks
 from fold_planner.inputs import shown
-from fold_planner.spherical import triangle_slacks
-from fold_planner.stretch import DStretch, TOLERANCE
+from fold_planner.simplex.stretch import DStretch, TOLERANCE
 
 #: Shape parameters closer than this are equal, rad.
 SAME = 1e-12

@@ -1,16 +1,20 @@
-"""DStretch: the convex polytope of feasible shape parameters of a construction tree.
+"""DStretch: the convex set of feasible shape parameters of a construction tree.
 
-``beta`` (the central angles of the tree's diagonals) is feasible iff every
-triangle of the tree, with sides taken from the sector angles ``alpha`` and
-from ``beta``, satisfies the four spherical triangle inequalities, and
-``0 <= beta <= pi``.  All of them are linear, so DStretch is
-``{beta : A @ beta <= b}``.
+The tree triangulates a loop of ``n`` points; its polygon sides are links of fixed value
+(sector angles of a vertex, link lengths of a loop) and its ``n - 3`` diagonals are the
+shape parameters ``x``, in the unit of the tree's simplex kind
+(:mod:`fold_planner.simplex.kinds`).  ``x`` is feasible iff every simplex of the tree can be
+formed.  For triangles (spherical, planar, spatial) the conditions are linear, so DStretch
+is the polytope ``{x : A @ x <= b}``; for the tetrahedra of Approach One they say that a
+Gram matrix affine in ``x`` is positive semidefinite, so DStretch is a spectrahedron.
+Both are convex.
 
 Beside the matrix form, the tree structure gives exact intervals: for every
-diagonal, the values it can take given only the triangles on the far side of
+diagonal, the values it can take given only the simplices on the far side of
 it from the root (``below``), and its exact range over all of DStretch (the
-projection).  Both come from :func:`~fold_planner.spherical.third_side_interval`
-applied level by level, with no optimisation.
+projection).  Both come from the kind's ``third_side`` (e.g.
+:func:`~fold_planner.geometry.spherical.third_side_interval`) applied level by level, with
+no optimisation.
 """
 
 from functools import cached_property
@@ -20,13 +24,9 @@ import numpy as np
 import scipy.optimize
 import scipy.sparse
 
-from fold_planner.construction_tree import balanced, ConstructionTree
-from fold_planner.spherical import third_side_interval, TWO_PI, triangle_slacks
+from fold_planner.simplex.construction_tree import balanced, ConstructionTree
+from fold_planner.simplex.kinds import SPHERE
 from fold_planner.tolerances import TOLERANCE
-
-# slack = SLACK_SIGNS @ (l1, l2, l3) + SLACK_OFFSET, see triangle_slacks
-_SLACK_SIGNS = np.array([[-1, 1, 1], [1, -1, 1], [1, 1, -1], [-1, -1, -1]], dtype=float)
-_SLACK_OFFSET = np.array([0.0, 0.0, 0.0, TWO_PI])
 
 
 def largest_ball(a, b: np.ndarray, max_radius: Optional[float] = None
@@ -89,44 +89,54 @@ def toward(a, b: np.ndarray, centre: np.ndarray, point: np.ndarray,
 
 
 class DStretch:
-    """The set of feasible shape parameters of a tree for given sector angles.
+    """The set of feasible shape parameters of a tree for given polygon sides.
 
     Parameters
     ----------
-    sector_angles : ndarray, shape (n,)
-        Validated sector angles, rad.
+    sides : ndarray, shape (n,)
+        Validated values of the polygon sides (the links), in the kind's unit: sector
+        angles of a vertex (rad), link lengths (m), squared link lengths (m^2).
     tree : ConstructionTree
+    kind : simplex kind, optional
+        One of :mod:`fold_planner.simplex.kinds`; spherical triangles by default.
 
     Attributes
     ----------
     dimension : int
         Number of shape parameters, ``n - 3``.
     below : ndarray, shape (n + n - 3, 2)
-        Per edge id, the interval it can take given the triangles below it
-        (sides: the sector angle twice; the root diagonal: its exact range).
+        Per edge id, the interval it can take given the simplices below it
+        (sides: their value twice; the root diagonal: its exact range).
     is_empty : bool
         True when no shape parameters are feasible (within ``TOLERANCE``).
     """
 
-    def __init__(self, sector_angles: np.ndarray, tree: ConstructionTree) -> None:
-        self.sector_angles = sector_angles
+    def __init__(self, sides: np.ndarray, tree: ConstructionTree, kind=SPHERE) -> None:
+        self.sides = sides
         self.tree = tree
+        self.kind = kind.for_tree(tree)
         self.dimension = tree.n - 3
+        self.bounds = np.stack(self.kind.bounds(np.arange(2 * tree.n - 3)), axis=-1)
         self.below, self.subtree = self._below_intervals()
         self.is_empty = bool(np.any(self.below[:, 0] > self.below[:, 1] + TOLERANCE))
+
+    @property
+    def sector_angles(self) -> np.ndarray:
+        """The polygon sides under their name for a single vertex, shape (n,), rad."""
+        return self.sides
 
     def _below_intervals(self) -> Tuple[np.ndarray, np.ndarray]:
         tree = self.tree
         n = tree.n
-        below = np.empty((n + self.dimension, 2))
-        below[:n] = self.sector_angles[:, None]
-        below[n:] = (0.0, np.pi)
+        below = self.bounds.copy()
+        below[:n] = self.sides[:, None]
         subtree = np.empty((len(tree.triangles), 2))
         for level in reversed(tree.levels):
             c1, c2 = tree.child_edges[level].T
-            lo, hi = third_side_interval(below[c1, 0], below[c1, 1], below[c2, 0], below[c2, 1])
-            subtree[level] = np.stack([lo, hi], axis=-1)
             p = tree.parent_edge[level]
+            lo, hi = self.kind.third_side(c1, c2, p, below[c1, 0], below[c1, 1],
+                                          below[c2, 0], below[c2, 1])
+            subtree[level] = np.stack([lo, hi], axis=-1)
             np.maximum.at(below[:, 0], p, lo)
             np.minimum.at(below[:, 1], p, hi)
         return below, subtree
@@ -147,7 +157,7 @@ class DStretch:
         return tuple(data)
 
     def draw(self, uniforms: np.ndarray) -> np.ndarray:
-        """Root-to-leaves draws (the ``fast`` sampler's), shape (count, n - 3), rad.
+        """Root-to-leaves draws (the ``fast`` sampler's), shape (count, n - 3), kind's unit.
 
         ``uniforms`` in ``[0, 1)``, shape (2 (n - 2) + 1, count): the root diagonal, then
         per triangle of each level its two child edges, each uniformly in what its parent
@@ -158,29 +168,30 @@ class DStretch:
         below = self.below
         count = uniforms.shape[1]
         edges = np.empty((len(below), count))           # edge-major: rows gather contiguously
-        edges[:n] = self.sector_angles[:, None]
+        edges[:n] = self.sides[:, None]
         root = tree.root_edge
         edges[root] = uniform_in(uniforms[0], below[root, 0], below[root, 1])
         row = 1
+        third = self.kind.third_side
         for parent, c1, c2, lo1, hi1, lo2, hi2 in self.level_data:
             x = edges[parent]
             u = uniforms[row:row + 2 * len(c1)]
             row += 2 * len(c1)
             # y <= hi1 and z <= hi2 only matter when rounding empties an interval; then they
-            # keep a polygon side (lo = hi = alpha) exact
-            y_lo = np.maximum(np.maximum(x - hi2, lo2 - x), lo1)
-            y_hi = np.minimum(np.minimum(x + hi2, (TWO_PI - lo2) - x), hi1)
-            y = np.minimum(uniform_in(u[0::2], y_lo, y_hi), hi1)
-            z_lo = np.maximum(np.abs(x - y), lo2)
-            z_hi = np.minimum(np.pi - np.abs(np.pi - x - y), hi2)
+            # keep a polygon side (lo = hi) exact
+            y_lo, y_hi = third(parent[:, None], c2[:, None], c1[:, None], x, x, lo2, hi2)
+            y = np.minimum(uniform_in(u[0::2], np.maximum(y_lo, lo1), np.minimum(y_hi, hi1)),
+                           hi1)
+            z_lo, z_hi = third(parent[:, None], c1[:, None], c2[:, None], x, x, y, y)
             edges[c1] = y
-            edges[c2] = np.minimum(uniform_in(u[1::2], z_lo, z_hi), hi2)
+            edges[c2] = np.minimum(uniform_in(u[1::2], np.maximum(z_lo, lo2),
+                                              np.minimum(z_hi, hi2)), hi2)
         return edges[n:].T
 
     @cached_property
     def balanced(self) -> 'DStretch':
-        """DStretch of the same sector angles over a balanced tree (depth ~ log2 n)."""
-        return DStretch(self.sector_angles, balanced(self.tree.n))
+        """DStretch of the same sides and kind over a balanced tree (depth ~ log2 n)."""
+        return DStretch(self.sides, balanced(self.tree.n), self.kind)
 
     @cached_property
     def _outside(self) -> Tuple[np.ndarray, np.ndarray]:
@@ -189,11 +200,10 @@ class DStretch:
         Returns ``(outside, parent_box)``: per edge id, the values it can take
         given every triangle not below it (shape (2 n - 3, 2)); per triangle,
         the values of its parent edge given every triangle beyond that edge
-        (shape (n - 2, 2)), rad.
+        (shape (n - 2, 2)), in the kind's unit.
         """
         tree = self.tree
-        outside = np.empty_like(self.below)
-        outside[:] = (0.0, np.pi)
+        outside = self.bounds.copy()
         parent_box = self.below[tree.parent_edge].copy()
         if self.dimension == 0:
             return outside, parent_box
@@ -206,16 +216,19 @@ class DStretch:
             parent_box[level] = parent_outside
             for own, other in ((0, 1), (1, 0)):
                 edge = tree.child_edges[level, own]
-                sib = self.below[tree.child_edges[level, other]]
-                lo, hi = third_side_interval(parent_outside[:, 0], parent_outside[:, 1],
-                                             sib[:, 0], sib[:, 1])
-                outside[edge] = np.stack([lo, np.minimum(hi, np.pi)], axis=-1)
-        outside[tree.root_edge] = (0.0, np.pi)
+                sib_edge = tree.child_edges[level, other]
+                sib = self.below[sib_edge]
+                lo, hi = self.kind.third_side(tree.parent_edge[level], sib_edge, edge,
+                                              parent_outside[:, 0], parent_outside[:, 1],
+                                              sib[:, 0], sib[:, 1])
+                outside[edge] = np.stack([np.maximum(lo, self.bounds[edge, 0]),
+                                          np.minimum(hi, self.bounds[edge, 1])], axis=-1)
+        outside[tree.root_edge] = self.bounds[tree.root_edge]
         return outside, parent_box
 
     @cached_property
     def ranges(self) -> np.ndarray:
-        """Exact range of every diagonal over DStretch, shape (n - 3, 2), rad."""
+        """Exact range of every diagonal over DStretch, shape (n - 3, 2), kind's unit."""
         if self.dimension == 0:
             return np.empty((0, 2))
         n = self.tree.n
@@ -235,7 +248,7 @@ class DStretch:
         Returns
         -------
         ndarray, shape (n - 2, 3, 2)
-            ``[lo, hi]`` of the edges ``(i, j), (j, k), (i, k)``, rad.
+            ``[lo, hi]`` of the edges ``(i, j), (j, k), (i, k)``, kind's unit.
         """
         tree = self.tree
         boxes = self.below[tree.triangle_edges].copy()
@@ -245,14 +258,10 @@ class DStretch:
 
     @cached_property
     def least_slacks(self) -> np.ndarray:
-        """Smallest value of every triangle inequality's slack over DStretch's side boxes.
-
-        Each slack is linear in the sides, so its minimum over
-        :attr:`triangle_boxes` is at a corner.  Shape (n - 2, 4), rad.
+        """Smallest value of every simplex's slacks over DStretch's side boxes
+        (:attr:`triangle_boxes`), shape (n - 2, m), by the kind's ``least_slacks``.
         """
-        lo, hi = self.triangle_boxes[..., 0], self.triangle_boxes[..., 1]
-        least = np.where(_SLACK_SIGNS > 0, lo[:, None, :], -hi[:, None, :]).sum(axis=-1)
-        return least + _SLACK_OFFSET
+        return self.kind.least_slacks(np.arange(len(self.tree.triangles)), self.triangle_boxes)
 
     @cached_property
     def flippable(self) -> np.ndarray:
@@ -269,81 +278,108 @@ class DStretch:
 
     @cached_property
     def slack_system(self) -> Tuple[scipy.sparse.csr_matrix, np.ndarray]:
-        """``(S, g)`` with the triangle slacks ``== g + S @ beta``.
+        """``(S, g)`` with the triangle slacks ``== g + S @ x`` (triangle kinds only).
 
-        ``S`` is sparse, shape ``(4 (n - 2), n - 3)``; row ``4 t + k`` is
-        inequality ``k`` of triangle ``t`` in the order of
-        :func:`~fold_planner.spherical.triangle_slacks`.
+        ``S`` is sparse, shape ``(k (n - 2), n - 3)`` with ``k`` slacks per triangle (4 on
+        the sphere, 3 in the plane and in space); row ``k t + q`` is inequality ``q`` of
+        triangle ``t`` in the order of the kind's ``slack_signs`` (for the sphere, that of
+        :func:`~fold_planner.geometry.spherical.triangle_slacks`).
         """
         tree = self.tree
         n, d = tree.n, self.dimension
         m = len(tree.triangles)
-        rows = np.repeat(np.arange(4 * m), 3)
-        edges = np.tile(tree.triangle_edges, (1, 4)).reshape(m, 4, 3)
-        coef = np.broadcast_to(_SLACK_SIGNS, (m, 4, 3))
+        signs, offset = self._linear_kind().slack_signs, self.kind.slack_offset
+        k = len(offset)
+        rows = np.repeat(np.arange(k * m), 3)
+        edges = np.tile(tree.triangle_edges, (1, k)).reshape(m, k, 3)
+        coef = np.broadcast_to(signs, (m, k, 3))
         is_diag = (edges >= n).ravel()
-        side_part = np.where(edges < n, coef * self.sector_angles[np.minimum(edges, n - 1)], 0.0)
-        g = (_SLACK_OFFSET + side_part.sum(axis=-1)).ravel()
+        side_part = np.where(edges < n, coef * self.sides[np.minimum(edges, n - 1)], 0.0)
+        g = (offset + side_part.sum(axis=-1)).ravel()
         s = scipy.sparse.csr_matrix(
-            (coef.ravel()[is_diag], (rows[is_diag], edges.ravel()[is_diag] - n)), shape=(4 * m, d))
+            (coef.ravel()[is_diag], (rows[is_diag], edges.ravel()[is_diag] - n)), shape=(k * m, d))
         return s, g
+
+    def _linear_kind(self):
+        if not self.kind.linear:
+            raise TypeError(f'DStretch of {self.kind.name} is not a polytope: no matrix form')
+        return self.kind
 
     @cached_property
     def matrix(self) -> Tuple[scipy.sparse.csr_matrix, np.ndarray]:
-        """``(A, b)`` with DStretch ``= {beta : A @ beta <= b}``.
+        """``(A, b)`` with DStretch ``= {x : A @ x <= b}`` (triangle kinds only).
 
-        ``A`` is sparse, shape ``(4 (n - 2) + 2 (n - 3), n - 3)`` (rows of
-        triangles without a diagonal are left out), ``b`` is a dense vector.
-        Rows ``4 t .. 4 t + 3`` are triangle ``t``'s inequalities in the order
-        of :func:`~fold_planner.spherical.triangle_slacks`; the last
-        ``2 (n - 3)`` rows are ``beta <= pi`` and ``-beta <= 0``.
+        ``A`` is sparse, ``b`` a dense vector.  The first rows are the triangles'
+        inequalities of :attr:`slack_system` (rows without a diagonal left out); then
+        ``x <= top`` where the kind bounds edges (``pi`` on the sphere); the last ``n - 3``
+        rows are ``-x <= 0``.
         """
         s, g = self.slack_system
         d = self.dimension
         keep = np.flatnonzero(np.diff(s.indptr) > 0)
         eye = scipy.sparse.identity(d, format='csr')
-        a = scipy.sparse.vstack([-s[keep], eye, -eye], format='csr')
-        b = np.concatenate([g[keep], np.full(d, np.pi), np.zeros(d)])
+        top = [eye] if np.isfinite(self.kind.top) else []
+        a = scipy.sparse.vstack([-s[keep], *top, -eye], format='csr')
+        b = np.concatenate([g[keep], np.full(d * len(top), self.kind.top), np.zeros(d)])
         return a, b
 
     @cached_property
     def chebyshev_center(self) -> Tuple[np.ndarray, float]:
-        """Centre and radius of the largest ball inside DStretch (HiGHS LP), rad.
+        """An interior point of DStretch and its margin, in the kind's unit.
 
-        Where HiGHS returns no solution (a polytope flat or empty to rounding, a numerical
-        status), the tree's middle draw (every interval of :meth:`draw` at its middle) and
-        its least distance to a face: a point of DStretch by construction.
+        For triangle kinds: the centre and radius of the largest ball inside the polytope
+        (HiGHS LP).  Where HiGHS returns no solution (a polytope flat or empty to
+        rounding, a numerical status), and for tetrahedra: the tree's middle draw (every
+        interval of :meth:`draw` at its middle), a point of DStretch by construction, with
+        its least distance to a face (triangles) or its least scaled Gram eigenvalue
+        (tetrahedra, m^2 per m^2 of ``r^2``).
         """
         if self.dimension == 0:
             return np.empty(0), 0.0
-        a, b = self.matrix
-        centre, radius = largest_ball(a, b)
-        if centre is not None and np.all(np.isfinite(centre)):
-            return centre, radius
+        if self.kind.linear:
+            a, b = self.matrix
+            centre, radius = largest_ball(a, b)
+            if centre is not None and np.all(np.isfinite(centre)):
+                return centre, radius
         centre = self.draw(np.full((2 * len(self.tree.triangles) + 1, 1), 0.5))[0]
+        if not self.kind.linear:
+            return centre, max(0.0, float(np.min(self.scaled_slacks(centre))))
         norms = np.sqrt(np.asarray(a.multiply(a).sum(axis=1))).ravel()
         return centre, max(0.0, float(np.min((b - a @ centre) / norms)))
 
     def lengths(self, beta: np.ndarray) -> np.ndarray:
-        """All edge lengths, shape (..., 2 n - 3): sector angles then ``beta``."""
+        """All edge values, shape (..., 2 n - 3): the sides then ``beta``."""
         beta = np.asarray(beta, dtype=float)
-        sides = np.broadcast_to(self.sector_angles, beta.shape[:-1] + (self.tree.n,))
+        sides = np.broadcast_to(self.sides, beta.shape[:-1] + (self.tree.n,))
         return np.concatenate([sides, beta], axis=-1)
 
     def slacks(self, beta: np.ndarray) -> np.ndarray:
-        """Triangle inequality slacks, shape (..., n - 2, 4), rad (see ``triangle_slacks``)."""
+        """Slacks of every simplex, shape (..., n - 2, m), in the kind's unit: the triangle
+        inequalities (``m`` = 4 on the sphere, 3 otherwise; see the kinds'
+        ``slack_signs``), or the three Gram eigenvalues of a tetrahedron (m^2)."""
         lengths = self.lengths(beta)[..., self.tree.triangle_edges]
-        return triangle_slacks(lengths[..., 0], lengths[..., 1], lengths[..., 2])
+        return self.kind.slacks(np.arange(len(self.tree.triangles)), lengths)
+
+    def scaled_slacks(self, beta: np.ndarray) -> np.ndarray:
+        """:meth:`slacks` divided by each simplex's scale (1 for triangles, ``max r^2`` of a
+        tetrahedron), so that one tolerance serves every kind; shape (..., n - 2, m)."""
+        return self.slacks(beta) / self._scale[:, None]
+
+    @cached_property
+    def _scale(self) -> np.ndarray:
+        return self.kind.scale(np.arange(len(self.tree.triangles)))
 
     def contains(self, beta: np.ndarray, tol: float = TOLERANCE) -> np.ndarray:
-        """Whether ``beta`` (shape (..., n - 3)) is in DStretch up to ``tol`` rad; shape (...)."""
+        """Whether ``beta`` (shape (..., n - 3)) is in DStretch up to ``tol`` (the kind's unit,
+        relative to ``r^2`` for tetrahedra); shape (...)."""
         beta = np.asarray(beta, dtype=float)
-        inside = np.all(self.slacks(beta) >= -tol, axis=(-2, -1))
-        return inside & np.all((beta >= -tol) & (beta <= np.pi + tol), axis=-1)
+        inside = np.all(self.scaled_slacks(beta) >= -tol, axis=(-2, -1))
+        lo, hi = self.bounds[self.tree.n:].T
+        return inside & np.all((beta >= lo - tol) & (beta <= hi + tol), axis=-1)
 
     def singular(self, beta: np.ndarray, tol: float = TOLERANCE) -> np.ndarray:
-        """Which triangles are singular at ``beta``: shape (..., n - 2), bool."""
-        return np.min(self.slacks(beta), axis=-1) <= tol
+        """Which simplices are singular (flat) at ``beta``: shape (..., n - 2), bool."""
+        return np.min(self.scaled_slacks(beta), axis=-1) <= tol
 
     def retract(self, beta: np.ndarray) -> np.ndarray:
         """Pull a point of shape (n - 3,) into DStretch towards the Chebyshev centre.
@@ -354,4 +390,4 @@ class DStretch:
         """
         if self.contains(beta):
             return beta
-        return toward(*self.matrix, self.chebyshev_center[0], beta)
+        return toward(*self.matrix, self.chebyshev_center[0], beta)   # triangle kinds

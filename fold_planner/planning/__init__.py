@@ -1,0 +1,1 @@
+"""Planning in DSpace: goals, strata crossings, Manhattan orders, timing, planner."""

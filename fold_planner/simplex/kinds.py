@@ -1,0 +1,190 @@
+"""Simplex kinds of the construction-tree engine (the paper's Section II, Theorem 1).
+
+A construction tree here triangulates a loop of ``n`` points ``0..n-1`` (a polygon, see
+:mod:`fold_planner.simplex.construction_tree`); each tree triangle ``(i, j, k)`` stands for
+one simplex of a kind:
+
+``SPHERE``
+    spherical triangle on the unit sphere; edges are central angles (rad) in
+    ``[0, pi]``; an orientation sign per triangle (a single-vertex fold, Approach Two).
+``PLANE``
+    Euclidean triangle in R^2; edges are lengths (m); a sign per triangle (a planar loop
+    with revolute joints).
+``SPACE``
+    Euclidean triangle in R^3; edges are lengths (m); adjacent triangles turn freely
+    about their shared edge, so the orientation data are a dihedral angle per tree
+    diagonal (a spatial loop with spherical joints).
+:class:`ConeTetrahedra`
+    the tetrahedron ``(O, i, j, k)`` with a common apex ``O`` at fixed distances
+    ``r[i]`` from the points; edges are squared lengths (m^2); a sign per tetrahedron
+    (a single-vertex fold, Approach One).
+
+A kind answers, for one triangle of edges ``(e1, e2, e3)`` (edge ids of the tree), the
+questions the engine asks: the exact range of a third edge when the other two vary in
+intervals (the projection that makes sampling and ranges exact), the slacks of the
+formability conditions, the bounds of a free edge, and the placement of the third point
+(:mod:`fold_planner.simplex.placement`).  Every range is an interval because DStretch is
+convex in the kind's edge parameter: linear inequalities for triangles, a 3x3 Gram matrix
+positive semidefinite (affine in squared lengths) for tetrahedra (DESIGN.md section 3).
+"""
+
+from dataclasses import dataclass
+from typing import Tuple
+
+import numpy as np
+
+from fold_planner.geometry import euclidean, spherical
+
+Interval = Tuple[np.ndarray, np.ndarray]
+
+
+@dataclass(frozen=True)
+class TriangleKind:
+    """A kind whose formability conditions are linear in its edge parameter.
+
+    Attributes
+    ----------
+    name : str
+        ``'sphere'``, ``'plane'`` or ``'space'``.
+    unit : str
+        Unit of the edge parameter: ``'rad'`` or ``'m'``.
+    top : float
+        Largest value of any edge (``pi`` for central angles, ``inf`` for lengths).
+    orientation : str
+        ``'sign'`` (one per triangle) or ``'dihedral'`` (one per diagonal).
+    dim : int
+        Coordinates of a placed point.
+    slack_signs, slack_offset : ndarray, shapes (m, 3) and (m,)
+        Slacks ``= slack_signs @ (l1, l2, l3) + slack_offset``, all ``>= 0`` iff the sides
+        ``(l1, l2, l3)`` form the triangle.
+    """
+
+    name: str
+    unit: str
+    top: float
+    orientation: str
+    dim: int
+    slack_signs: np.ndarray
+    slack_offset: np.ndarray
+    linear = True
+
+    def for_tree(self, tree) -> 'TriangleKind':
+        """The kind as used on ``tree`` (triangle kinds need nothing of the tree)."""
+        return self
+
+    def bounds(self, edges: np.ndarray) -> Interval:
+        """Range of free edges ``edges`` (ids, shape (e,)) before any triangle: ``[0, top]``."""
+        return np.zeros(len(edges)), np.full(len(edges), self.top)
+
+    def third_side(self, e1, e2, e3, lo1, hi1, lo2, hi2) -> Interval:
+        """Exact range of edge ``e3`` of a triangle whose edges ``e1``, ``e2`` vary in
+        ``[lo1, hi1]`` and ``[lo2, hi2]`` (ids unused by triangle kinds)."""
+        geometry = spherical if self.name == 'sphere' else euclidean
+        return geometry.third_side_interval(lo1, hi1, lo2, hi2)
+
+    def slacks(self, tris: np.ndarray, sides: np.ndarray) -> np.ndarray:
+        """Slacks of the conditions of tree triangles ``tris`` (shape (t,)), shape
+        (..., t, m), from their sides (shape (..., t, 3), edges ``(i, j), (j, k), (i, k)``)."""
+        return sides @ self.slack_signs.T + self.slack_offset
+
+    def least_slacks(self, tris: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+        """Least value of every slack over boxes of sides (shape (t, 3, 2)): shape (t, m).
+        Each slack is linear, so its minimum is at a corner."""
+        lo, hi = boxes[..., 0], boxes[..., 1]
+        signs = self.slack_signs
+        least = np.where(signs > 0, lo[:, None, :], -hi[:, None, :]).sum(axis=-1)
+        return least + self.slack_offset
+
+    def scale(self, tris: np.ndarray) -> np.ndarray:
+        """Size of each triangle's slacks: 1 (the tolerance is in the edge unit)."""
+        return np.ones(len(tris))
+
+
+_EUCLIDEAN_SIGNS = np.array([[-1.0, 1.0, 1.0], [1.0, -1.0, 1.0], [1.0, 1.0, -1.0]])
+
+#: Spherical triangles of a single vertex (Approach Two), central angles in rad.
+SPHERE = TriangleKind('sphere', 'rad', np.pi, 'sign', 3,
+                      np.vstack([_EUCLIDEAN_SIGNS, [-1.0, -1.0, -1.0]]),
+                      np.array([0.0, 0.0, 0.0, spherical.TWO_PI]))
+#: Triangles of a planar loop of revolute joints, lengths in m.
+PLANE = TriangleKind('plane', 'm', np.inf, 'sign', 2, _EUCLIDEAN_SIGNS, np.zeros(3))
+#: Triangles of a spatial loop of spherical joints, lengths in m, hinged about diagonals.
+SPACE = TriangleKind('space', 'm', np.inf, 'dihedral', 3, _EUCLIDEAN_SIGNS, np.zeros(3))
+
+
+class ConeTetrahedra:
+    """Tetrahedra ``(O, i, j, k)`` of a single vertex (Approach One), squared lengths m^2.
+
+    Point ``i`` lies on crease ``i`` at distance ``radii[i]`` from the apex ``O``, so the
+    edges ``O i`` are fixed and edge ``(i, k)`` of the loop has squared length
+    ``D = r_i^2 + r_k^2 - 2 r_i r_k cos beta``, increasing in the central angle ``beta``
+    of the two creases.  A tetrahedron exists iff its Gram matrix is positive
+    semidefinite (:func:`fold_planner.geometry.euclidean.gram_slacks`, the slacks), and,
+    ``D`` being monotone in ``beta`` edge by edge, iff the spherical triangle of the
+    three creases does: projections (:meth:`third_side`) are exact through that map.
+
+    Parameters
+    ----------
+    radii : ndarray, shape (n,)
+        Distances of the points from the apex, m, all ``> 0``.
+    tree : ConstructionTree, optional
+        The tree whose edge ids the methods take (see :meth:`for_tree`).
+    """
+
+    name = 'tetrahedra'
+    unit = 'm^2'
+    orientation = 'sign'
+    dim = 3
+    linear = False
+
+    def __init__(self, radii: np.ndarray, tree=None) -> None:
+        self.radii = np.asarray(radii, dtype=float)
+        self.tree = tree
+        if tree is not None:
+            i, k = tree.edge_ends.T
+            self._sum = self.radii[i] ** 2 + self.radii[k] ** 2      # per edge id, m^2
+            self._product = 2.0 * self.radii[i] * self.radii[k]      # per edge id, m^2
+
+    def for_tree(self, tree) -> 'ConeTetrahedra':
+        """The kind bound to the edge ids of ``tree``."""
+        return self if tree is self.tree else ConeTetrahedra(self.radii, tree)
+
+    def squared(self, edges, angle: np.ndarray) -> np.ndarray:
+        """Squared lengths of edges ``edges`` (ids) at central angles ``angle`` (rad), m^2."""
+        return self._sum[edges] - self._product[edges] * np.cos(angle)
+
+    def angle(self, edges, squared: np.ndarray) -> np.ndarray:
+        """Central angles of edges ``edges`` (ids) of squared lengths ``squared`` (m^2), rad,
+        clipped into ``[0, pi]``."""
+        cos = (self._sum[edges] - np.asarray(squared)) / self._product[edges]
+        return np.arccos(np.clip(cos, -1.0, 1.0))
+
+    def bounds(self, edges: np.ndarray) -> Interval:
+        """Range of free edges: ``[(r_i - r_k)^2, (r_i + r_k)^2]``, m^2."""
+        return self._sum[edges] - self._product[edges], self._sum[edges] + self._product[edges]
+
+    def third_side(self, e1, e2, e3, lo1, hi1, lo2, hi2) -> Interval:
+        """Exact range of squared edge ``e3`` when ``e1``, ``e2`` vary in intervals (m^2)."""
+        lo, hi = spherical.third_side_interval(self.angle(e1, lo1), self.angle(e1, hi1),
+                                               self.angle(e2, lo2), self.angle(e2, hi2))
+        return self.squared(e3, lo), self.squared(e3, hi)
+
+    def _gram_args(self, tris: np.ndarray, sides: np.ndarray) -> Tuple[np.ndarray, ...]:
+        r2 = self.radii[self.tree.triangles[tris]] ** 2                 # (t, 3)
+        return (r2[:, 0], r2[:, 1], r2[:, 2], sides[..., 0], sides[..., 2], sides[..., 1])
+
+    def slacks(self, tris: np.ndarray, sides: np.ndarray) -> np.ndarray:
+        """Eigenvalues of the Gram matrices of the tetrahedra over tree triangles ``tris``
+        (shape (t,)), shape (..., t, 3), m^2, from their squared sides ``(i, j), (j, k),
+        (i, k)`` (shape (..., t, 3))."""
+        return euclidean.gram_slacks(*self._gram_args(tris, sides))
+
+    def least_slacks(self, tris: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+        """Least spherical-triangle slack of each tetrahedron over boxes of its squared
+        sides (shape (t, 3, 2)), shape (t, 4), rad: 0 where it can be flat (coplanar)."""
+        angles = self.angle(self.tree.triangle_edges[tris][..., None], boxes)
+        return SPHERE.least_slacks(tris, angles)
+
+    def scale(self, tris: np.ndarray) -> np.ndarray:
+        """Size of each tetrahedron's Gram eigenvalues: its largest ``r^2``, m^2."""
+        return np.max(self.radii[self.tree.triangles[tris]], axis=-1) ** 2

@@ -1,0 +1,1 @@
+"""Systems built on the engine: single-vertex folds, planar and spatial loops."""
