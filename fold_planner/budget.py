@@ -26,8 +26,10 @@ MAX_CREASES = 2_000
 MAX_SAMPLE_WORK = 2_000_000
 #: The same for ``method='lp'`` (one LP per sample, about 0.2 s each at 2000 creases).
 MAX_LP_SAMPLE_WORK = 20_000
+#: Largest count one ``sample`` call accepts (and count x n <= MAX_SAMPLE_WORK).
+MAX_SAMPLES = 1_000_000
 __all__ = ['Budget', 'check', 'check_work', 'limit', 'MAX_CREASES', 'MAX_LP_SAMPLE_WORK',
-           'MAX_SAMPLE_WORK', 'WorkStopped']
+           'MAX_SAMPLE_WORK', 'MAX_SAMPLES', 'WorkStopped']
 
 
 class WorkStopped(RuntimeError):

@@ -1,10 +1,11 @@
 """Validation of user input shared by the fold model: sector angles, batches of values and
 fold-angle targets."""
 
-from typing import List, Mapping, Tuple
+from typing import List, Mapping, Optional, Tuple
 
 import numpy as np
 
+from fold_planner import budget
 from fold_planner.budget import check_work, MAX_CREASES
 from fold_planner.errors import FoldInputError
 from fold_planner.tolerances import ANGLE_ROUNDING, TOLERANCE
@@ -46,6 +47,25 @@ def validate_sector_angles(sector_angles) -> np.ndarray:
     return alpha
 
 
+def positive_values(values, name: str, n: Optional[int] = None) -> np.ndarray:
+    """A flat float array of finite values ``>= TOLERANCE`` (lengths in m, radii), shape (n,)
+    (``n`` given) or (>= 3,) with at most ``budget.MAX_CREASES``; a FoldInputError naming
+    ``name`` otherwise."""
+    try:
+        arr = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise FoldInputError(f'{name}: {values!r} is not a list of numbers') from None
+    if arr.ndim != 1 or (arr.size < 3 if n is None else arr.size != n):
+        want = 'n >= 3' if n is None else f'{n}'
+        raise FoldInputError(f'{name}: need {want} values in a flat list, got shape {arr.shape}')
+    check_work(name, arr.size, MAX_CREASES, 'values')
+    bad = np.flatnonzero(~np.isfinite(arr) | (arr < TOLERANCE))
+    if bad.size:
+        raise FoldInputError(f'{name}[{bad[0]}] = {float(arr[bad[0]])} must be a finite value '
+                             f'>= {TOLERANCE}')
+    return arr
+
+
 def as_batch(values, width: int, name: str) -> np.ndarray:
     """Array of shape (..., width) from user input, or a FoldInputError naming ``name``."""
     try:
@@ -58,6 +78,25 @@ def as_batch(values, width: int, name: str) -> np.ndarray:
     if not np.all(np.isfinite(arr)):
         raise FoldInputError(f'{name}: values must be finite')
     return arr
+
+
+def sample_request(count, method: str, methods, n: int, rng) -> np.random.Generator:
+    """Check a sampling request of ``count`` deformations of ``n`` points by ``method`` (one
+    of ``methods``) against ``budget.MAX_SAMPLES`` and the work caps; the Generator of
+    ``rng`` (a Generator, a seed or None)."""
+    if not isinstance(count, (int, np.integer)) or isinstance(count, bool) \
+            or not 1 <= count <= budget.MAX_SAMPLES:
+        raise FoldInputError(f'count: {count!r} must be an integer in [1, {budget.MAX_SAMPLES}]')
+    if method not in methods:
+        raise FoldInputError(f"method: {method!r} is not one of {', '.join(methods)}")
+    cap = budget.MAX_LP_SAMPLE_WORK if method == 'lp' else budget.MAX_SAMPLE_WORK
+    check_work('count', int(count) * n, cap,
+               f'crease-deformations ({count} samples x {n} creases'
+               + (', one LP each)' if method == 'lp' else ')'))
+    try:
+        return np.random.default_rng(rng)
+    except (TypeError, ValueError):
+        raise FoldInputError(f'rng: {rng!r} is neither a numpy Generator nor a seed') from None
 
 
 #: Most values a message shows.

@@ -42,7 +42,7 @@ import numpy as np
 import scipy.optimize
 
 from fold_planner import budget
-from fold_planner.simplex.kinematics import edge_lengths, place_tree
+from fold_planner.simplex import placement
 from fold_planner.simplex.stretch import DStretch, uniform_in
 
 METHODS = ('fast', 'uniform', 'lp')
@@ -67,9 +67,17 @@ def _balanced_draw(stretch: DStretch, count: int, rng: np.random.Generator) -> n
     """Draws over a balanced tree of the same polygon, measured in ``stretch.tree``."""
     balanced = stretch.balanced
     lengths = balanced.lengths(_tree_draw(balanced, count, rng))
-    signs = rng.choice(np.array([-1, 1]), size=(count, len(balanced.tree.triangles)))
-    points = place_tree(balanced.tree, lengths, signs)
-    return edge_lengths(stretch.tree, points)[:, stretch.tree.n:]
+    orientation = random_orientation(balanced.kind, balanced.tree.n, count, rng)
+    points = placement.place(balanced.tree, balanced.kind, lengths, orientation)
+    return placement.measure(stretch.tree, stretch.kind, points)[:, stretch.tree.n:]
+
+
+def random_orientation(kind, n: int, count: int, rng: np.random.Generator) -> np.ndarray:
+    """Random orientation data: signs +-1, shape (count, n - 2), int8, or dihedral angles
+    uniform in ``[-pi, pi)``, shape (count, n - 3), rad."""
+    if kind.orientation == 'dihedral':
+        return rng.uniform(-np.pi, np.pi, size=(count, n - 3))
+    return rng.choice(np.array([-1, 1], dtype=np.int8), size=(count, n - 2))
 
 
 def sample_fast(stretch: DStretch, count: int, rng: np.random.Generator,

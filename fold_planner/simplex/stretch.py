@@ -99,6 +99,9 @@ class DStretch:
     tree : ConstructionTree
     kind : simplex kind, optional
         One of :mod:`fold_planner.simplex.kinds`; spherical triangles by default.
+    limits : ndarray, shape (n - 3, 2), optional
+        A range ``[lo, hi]`` per diagonal beyond the kind's own (e.g. the stroke of a
+        prismatic joint spanning it), in the kind's unit.
 
     Attributes
     ----------
@@ -111,12 +114,17 @@ class DStretch:
         True when no shape parameters are feasible (within ``TOLERANCE``).
     """
 
-    def __init__(self, sides: np.ndarray, tree: ConstructionTree, kind=SPHERE) -> None:
+    def __init__(self, sides: np.ndarray, tree: ConstructionTree, kind=SPHERE,
+                 limits: Optional[np.ndarray] = None) -> None:
         self.sides = sides
         self.tree = tree
         self.kind = kind.for_tree(tree)
         self.dimension = tree.n - 3
+        self.limits = limits
         self.bounds = np.stack(self.kind.bounds(np.arange(2 * tree.n - 3)), axis=-1)
+        if limits is not None:
+            self.bounds[tree.n:, 0] = np.maximum(self.bounds[tree.n:, 0], limits[:, 0])
+            self.bounds[tree.n:, 1] = np.minimum(self.bounds[tree.n:, 1], limits[:, 1])
         self.below, self.subtree = self._below_intervals()
         self.is_empty = bool(np.any(self.below[:, 0] > self.below[:, 1] + TOLERANCE))
 
@@ -191,6 +199,8 @@ class DStretch:
     @cached_property
     def balanced(self) -> 'DStretch':
         """DStretch of the same sides and kind over a balanced tree (depth ~ log2 n)."""
+        if self.limits is not None:        # limits are by diagonal: they need this tree
+            return self
         return DStretch(self.sides, balanced(self.tree.n), self.kind)
 
     @cached_property
@@ -311,16 +321,17 @@ class DStretch:
 
         ``A`` is sparse, ``b`` a dense vector.  The first rows are the triangles'
         inequalities of :attr:`slack_system` (rows without a diagonal left out); then
-        ``x <= top`` where the kind bounds edges (``pi`` on the sphere); the last ``n - 3``
-        rows are ``-x <= 0``.
+        ``x <= hi`` for the diagonals with a finite upper bound (``pi`` on the sphere, a
+        limit); the last ``n - 3`` rows are ``-x <= -lo`` (``lo`` = 0 without limits).
         """
         s, g = self.slack_system
         d = self.dimension
         keep = np.flatnonzero(np.diff(s.indptr) > 0)
+        lo, hi = self.bounds[self.tree.n:].T
+        capped = np.flatnonzero(np.isfinite(hi))
         eye = scipy.sparse.identity(d, format='csr')
-        top = [eye] if np.isfinite(self.kind.top) else []
-        a = scipy.sparse.vstack([-s[keep], *top, -eye], format='csr')
-        b = np.concatenate([g[keep], np.full(d * len(top), self.kind.top), np.zeros(d)])
+        a = scipy.sparse.vstack([-s[keep], eye[capped], -eye], format='csr')
+        b = np.concatenate([g[keep], hi[capped], -lo])
         return a, b
 
     @cached_property

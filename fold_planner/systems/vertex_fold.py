@@ -5,18 +5,16 @@ from typing import Optional, Sequence, Tuple
 
 import numpy as np
 
-from fold_planner import budget
 from fold_planner.errors import EmptyStretchError, FoldInputError, SuperSingularError
 from fold_planner.geometry.spherical import unit
-from fold_planner.inputs import as_batch, as_directions, shown, validate_sector_angles
+from fold_planner.inputs import (as_batch, as_directions, sample_request, shown,
+                                 validate_sector_angles)
 from fold_planner.simplex import kinematics, sampling
 from fold_planner.simplex.construction_tree import make_tree, TreeSpec
 from fold_planner.simplex.stretch import DStretch
 from fold_planner.systems.assignment import validate_assignment
 from fold_planner.tolerances import ROUNDING, TOLERANCE
 
-#: Largest count one ``sample`` call accepts (and count x n <= budget.MAX_SAMPLE_WORK).
-MAX_SAMPLES = 1_000_000
 #: Digits up to which ``strata_text`` writes the strata count out.
 STRATA_DIGITS = 30
 
@@ -214,7 +212,7 @@ class SingleVertexFold:
         Parameters
         ----------
         count : int
-            Number of deformations, ``1 .. MAX_SAMPLES``, with ``count * n`` at most
+            Number of deformations, ``1 .. budget.MAX_SAMPLES``, with ``count * n`` at most
             ``budget.MAX_SAMPLE_WORK`` (``budget.MAX_LP_SAMPLE_WORK`` for ``'lp'``).
         method : {'fast', 'uniform', 'lp'}
             Sampler of the shape parameters, see :mod:`fold_planner.simplex.sampling`.
@@ -229,20 +227,7 @@ class SingleVertexFold:
             ``.diagonals`` of shape (count, n - 3), ``.signs`` (count, n - 2).  ``fast``
             and ``uniform`` samples are interior unless DStretch has no interior.
         """
-        if not isinstance(count, (int, np.integer)) or isinstance(count, bool) \
-                or not 1 <= count <= MAX_SAMPLES:
-            raise FoldInputError(f'count: {count!r} must be an integer in [1, {MAX_SAMPLES}]')
-        if method not in sampling.METHODS:
-            raise FoldInputError(f"method: {method!r} is not one of {', '.join(sampling.METHODS)}")
-        cap = budget.MAX_LP_SAMPLE_WORK if method == 'lp' else budget.MAX_SAMPLE_WORK
-        budget.check_work('count', int(count) * self.n, cap,
-                          f'crease-deformations ({count} samples x {self.n} creases'
-                          + (', one LP each)' if method == 'lp' else ')'))
-        try:
-            rng = np.random.default_rng(rng)
-        except (TypeError, ValueError):
-            raise FoldInputError(f'rng: {rng!r} is neither a numpy Generator nor a seed') \
-                from None
+        rng = sample_request(count, method, sampling.METHODS, self.n, rng)
         if signs is None:
             sign_batch = rng.choice(np.array([-1, 1], dtype=np.int8), size=(count, self.n - 2))
         else:
