@@ -1,4 +1,4 @@
-"""Command line: ``python -m fold_planner sample|fk|stretch|plan|pattern``.
+"""Command line: ``python -m fold_planner sample|fk|stretch|plan|pattern|loop``.
 
 Tables for people (angles in degrees, and said so), ``--json`` for tools
 (angles in radians).  Bad input exits with status 2 and one line
@@ -12,19 +12,17 @@ from typing import List, Optional, Sequence
 
 import numpy as np
 
-from fold_planner import cli_pattern, DEFAULT_SECTOR_ANGLES_DEG
+from fold_planner import cli_loop, cli_pattern, DEFAULT_SECTOR_ANGLES_DEG
 from fold_planner.cli_args import add_motion_arguments, floats, motion_arguments, \
     parse_fold_angles, parse_signs
+from fold_planner.cli_stretch import stretch_json, stretch_lines
 from fold_planner.errors import FoldInputError
 from fold_planner.planning import planner
 from fold_planner.planning.targets import FoldAngleGoal
 from fold_planner.simplex import sampling
 from fold_planner.systems.vertex_fold import Deformations, SingleVertexFold
-
-
-#: Widest constraint matrix ``stretch`` prints (and gives as a dense ``A`` in JSON); wider
-#: ones as their nonzeros only (``A_nonzeros``: row, column, value).
-DENSE_COLUMNS = 100
+from fold_planner.systems.vertex_tetrahedra import (TetrahedralDeformations,
+                                                    TetrahedralVertexFold)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -59,11 +57,16 @@ def fold_json(fold: SingleVertexFold) -> dict:
 
 
 def deformations_json(batch: Deformations) -> List[dict]:
-    """One JSON object per deformation of a batch (shape (count, ...))."""
-    return [{'diagonals': d.tolist(), 'signs': s.tolist(), 'crease_directions': p.tolist(),
-             'fold_angles': r.tolist(), 'singular_triangles': np.flatnonzero(m).tolist()}
-            for d, s, p, r, m in zip(batch.diagonals, batch.signs, batch.crease_directions,
-                                     batch.fold_angles, batch.singular)]
+    """One JSON object per deformation of a batch (shape (count, ...)); Approach One adds
+    ``squared_diagonals`` (m^2) and ``points`` (n x 3, m)."""
+    out = [{'diagonals': d.tolist(), 'signs': s.tolist(), 'crease_directions': p.tolist(),
+            'fold_angles': r.tolist(), 'singular_triangles': np.flatnonzero(m).tolist()}
+           for d, s, p, r, m in zip(batch.diagonals, batch.signs, batch.crease_directions,
+                                    batch.fold_angles, batch.singular)]
+    if isinstance(batch, TetrahedralDeformations):
+        for item, squared, points in zip(out, batch.squared_diagonals, batch.points):
+            item.update(squared_diagonals=squared.tolist(), points=points.tolist())
+    return out
 
 
 def _deg(values) -> str:
@@ -85,12 +88,26 @@ def _fold_table(fold: SingleVertexFold) -> List[str]:
 def _deformation_table(batch: Deformations) -> List[str]:
     lines = []
     rows = zip(batch.diagonals, batch.signs, batch.fold_angles, batch.singular)
+    tetrahedra = isinstance(batch, TetrahedralDeformations)
     for k, (d, s, r, m) in enumerate(rows):
         lines += [f'deformation {k}: signs {_signs_text(s)}  singular triangles '
                   f'{np.flatnonzero(m).tolist()}',
-                  f'  diagonals (deg):   {_deg(d)}',
-                  f'  fold angles (deg): {_deg(r)}']
+                  f'  diagonals (deg):   {_deg(d)}']
+        if tetrahedra:
+            squared = ' '.join(f'{v:9.4f}' for v in batch.squared_diagonals[k])
+            lines.append(f'  squared diagonals (m^2): {squared}')
+        lines.append(f'  fold angles (deg): {_deg(r)}')
     return lines
+
+
+def _approach(args, fold: SingleVertexFold) -> Optional[TetrahedralVertexFold]:
+    """Approach One of ``--approach tetrahedra`` (with ``--radii``), else None."""
+    if args.approach == 'tetrahedra':
+        return TetrahedralVertexFold(fold, None if args.radii is None
+                                     else floats(args.radii, '--radii'))
+    if args.radii is not None:
+        raise FoldInputError('--radii: only with --approach tetrahedra')
+    return None
 
 
 def _cmd_sample(args) -> dict:
@@ -98,19 +115,29 @@ def _cmd_sample(args) -> dict:
     signs = parse_signs(args.signs) if args.signs is not None else None
     if args.seed is not None and args.seed < 0:
         raise FoldInputError(f'--seed: {args.seed} must be >= 0')
-    batch = fold.sample(args.count, method=args.method, rng=args.seed, signs=signs)
+    model = _approach(args, fold) or fold
+    batch = model.sample(args.count, method=args.method, rng=args.seed, signs=signs)
     return {'fold': fold, 'batch': batch}
 
 
 def _cmd_fk(args) -> dict:
     fold = _fold(args)
+    tetrahedra = _approach(args, fold)
     diagonals = _angles(args, 'diagonals')
-    if diagonals is None:
-        raise FoldInputError('--diagonals or --diagonals-deg is required')
     if args.signs is None:
         raise FoldInputError('--signs is required')
-    result = fold.forward(diagonals, parse_signs(args.signs))
-    return {'fold': fold, 'batch': result[None]}
+    signs = parse_signs(args.signs)
+    if tetrahedra is not None:
+        if args.squared_diagonals is None or diagonals is not None:
+            raise FoldInputError('--approach tetrahedra: give --squared-diagonals (m^2), not '
+                                 '--diagonals')
+        squared = floats(args.squared_diagonals, '--squared-diagonals')
+        return {'fold': fold, 'batch': tetrahedra.forward([squared], [signs])}
+    if args.squared_diagonals is not None:
+        raise FoldInputError('--squared-diagonals: only with --approach tetrahedra')
+    if diagonals is None:
+        raise FoldInputError('--diagonals or --diagonals-deg is required')
+    return {'fold': fold, 'batch': fold.forward(diagonals, signs)[None]}
 
 
 def _cmd_stretch(args) -> dict:
@@ -208,28 +235,9 @@ def _plan_table(plan: planner.Plan) -> List[str]:
 
 def _stretch_out(fold: SingleVertexFold, as_json: bool) -> str:
     """The output of ``stretch``: ranges, Chebyshev ball and ``A @ beta <= b``."""
-    stretch = fold.stretch
-    centre, radius = stretch.chebyshev_center
-    a, b = stretch.matrix
-    coo = a.tocoo()
-    dense = a.shape[1] <= DENSE_COLUMNS
     if as_json:
-        nonzeros = np.column_stack([coo.row, coo.col, coo.data]).tolist()
-        return json.dumps({'fold': fold_json(fold), 'ranges': stretch.ranges.tolist(),
-                           'chebyshev_center': centre.tolist(), 'chebyshev_radius': radius,
-                           **({'A': a.toarray().tolist()} if dense else {}),
-                           'A_nonzeros': nonzeros, 'b': b.tolist()})
-    lines = _fold_table(fold) + ['diagonal ranges (deg):']
-    lines += [f'  ({i},{k}): [{lo:9.4f}, {hi:9.4f}]' for (i, k), (lo, hi)
-              in zip(fold.tree.diagonals, np.degrees(stretch.ranges))]
-    lines += [f'Chebyshev centre (deg): {_deg(centre)}  radius {np.degrees(radius):.4f}']
-    if not dense:
-        size = f'{a.shape[0]} x {a.shape[1]}, {coo.nnz} nonzeros'
-        return '\n'.join(lines + [f'A @ beta <= b: {size} (--json lists them)'])
-    lines += ['A @ beta <= b (beta in rad):']
-    lines += [f'  {" ".join(f"{v:5.1f}" for v in row)} | {bi:9.6f}'
-              for row, bi in zip(a.toarray(), b)]
-    return '\n'.join(lines)
+        return json.dumps({'fold': fold_json(fold), **stretch_json(fold.stretch)})
+    return '\n'.join(_fold_table(fold) + stretch_lines(fold.stretch, 180 / np.pi, 'deg'))
 
 
 def _render(args, out: dict) -> str:
@@ -267,6 +275,14 @@ def _parser() -> argparse.ArgumentParser:
     fk.add_argument('--diagonals-deg', help='shape parameters, degrees, comma-separated')
     fk.add_argument('--signs',
                     help="orientation signs, e.g. --signs=-,-,-,+ (write = when the first is -)")
+    fk.add_argument('--squared-diagonals',
+                    help='with --approach tetrahedra: squared diagonal lengths, m^2')
+    for cmd in (sample, fk):
+        cmd.add_argument('--approach', choices=('triangles', 'tetrahedra'), default='triangles',
+                         help='spherical triangles (Approach Two, default) or tetrahedra '
+                         '(Approach One: points on the creases, squared diagonal lengths)')
+        cmd.add_argument('--radii', help='with --approach tetrahedra: distances of the points '
+                         'from the apex, m, comma-separated (default all 1)')
     sub.add_parser('stretch', parents=[common], help='DStretch: ranges, Chebyshev centre, A, b')
     plan = sub.add_parser('plan', parents=[common], help='plan a fold path and its trajectory')
     for end in ('start', 'goal'):
@@ -282,6 +298,7 @@ def _parser() -> argparse.ArgumentParser:
                       help='plan a spherical linkage, as the paper does: creases may pass '
                            '+-180 deg and panels penetrate (default: a paper fold)')
     cli_pattern.add_parser(sub)
+    cli_loop.add_parser(sub)
     return parser
 
 
@@ -289,7 +306,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     """Run the CLI; returns the exit status (0, or 2 on bad input)."""
     try:
         args = _parser().parse_args(argv)
-        if args.command == 'pattern':
+        if args.command in ('pattern', 'loop'):
             print(args.handler(args))
             return 0
         commands = {'sample': _cmd_sample, 'fk': _cmd_fk, 'stretch': _cmd_stretch,

@@ -228,19 +228,23 @@ class SingleVertexFold:
             and ``uniform`` samples are interior unless DStretch has no interior.
         """
         rng = sample_request(count, method, sampling.METHODS, self.n, rng)
-        if signs is None:
-            sign_batch = rng.choice(np.array([-1, 1], dtype=np.int8), size=(count, self.n - 2))
-        else:
-            fixed = self.validate_signs(signs)
-            if fixed.ndim != 1:
-                raise FoldInputError(f'signs: give one sign vector of {self.n - 2} values for '
-                                     f'all samples, got shape {fixed.shape}')
-            if np.any(fixed == 0):
-                raise FoldInputError('signs: give one +1 / -1 per triangle; sampled deformations '
-                                     'are not singular, so 0 is not a possible sign')
-            sign_batch = np.broadcast_to(fixed, (count, self.n - 2))
+        sign_batch = self.sample_signs(int(count), rng, signs)
         beta = sampling.sample(self.stretch, int(count), method, rng)
         return Deformations(self, beta, sign_batch)
+
+    def sample_signs(self, count: int, rng: np.random.Generator, signs=None) -> np.ndarray:
+        """Signs of ``count`` samples, shape (count, n - 2), int8: random +-1, or the one
+        sign vector ``signs`` (+-1 each) for all."""
+        if signs is None:
+            return rng.choice(np.array([-1, 1], dtype=np.int8), size=(count, self.n - 2))
+        fixed = self.validate_signs(signs)
+        if fixed.ndim != 1:
+            raise FoldInputError(f'signs: give one sign vector of {self.n - 2} values for '
+                                 f'all samples, got shape {fixed.shape}')
+        if np.any(fixed == 0):
+            raise FoldInputError('signs: give one +1 / -1 per triangle; sampled deformations '
+                                 'are not singular, so 0 is not a possible sign')
+        return np.broadcast_to(fixed, (count, self.n - 2))
 
     def forward(self, diagonals, signs) -> Deformations:
         """Forward kinematics of one deformation or a batch.
