@@ -23,7 +23,6 @@ import numpy as np
 
 from fold_planner import budget
 from fold_planner.errors import NoPathError
-from fold_planner.geometry.spherical import triangle_slacks
 from fold_planner.inputs import shown
 from fold_planner.simplex.stretch import DStretch, TOLERANCE
 
@@ -174,8 +173,12 @@ def local_orders(stretch: DStretch, start: np.ndarray, goal: np.ndarray) -> np.n
     before = stretch.lengths(start)[edges]                         # (n - 2, 3)
     after = stretch.lengths(goal)[edges]
     sides = np.where(_SUBSETS[None], after[:, None], before[:, None])     # (n - 2, 8, 3)
-    slack = triangle_slacks(sides[..., 0], sides[..., 1], sides[..., 2])
-    valid = np.all(slack >= -TOLERANCE, axis=-1)                   # (n - 2, 8)
+    tris = np.arange(len(edges))
+    # the kind reads the sides in the tree's order (i, j), (j, k), (i, k)
+    back = np.argsort(np.argsort(stretch.tree.triangle_edges, axis=1), axis=1)
+    sides = np.take_along_axis(sides, back[:, None, :], axis=-1)
+    slack = stretch.kind.slacks(tris, sides.transpose(1, 0, 2))   # (8, n - 2, m)
+    valid = np.all(slack >= -TOLERANCE * stretch.kind.scale(tris)[:, None], axis=-1).T
     return valid[:, _PREFIXES[:, 0]] & valid[:, _PREFIXES[:, 1]]
 
 

@@ -88,12 +88,15 @@ def check_connected(stretch: DStretch, start_signs: np.ndarray, goal_signs: np.n
     if stuck.size:
         t = int(stuck[0])
         tri = stretch.tree.triangles[t].tolist()
-        box = np.round(np.degrees(stretch.triangle_boxes[t]), 3).tolist()
+        box, unit = stretch.triangle_boxes[t], stretch.kind.unit
+        if unit == 'rad':
+            box, unit = np.degrees(box), 'deg'
         raise NoPathError(
             f'no path: triangle {t} {tri} has sign {int(start_signs[t]):+d} at the start and '
             f'{int(goal_signs[t]):+d} at the goal, but it is never singular in DStretch (its '
-            f'sides stay within {box} deg, where it cannot degenerate), so its orientation '
-            'cannot change: start and goal lie in different components of DSpace')
+            f'sides stay within {np.round(box, 3).tolist()} {unit}, where it cannot '
+            'degenerate), so its orientation cannot change: start and goal lie in different '
+            'components of DSpace')
 
 
 @lru_cache(maxsize=32)
@@ -110,23 +113,22 @@ def _crossing_matrix(stretch: DStretch) -> scipy.sparse.csr_matrix:
 def _crossing_lp(stretch: DStretch, here: np.ndarray, goal: np.ndarray,
                  rows: np.ndarray, margin: float) -> np.ndarray:
     """A vertex of DStretch minimising the slack sum of ``rows``, near ``here`` and ``goal``,
-    with every diagonal in ``[margin, pi - margin]``.
+    with every diagonal ``margin`` inside its bounds (``[margin, pi - margin]`` on the
+    sphere, see :meth:`DStretch.with_margin`).
 
     Variables are ``beta`` and L1 auxiliaries ``u >= |beta - here|``,
     ``v >= |beta - goal|``.
     """
     s, _ = stretch.slack_system
-    _, b = stretch.matrix
     d = stretch.dimension
-    b = np.concatenate([b[:-2 * d], b[-2 * d:] - margin])      # beta <= pi, -beta <= 0
-    b_ub = np.concatenate([b, here, -here, goal, -goal])
+    b_ub = np.concatenate([stretch.with_margin(margin), here, -here, goal, -goal])
     cost = np.concatenate([np.asarray(s[rows].sum(axis=0)).ravel(),
                            np.full(2 * d, _LENGTH_WEIGHT)])
     res = scipy.optimize.linprog(cost, A_ub=_crossing_matrix(stretch), b_ub=b_ub,
                                  bounds=(None, None), method='highs-ds')
     if res.status != 0 or not np.all(np.isfinite(res.x)):
         return here                   # no solution (any HiGHS status): no crossing found
-    return np.clip(res.x[:d], 0.0, np.pi)
+    return np.clip(res.x[:d], *stretch.bounds[stretch.tree.n:].T)
 
 
 def crossings(stretch: DStretch, start: np.ndarray, goal: np.ndarray, start_signs: np.ndarray,
@@ -136,7 +138,7 @@ def crossings(stretch: DStretch, start: np.ndarray, goal: np.ndarray, start_sign
     Parameters
     ----------
     start, goal : ndarray, shape (n - 3,)
-        Shape parameters, rad, in DStretch.
+        Shape parameters in DStretch (a polytope: a tree of triangles), the kind's unit.
     start_signs, goal_signs : ndarray of int, shape (n - 2,)
         Stratum signs, +1 / -1.
 
@@ -174,7 +176,7 @@ def _rows(stretch: DStretch, here: np.ndarray, triangles: np.ndarray) -> np.ndar
     """Per triangle, the slack row of its reachable face nearest to ``here``."""
     reachable = stretch.least_slacks[triangles] <= TOLERANCE
     slack = np.where(reachable, stretch.slacks(here)[triangles], np.inf)
-    return 4 * triangles + np.argmin(slack, axis=-1)
+    return stretch.slack_rows * triangles + np.argmin(slack, axis=-1)
 
 
 def _single_crossing(stretch: DStretch, here: np.ndarray, goal: np.ndarray,
@@ -183,7 +185,8 @@ def _single_crossing(stretch: DStretch, here: np.ndarray, goal: np.ndarray,
     for margin in MARGINS:
         for k in np.argsort(stretch.least_slacks[t]):
             budget.check()
-            w = _crossing_lp(stretch, here, goal, np.array([4 * t + k]), margin)
+            w = _crossing_lp(stretch, here, goal, np.array([stretch.slack_rows * t + k]),
+                             margin)
             singular = stretch.singular(w)
             if stretch.contains(w) and singular[t]:
                 return w, singular

@@ -310,6 +310,21 @@ class DStretch:
             (coef.ravel()[is_diag], (rows[is_diag], edges.ravel()[is_diag] - n)), shape=(k * m, d))
         return s, g
 
+    def with_margin(self, margin: float) -> np.ndarray:
+        """``b`` of :attr:`matrix` with every diagonal kept ``margin`` inside its bounds (away
+        from 0 and ``pi`` on the sphere, from 0 for lengths), ``margin`` in rad or, for
+        lengths, as a share of the longest side."""
+        a, b = self.matrix
+        rows = self.dimension + int(np.isfinite(self.bounds[self.tree.n:, 1]).sum())
+        scale = 1.0 if self.kind.unit == 'rad' else float(np.max(self.sides))
+        return np.concatenate([b[:len(b) - rows], b[len(b) - rows:] - margin * scale])
+
+    @property
+    def slack_rows(self) -> int:
+        """Slacks per simplex: rows ``k t .. k t + k - 1`` of :attr:`slack_system` are
+        simplex ``t``'s."""
+        return len(self.kind.slack_offset)
+
     def _linear_kind(self):
         if not self.kind.linear:
             raise TypeError(f'DStretch of {self.kind.name} is not a polytope: no matrix form')

@@ -23,7 +23,8 @@ from fold_planner.inputs import as_batch, as_directions, positive_values, sample
 from fold_planner.simplex import kinematics, placement, sampling
 from fold_planner.simplex.kinds import ConeTetrahedra
 from fold_planner.simplex.stretch import DStretch
-from fold_planner.systems.vertex_fold import at_zero_or_pi, Deformations, SingleVertexFold
+from fold_planner.systems.vertex_fold import Deformations, SingleVertexFold
+from fold_planner.tolerances import TOLERANCE
 
 
 #: Samplers of a spectrahedron (the ``lp`` baseline needs a polytope).
@@ -47,8 +48,13 @@ class TetrahedralDeformations(Deformations):
         radii = approach.radii[:, None]
         directions = kinematics.to_base_frame(points / radii)
         super().__init__(approach.fold, approach.angles(squared), signs, directions)
+        self.approach = approach
         self.squared_diagonals = squared
         self.points = directions * radii
+
+    def __getitem__(self, index) -> 'TetrahedralDeformations':
+        return TetrahedralDeformations(self.approach, self.squared_diagonals[index],
+                                       self._signs[index], self.points[index])
 
 
 class TetrahedralVertexFold:
@@ -78,16 +84,18 @@ class TetrahedralVertexFold:
         """Central angles (rad) of squared diagonal lengths ``squared`` (..., n - 3), m^2."""
         return self.kind.angle(self.fold.n + np.arange(self.fold.n - 3), squared)
 
-    def sample(self, count: int = 1, method: str = 'fast', rng=None) -> TetrahedralDeformations:
-        """Draw ``count`` deformations in squared lengths, with random signs.
+    def sample(self, count: int = 1, method: str = 'fast', rng=None,
+               signs=None) -> TetrahedralDeformations:
+        """Draw ``count`` deformations in squared lengths, with random signs or the sign
+        vector ``signs`` for all (as :meth:`SingleVertexFold.sample`).
 
         ``method`` is one of ``METHODS``; ``'uniform'`` is uniform in ``D`` (not in
         ``beta``).
         """
         rng = sample_request(count, method, METHODS, self.fold.n, rng)
+        sign_batch = self.fold.sample_signs(int(count), rng, signs)
         squared = sampling.sample(self.stretch, int(count), method, rng)
-        signs = sampling.random_orientation(self.kind, self.fold.n, int(count), rng)
-        return self._placed(squared, signs)
+        return self._placed(squared, sign_batch)
 
     def _placed(self, squared: np.ndarray, signs: np.ndarray) -> TetrahedralDeformations:
         values = self.stretch.lengths(squared)
@@ -114,10 +122,14 @@ class TetrahedralVertexFold:
         if np.any(outside):
             raise FoldInputError('squared_diagonals are outside DStretch: a tetrahedron has a '
                                  'negative Gram eigenvalue (it cannot be formed)')
-        near = at_zero_or_pi(self.angles(squared))
+        # in D, not in beta: D - (r_i - r_k)^2 ~ r_i r_k beta^2, so rounding of D (1e-16 r^2)
+        # is beta ~ 1e-8, past any tolerance in rad
+        lo, hi = self.kind.bounds(self.fold.n + np.arange(self.fold.n - 3))
+        near = np.minimum(squared - lo, hi - squared) <= TOLERANCE * (hi - lo)
         if np.any(near):
             d = int(np.argwhere(near)[0][-1])
-            raise SuperSingularError(f'squared_diagonals[{d}] is at an end of its range: creases '
+            raise SuperSingularError(f'squared_diagonals[{d}] is at (r_i - r_k)^2 or '
+                                     '(r_i + r_k)^2 (to 1e-9 of their gap): creases '
                                      f'{self.fold.tree.diagonals[d].tolist()} coincide or are '
                                      'opposite, and the deformation is not determined there')
         loose = (sign_arr == 0) & ~self.stretch.singular(squared)
