@@ -1,4 +1,4 @@
-"""fold_planner: simplex-tree kinematics of single-vertex folds.
+"""fold_planner: simplex-tree kinematics of single-vertex folds and closed loops.
 
 The solver is pure numpy/scipy: import it without ROS::
 
@@ -13,10 +13,13 @@ The solver is pure numpy/scipy: import it without ROS::
 from fold_planner.errors import EmptyStretchError, FoldInputError
 from fold_planner.simplex.construction_tree import ConstructionTree, make_tree
 from fold_planner.simplex.stretch import DStretch
+from fold_planner.systems.loops import PlanarLoop, SpatialLoop
 from fold_planner.systems.vertex_fold import Deformations, SingleVertexFold
+from fold_planner.systems.vertex_tetrahedra import TetrahedralVertexFold
 
 #: The paper's 6-crease flat origami vertex, degrees: the default fold of the CLI and node.
 DEFAULT_SECTOR_ANGLES_DEG = (45.0, 30.0, 65.0, 50.0, 70.0, 100.0)
 
 __all__ = ['ConstructionTree', 'DEFAULT_SECTOR_ANGLES_DEG', 'Deformations', 'DStretch',
-           'EmptyStretchError', 'FoldInputError', 'make_tree', 'SingleVertexFold']
+           'EmptyStretchError', 'FoldInputError', 'make_tree', 'PlanarLoop', 'SingleVertexFold',
+           'SpatialLoop', 'TetrahedralVertexFold']
