@@ -13,11 +13,8 @@ from numpy.typing import ArrayLike
 
 from fold_planner.errors import FoldInputError
 from fold_planner.geometry.spherical import cross
+from fold_planner.tolerances import COLLINEAR
 
-#: Dimensionless (a sine).  A vector whose component perpendicular to an axis is at most this
-#: fraction of its length lies on the axis: the direction of that component is rounding
-#: (1e-16) amplified past any use, so a fixed perpendicular is taken instead.
-_COLLINEAR = 1e-12
 
 _PAIRS = ((0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3))
 _X2 = np.array([1.0, 0.0])
@@ -142,7 +139,7 @@ def _unit_or(v: np.ndarray, fallback: np.ndarray, tiny: ArrayLike = 0.0) -> _Pai
 def _perpendicular(v: np.ndarray, u: np.ndarray) -> _Pair:
     """Unit direction of the component of ``v`` perpendicular to the unit axis ``u`` (3-D).
 
-    Where that component is at most ``_COLLINEAR |v|`` (``v`` on the axis, or zero) a fixed
+    Where that component is at most ``COLLINEAR |v|`` (``v`` on the axis, or zero) a fixed
     perpendicular is returned: the coordinate axis least aligned with ``u``, made
     perpendicular.  Returns the unit vectors and the mask of rows not that fixed choice.
     """
@@ -150,7 +147,7 @@ def _perpendicular(v: np.ndarray, u: np.ndarray) -> _Pair:
     axis = np.eye(3)[np.argmin(np.abs(u), axis=-1)]
     fixed = axis - np.sum(axis * u, axis=-1, keepdims=True) * u
     fixed /= np.linalg.norm(fixed, axis=-1, keepdims=True)
-    return _unit_or(w, fixed, _COLLINEAR * np.linalg.norm(v, axis=-1, keepdims=True))
+    return _unit_or(w, fixed, COLLINEAR * np.linalg.norm(v, axis=-1, keepdims=True))
 
 
 def place_in_plane(a: ArrayLike, b: ArrayLike, side_ab: ArrayLike, side_ac: ArrayLike,

@@ -6,8 +6,9 @@ array dimensions; vectors live in the last axis (size 3).
 
 import numpy as np
 
+from fold_planner.tolerances import COLLINEAR, SNAP
+
 TWO_PI = 2.0 * np.pi
-_SNAP = 1e-12   # rad: a triangle this close to singular is taken as exactly singular
 
 
 def spherical_sum(b1: np.ndarray, b2: np.ndarray) -> np.ndarray:
@@ -92,10 +93,10 @@ def apex_angle(opposite: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray
         with ``b`` or ``c`` equal to 0 or pi has no defined angle; 0 is
         returned there, which any placement accepts.
     """
-    # half slacks (s - opposite, s - b, s - c, pi - s), s the half perimeter; within _SNAP
+    # half slacks (s - opposite, s - b, s - c, pi - s), s the half perimeter; within SNAP
     # of singular they are rounding of 0, and the angle comes out exactly 0 or pi
     half = 0.5 * triangle_slacks(opposite, b, c)
-    half = np.where(half < _SNAP, 0.0, half)
+    half = np.where(half < SNAP, 0.0, half)
     num = np.sin(half[..., 1]) * np.sin(half[..., 2])
     den = np.sin(half[..., 3]) * np.sin(half[..., 0])
     return 2.0 * np.arctan2(np.sqrt(num), np.sqrt(den))
@@ -140,7 +141,7 @@ def _tangent_towards(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """
     t = b - np.sum(a * b, axis=-1, keepdims=True) * a
     norm = np.sqrt(np.sum(t * t, axis=-1, keepdims=True))
-    degenerate = norm <= 1e-12
+    degenerate = norm <= COLLINEAR
     if not np.any(degenerate):
         return t / norm
     axis = np.where(np.abs(a[..., :1]) < 0.9, np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]))

@@ -18,17 +18,10 @@ from typing import Any, Dict, List, Mapping, Tuple, Union
 import numpy as np
 
 from fold_planner.errors import FoldInputError
+from fold_planner.tolerances import ANGLE_TOLERANCE_DEG, DUPLICATE_TOLERANCE, PLANARITY_TOLERANCE
 
 #: Edge assignment letters read (FOLD ``edges_assignment``); C and J are refused.
 ASSIGNMENTS = 'BMVFU'
-#: Relative to the pattern size (diagonal of its bounding box): frame 0's vertices lie
-#: within this of one plane.  Exports are rounded to about 6 significant digits.
-PLANARITY_TOLERANCE = 1e-6
-#: Relative to the pattern size: two vertices closer than this are duplicates.
-DUPLICATE_TOLERANCE = 1e-9
-#: Degrees: a fold angle within this of 0 counts as 0 for the assignment sign rules, and
-#: within this beyond +-180 is taken as +-180 (FOLD writers round).
-ANGLE_TOLERANCE_DEG = 1e-6
 
 _UNSUPPORTED = {'C': 'a cut (C, FOLD 1.2)', 'J': 'a join (J, FOLD 1.2)'}
 #: A generic unit direction: vertices sorted along it, duplicates are neighbours.

@@ -20,11 +20,10 @@ from fold_planner.planning.targets import FoldAngleGoal
 from fold_planner.simplex import kinematics
 from fold_planner.simplex.construction_tree import TreeSpec
 from fold_planner.systems.vertex_fold import SingleVertexFold
+from fold_planner.tolerances import REACHED
 
 #: Largest change of any crease between consecutive frames of an animation, rad.
 FRAME_STEP = 0.05
-#: A target counts as reached within this, rad (or the file's own inconsistency).
-REACHED = 1e-6
 #: Trajectory points between two budget checks of ``frame_points`` (about 10 ms).
 _CHECK_EVERY = 4096
 

@@ -22,15 +22,7 @@ from typing import Any, Dict, List, Mapping, Tuple, Union
 import numpy as np
 
 from fold_planner.patterns.fold_format import FoldDocument, FoldFileError
-
-#: rad.  Sector angles whose sum is within this of ``2 pi`` are taken as developable
-#: (exports carry a few 1e-6 of coordinate noise) and rescaled to sum to exactly ``2 pi``.
-CLOSURE_LIMIT = 1e-4
-#: rad.  A sector within this of pi (or above) is refused: its creases would not fix the
-#: panel's plane.
-SECTOR_MARGIN = 1e-9
-#: Largest deviation of ``R^T R`` from the identity accepted in a panel frame.
-ROTATION_TOLERANCE = 1e-6
+from fold_planner.tolerances import CLOSURE_LIMIT, ROTATION_TOLERANCE, SECTOR_MARGIN
 
 
 @dataclass(frozen=True, eq=False)

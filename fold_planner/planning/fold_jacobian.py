@@ -18,10 +18,10 @@ from scipy.sparse.csgraph import connected_components
 import scipy.sparse.linalg
 
 from fold_planner import budget
-from fold_planner.simplex.kinematics import SNAP
 from fold_planner.simplex.stretch import largest_ball
+from fold_planner.tolerances import SNAP
 
-#: A point with a triangle's half slack up to twice ``kinematics.SNAP`` lies on a face.
+#: A point with a triangle's half slack up to twice ``SNAP`` lies on a face.
 ON_FACE = 2 * SNAP
 #: Residual (rad) at which a local solve stops.
 _CONVERGED = 1e-13

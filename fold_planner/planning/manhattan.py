@@ -25,9 +25,8 @@ from fold_planner import budget
 from fold_planner.errors import NoPathError
 from fold_planner.inputs import shown
 from fold_planner.simplex.stretch import DStretch, TOLERANCE
+from fold_planner.tolerances import SAME
 
-#: Shape parameters closer than this are equal, rad.
-SAME = 1e-12
 #: Splits of a segment before the search gives up (0: direct moves only).
 MAX_SPLITS = 3
 #: Most points of the staircase's straight part through the interior.

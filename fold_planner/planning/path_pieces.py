@@ -20,7 +20,7 @@ from fold_planner.planning import manhattan, strata, timing
 from fold_planner.planning.path_checks import arrival_miss
 from fold_planner.systems.assignment import violations
 from fold_planner.systems.vertex_fold import Deformations, SingleVertexFold
-from fold_planner.tolerances import TOLERANCE
+from fold_planner.tolerances import LIMIT_TOLERANCE, TOLERANCE
 
 #: Path types.
 METHODS = ('auto', 'linear', 'manhattan')
@@ -28,11 +28,6 @@ METHODS = ('auto', 'linear', 'manhattan')
 #: diagonal change (at most half the leg); far above the 1e-12 rad at which placement
 #: snaps a triangle to singular.
 _PROBE = 1e-8
-#: Largest fold-angle difference between the extrapolated limit and the exact end, rad:
-#: beyond it the chart's limit is another state.  Fold angles next to a singular end go
-#: like ``a + b sqrt(d)``; extrapolating from ``d`` and ``4 d`` leaves an error of order
-#: ``d = 1e-8``.
-LIMIT_TOLERANCE = 1e-6
 
 
 @dataclass(frozen=True)

@@ -44,10 +44,8 @@ from fold_planner.planning.fold_jacobian import chebyshev_centre, least_squares,
 from fold_planner.simplex.kinematics import CreaseAngles, ear_pin, wrap
 from fold_planner.simplex.stretch import nearest_l1
 from fold_planner.systems.vertex_fold import Deformations
-from fold_planner.tolerances import REGULAR, TOLERANCE
+from fold_planner.tolerances import IK_TOLERANCE, REGULAR, TOLERANCE
 
-#: Largest fold-angle error of a solved fold-angle goal, rad (checked by forward kinematics).
-IK_TOLERANCE = 1e-9
 #: Samples that seed the choice of candidate strata.
 SEED_SAMPLES = 256
 #: Other sign patterns tried at the start point, and candidates tried in all (those, then

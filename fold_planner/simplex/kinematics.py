@@ -35,13 +35,12 @@ import scipy.sparse
 from fold_planner.geometry.spherical import (apex_angle, central_angle, cross,
                                              place_third_vertex, unit)
 from fold_planner.simplex.construction_tree import ConstructionTree
+from fold_planner.tolerances import SNAP
 
 #: Half slacks (s - jk, s - ik, s - ij, pi - s) = sides (ij, jk, ik) @ _HALF_SLACKS + offset.
 _HALF_SLACKS = 0.5 * np.array([[1.0, 1.0, -1.0, -1.0], [-1.0, 1.0, 1.0, -1.0],
                                [1.0, -1.0, 1.0, -1.0]])
 _HALF_OFFSET = np.array([0.0, 0.0, 0.0, np.pi])
-#: Half slack (rad) below which a triangle is exactly singular, as in ``apex_angle``.
-SNAP = 1e-12
 #: Slot of the side opposite vertex position q (sides are (i, j), (j, k), (i, k)).
 _OPPOSITE_SIDE = np.array([1, 2, 0])
 #: For angle position q and side slot s: the vertex at the far end of side s from q

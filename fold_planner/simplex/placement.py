@@ -114,7 +114,9 @@ def _hinged(tree, level, depth, points, pa, pb, ac, bc, dihedrals) -> np.ndarray
     d, ref = diagonal[level], reference[level]
     x = points[..., np.maximum(ref, 0), :].copy()
     x[..., ref < 0, :] = (0.0, 1.0, 0.0)            # the first triangle: the x-y plane, +y
-    angle = np.where(d >= 0, dihedrals[..., np.maximum(d, 0)] * factor[level], 0.0)
+    angle = 0.0
+    if dihedrals.shape[-1]:                         # n = 3: no diagonal, nothing to turn
+        angle = np.where(d >= 0, dihedrals[..., np.maximum(d, 0)] * factor[level], 0.0)
     return euclidean.hinge_place(pa, pb, x, ac, bc, angle)
 
 

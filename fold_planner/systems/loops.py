@@ -38,7 +38,8 @@ class LoopDeformations:
         Diagonal lengths, m.
     orientation : ndarray
         Signs, shape (..., n - 2), int8 (0 at singular triangles), for a planar loop;
-        dihedral angles, shape (..., n - 3), rad in ``(-pi, pi]``, for a spatial one.
+        dihedral angles, shape (..., n - 3), rad in ``(-pi, pi]`` (0 beside a singular
+        triangle), for a spatial one.
     """
 
     def __init__(self, loop: 'Loop', diagonals: np.ndarray, orientation: np.ndarray) -> None:
@@ -53,9 +54,11 @@ class LoopDeformations:
 
     @cached_property
     def orientation(self) -> np.ndarray:
-        """Signs (0 exactly at singular triangles) or dihedral angles (see the class)."""
+        """Signs (0 exactly at singular triangles) or dihedral angles (see the class; 0 on a
+        diagonal beside a singular triangle, where it turns nothing and reads 0)."""
         if self.loop.kind.orientation == 'dihedral':
-            return self._orientation
+            beside = self.singular[..., self.loop.tree.diagonal_triangles].any(axis=-1)
+            return np.where(beside, 0.0, self._orientation)
         return np.where(self.singular, 0, self._orientation).astype(np.int8)
 
     @cached_property
@@ -142,7 +145,8 @@ class Loop:
         Raises
         ------
         SuperSingularError
-            A diagonal of length 0: the deformation is not determined there.
+            A diagonal of length 0: the deformation is not determined there; in space also
+            collinear triangles between two non-collinear ones (their turn is lost).
         """
         x = as_batch(np.empty(np.shape(orientation)[:-1] + (0,)) if self.n == 3 else diagonals,
                      self.n - 3, 'diagonals')
@@ -160,6 +164,11 @@ class Loop:
             raise SuperSingularError(f'diagonals[{d}] {self.tree.diagonals[d].tolist()} has '
                                      'length 0: the triangles on it turn freely about the '
                                      'joint, so the deformation is not determined')
+        if self.kind.orientation == 'dihedral' and np.any(_unhinged(self.tree, result.singular)):
+            raise SuperSingularError('diagonals: a chain of collinear triangles lies between two '
+                                     'non-collinear ones; their turn about its line is no '
+                                     'dihedral of this tree, so the deformation is not '
+                                     'determined')
         if self.kind.orientation == 'sign' and np.any((orient == 0) & ~result.singular):
             t = int(np.argwhere((orient == 0) & ~result.singular)[0][-1])
             raise FoldInputError(f'signs[{t}] = 0 but triangle {t} is not singular: give +-1')
@@ -205,6 +214,35 @@ class SpatialLoop(Loop):
     diagonal)."""
 
     kind = SPACE
+
+
+def _unhinged(tree, singular: np.ndarray) -> np.ndarray:
+    """Which spatial deformations (shape (...)) have a cluster of singular triangles, joined
+    by diagonals, beside two or more regular triangles (``singular`` shape (..., n - 2)).
+
+    The cluster's points lie on one line, and the turn of the regular triangles beside it
+    about that line is no dihedral of the tree (every dihedral reads 0 at a singular
+    triangle; placement hinges on a fixed perpendicular there).
+    """
+    flat = singular.reshape(-1, singular.shape[-1])
+    m = flat.shape[-1]
+    t1, t2 = tree.diagonal_triangles.T
+    rows = np.arange(len(flat))[:, None]
+    label = np.where(flat, np.arange(m), m)          # a cluster's label: its least triangle
+    inner = flat[:, t1] & flat[:, t2]
+    while True:
+        low = np.where(inner, np.minimum(label[:, t1], label[:, t2]), m)
+        new = label.copy()
+        np.minimum.at(new, (rows, t1), low)
+        np.minimum.at(new, (rows, t2), low)
+        if np.array_equal(new, label):
+            break
+        label = new
+    beside = flat[:, t1] != flat[:, t2]              # a cluster's diagonal to a regular triangle
+    cluster = np.where(flat[:, t1], label[:, t1], label[:, t2])
+    count = np.zeros((len(flat), m + 1), dtype=int)
+    np.add.at(count, (np.broadcast_to(rows, beside.shape)[beside], cluster[beside]), 1)
+    return np.any(count[:, :m] >= 2, axis=-1).reshape(singular.shape[:-1])
 
 
 def _limits(limits, n: int) -> Optional[np.ndarray]:
