@@ -18,7 +18,7 @@ from scipy.sparse.csgraph import connected_components
 import scipy.sparse.linalg
 
 from fold_planner import budget
-from fold_planner.simplex.stretch import largest_ball
+from fold_planner.simplex.polytope import largest_ball
 from fold_planner.tolerances import SNAP
 
 #: A point with a triangle's half slack up to twice ``SNAP`` lies on a face.

@@ -42,7 +42,7 @@ from fold_planner.errors import FoldInputError, GoalUnreachableError, SuperSingu
 from fold_planner.inputs import fold_angle_targets, SHOWN
 from fold_planner.planning.fold_jacobian import chebyshev_centre, least_squares, ON_FACE
 from fold_planner.simplex.kinematics import CreaseAngles, ear_pin, wrap
-from fold_planner.simplex.stretch import nearest_l1
+from fold_planner.simplex.polytope import nearest_l1
 from fold_planner.systems.vertex_fold import Deformations
 from fold_planner.tolerances import IK_TOLERANCE, REGULAR, TOLERANCE
 

@@ -43,7 +43,8 @@ import scipy.optimize
 
 from fold_planner import budget
 from fold_planner.simplex import placement
-from fold_planner.simplex.stretch import DStretch, uniform_in
+from fold_planner.simplex.polytope import uniform_in
+from fold_planner.simplex.stretch import DStretch
 
 METHODS = ('fast', 'uniform', 'lp')
 
