@@ -56,6 +56,11 @@ LIMIT_TOLERANCE = 1e-6
 #: half perimeter) is below this is exactly singular: its angles are snapped to 0 or pi.
 SNAP = 1e-12
 
+#: Share of a squared diagonal's range ``[(r_i - r_k)^2, (r_i + r_k)^2]`` (Approach One)
+#: within which it is at an end: creases coincide or oppose (``beta`` within about 2e-6 rad
+#: of 0 or pi, the order of ``REGULAR``).
+RANGE_END = 1e-12
+
 #: Shape parameters closer than this are equal, rad.
 SAME = 1e-12
 

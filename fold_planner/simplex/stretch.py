@@ -160,7 +160,10 @@ class DStretch:
             return outside, parent_box
         first = tree.levels[0]
         # the root edge seen from one first-level triangle: the other one's subtree
-        parent_outside = self.subtree[first[::-1]]
+        parent_outside = np.stack([np.maximum(self.subtree[first[::-1], 0],
+                                              self.bounds[tree.root_edge, 0]),
+                                   np.minimum(self.subtree[first[::-1], 1],
+                                              self.bounds[tree.root_edge, 1])], axis=-1)
         for depth, level in enumerate(tree.levels):
             if depth > 0:
                 parent_outside = outside[tree.parent_edge[level]]

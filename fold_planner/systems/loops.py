@@ -110,7 +110,8 @@ class Loop:
         self.stretch = DStretch(self.lengths, self.tree, self.kind, _limits(limits, self.n))
         #: m: the longest link; tolerances of lengths are relative to it
         self.scale = float(self.lengths.max())
-        if self.stretch.is_empty:
+        below = self.stretch.below          # empty to the tolerance forward holds it to, too
+        if self.stretch.is_empty or np.any(below[:, 0] > below[:, 1] + TOLERANCE * self.scale):
             raise EmptyStretchError(
                 f'lengths {shown(self.lengths)} m: DStretch is empty, the loop cannot close'
                 + (' within the limits' if limits is not None else
@@ -153,7 +154,7 @@ class Loop:
         orient = self._orientation(orientation, x.shape[:-1])
         far = np.argwhere(~self.stretch.contains(x, TOLERANCE * self.scale).reshape(-1))
         if far.size:
-            row = x.reshape(-1, x.shape[-1])[far[0, 0]]
+            row = x[np.unravel_index(far[0, 0], x.shape[:-1])]
             t = int(np.argmin(self.stretch.slacks(row).min(axis=-1)))
             raise FoldInputError(f'diagonals are outside DStretch: triangle {t} '
                                  f'{self.tree.triangles[t].tolist()} cannot be formed (or a '

@@ -24,7 +24,7 @@ from fold_planner.simplex import kinematics, placement, sampling
 from fold_planner.simplex.kinds import ConeTetrahedra
 from fold_planner.simplex.stretch import DStretch
 from fold_planner.systems.vertex_fold import Deformations, SingleVertexFold
-from fold_planner.tolerances import TOLERANCE
+from fold_planner.tolerances import RANGE_END
 
 
 #: Samplers of a spectrahedron (the ``lp`` baseline needs a polytope).
@@ -51,6 +51,12 @@ class TetrahedralDeformations(Deformations):
         self.approach = approach
         self.squared_diagonals = squared
         self.points = directions * radii
+
+    @property
+    def super_singular(self) -> np.ndarray:
+        """Which diagonals are at an end of their range, shape (..., n - 3), bool
+        (:meth:`TetrahedralVertexFold.super_singular`)."""
+        return self.approach.super_singular(self.squared_diagonals)
 
     def __getitem__(self, index) -> 'TetrahedralDeformations':
         return TetrahedralDeformations(self.approach, self.squared_diagonals[index],
@@ -109,8 +115,8 @@ class TetrahedralVertexFold:
         Raises
         ------
         SuperSingularError
-            A diagonal at its least or largest value (creases coinciding or opposite): the
-            tetrahedra on it do not fix the deformation.
+            A diagonal at an end of its range (:meth:`super_singular`; creases coinciding
+            or opposite): the tetrahedra on it do not fix the deformation.
         """
         sign_arr = self.fold.validate_signs(signs)
         squared = as_batch(np.empty(sign_arr.shape[:-1] + (0,)) if self.fold.n == 3
@@ -122,14 +128,11 @@ class TetrahedralVertexFold:
         if np.any(outside):
             raise FoldInputError('squared_diagonals are outside DStretch: a tetrahedron has a '
                                  'negative Gram eigenvalue (it cannot be formed)')
-        # in D, not in beta: D - (r_i - r_k)^2 ~ r_i r_k beta^2, so rounding of D (1e-16 r^2)
-        # is beta ~ 1e-8, past any tolerance in rad
-        lo, hi = self.kind.bounds(self.fold.n + np.arange(self.fold.n - 3))
-        near = np.minimum(squared - lo, hi - squared) <= TOLERANCE * (hi - lo)
+        near = self.super_singular(squared)
         if np.any(near):
             d = int(np.argwhere(near)[0][-1])
             raise SuperSingularError(f'squared_diagonals[{d}] is at (r_i - r_k)^2 or '
-                                     '(r_i + r_k)^2 (to 1e-9 of their gap): creases '
+                                     f'(r_i + r_k)^2 (to {RANGE_END:g} of their gap): creases '
                                      f'{self.fold.tree.diagonals[d].tolist()} coincide or are '
                                      'opposite, and the deformation is not determined there')
         loose = (sign_arr == 0) & ~self.stretch.singular(squared)
@@ -137,6 +140,17 @@ class TetrahedralVertexFold:
             t = int(np.argwhere(loose)[0][-1])
             raise FoldInputError(f'signs[{t}] = 0 but tetrahedron {t} is not flat: give +-1')
         return self._placed(squared, sign_arr)
+
+    def super_singular(self, squared: np.ndarray) -> np.ndarray:
+        """Which diagonals (squared lengths (..., n - 3), m^2) are at ``(r_i - r_k)^2`` or
+        ``(r_i + r_k)^2`` within ``RANGE_END`` of that gap; bool, same shape.
+
+        Tested in ``D``, not in ``beta``: ``D - (r_i - r_k)^2 ~ r_i r_k beta^2``, so a share
+        ``RANGE_END`` of the gap ``4 r_i r_k`` is ``beta ~ 2e-6`` rad, while rounding of ``D``
+        (1e-16 of it) is ``beta ~ 1e-8`` rad.
+        """
+        lo, hi = self.kind.bounds(self.fold.n + np.arange(self.fold.n - 3))
+        return np.minimum(squared - lo, hi - squared) <= RANGE_END * (hi - lo)
 
     def inverse(self, points, atol: float = 1e-6) -> Tuple[np.ndarray, np.ndarray]:
         """Squared diagonal lengths (m^2) and signs from points ``P`` (..., n, 3), m, the
