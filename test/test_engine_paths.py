@@ -70,8 +70,15 @@ def test_spatial_paths_close_and_turn_the_short_way(seed):
     loop = SpatialLoop(rng.uniform(0.5, 2.0, 6), tree='fan:1')
     ends = loop.sample(2, rng=rng)
     path, placed = plan_loop(loop, ends[0], ends[1])
-    assert np.allclose(_links(placed.points), loop.lengths, atol=1e-9)
-    assert np.allclose(placed.points[-1], ends[1].points, atol=1e-9)
+    p = placed.points
+    assert np.allclose(_links(p), loop.lengths, atol=1e-9)
+    assert np.allclose(p[0], ends[0].points, atol=1e-9)
+    distances = np.linalg.norm(p[:, :, None] - p[:, None], axis=-1)
+    goal = ends[1].points
+    assert np.allclose(distances[-1], np.linalg.norm(goal[:, None] - goal[None], axis=-1),
+                       atol=1e-9)                         # the goal, up to a rotation
+    assert np.linalg.norm(np.diff(p, axis=0), axis=-1).max() <= (
+        SPACING_SHARE * loop.lengths.sum() + 1e-12)
     turn = np.angle(np.exp(1j * np.diff(placed.orientation, axis=0)))
     total = np.abs(np.angle(np.exp(1j * (ends[1].orientation - ends[0].orientation))))
     assert np.allclose(np.abs(turn).sum(axis=0), total, atol=1e-9)     # monotone, short way
@@ -104,3 +111,14 @@ def test_paths_refuse_ends_of_another_system():
         plan_loop(loop, other.sample(1, rng=2)[0], a[1])
     with pytest.raises(FoldInputError, match='goal'):
         plan_loop(loop, a[0], a)
+
+
+def test_spatial_path_from_a_flat_triangle_keeps_one_frame():
+    # the start's triangle (0, 1, 2) is flat: a frame fixed by P2 would turn over at once
+    loop = SpatialLoop([1.0] * 5)
+    start = loop.forward([2.0, 1.0], [0.0, 1.0])
+    goal = loop.forward([1.5, 1.2], [0.3, -2.0])
+    _, placed = plan_loop(loop, start, goal)
+    jumps = np.linalg.norm(np.diff(placed.points, axis=0), axis=-1).max()
+    assert jumps <= SPACING_SHARE * 5.0 + 1e-12
+    assert np.allclose(_links(placed.points), 1.0, atol=1e-9)

@@ -30,8 +30,9 @@ STEP_SHARE = 0.02
 #: Default largest move of a point between path points, as a share of the system's size
 #: (near a singular placement points move fast: legs are refined there).
 SPACING_SHARE = 0.02
-#: Most rounds of refinement (each halves the steps that move a point too far).
-REFINE_ROUNDS = 12
+#: Most rounds of refinement (each halves the steps that move a point too far; beside a
+#: crossing points move like the square root of the step, so a round gains sqrt 2 there).
+REFINE_ROUNDS = 20
 
 
 @dataclass(frozen=True)
@@ -140,7 +141,9 @@ def plan_loop(loop, start, goal, step: Optional[float] = None):
     -------
     path : EnginePath
     deformations : LoopDeformations
-        Every point of the path placed, batch shape (m,).
+        Every point of the path placed, batch shape (m,).  A spatial loop's points stay in
+        one continuous frame from the start's base frame (:func:`continuous`): the last is
+        the goal up to a rotation about ``P[0]``.
     """
     for name, end in (('start', start), ('goal', goal)):
         if end.loop is not loop or end.diagonals.ndim != 1:
@@ -156,11 +159,28 @@ def plan_loop(loop, start, goal, step: Optional[float] = None):
     else:
         ways, orient = sign_waypoints(loop.stretch, a, b, start.orientation, goal.orientation)
         params, along = discretise(loop.stretch, ways, orient, step)
-    params, along = refine(lambda x, o: loop.forward(x, o).points, params, along,
-                           SPACING_SHARE * float(loop.lengths.sum()),
-                           loop.kind.orientation == 'dihedral')
+    spatial = loop.kind.orientation == 'dihedral'
+
+    def place(x, o):
+        points = loop.forward(x, o).points
+        return continuous(points) if spatial else points
+    params, along = refine(place, params, along, SPACING_SHARE * float(loop.lengths.sum()),
+                           spatial)
     path = EnginePath(np.array(ways), np.array(orient), params, along)
-    return path, loop.forward(params, along)
+    placed = loop.forward(params, along)
+    return path, type(placed)(loop, params, along, place(params, along))
+
+
+def continuous(points: np.ndarray) -> np.ndarray:
+    """Points of a path (m, n, 3) each turned about the origin onto the one before (the
+    rotation of least squares, Kabsch), so that the frame moves continuously: a frame fixed
+    by the points themselves turns over where they pass through a line."""
+    out = points.copy()
+    for k in range(1, len(out)):
+        u, _, vt = np.linalg.svd(out[k].T @ out[k - 1])
+        flip = np.sign(np.linalg.det(u @ vt))
+        out[k] = out[k] @ (u @ np.diag([1.0, 1.0, flip]) @ vt)
+    return out
 
 
 def plan_tetrahedra(approach, start, goal, step: Optional[float] = None):

@@ -177,7 +177,7 @@ def local_orders(stretch: DStretch, start: np.ndarray, goal: np.ndarray) -> np.n
     back = np.argsort(np.argsort(stretch.tree.triangle_edges, axis=1), axis=1)
     sides = np.take_along_axis(sides, back[:, None, :], axis=-1)
     slack = stretch.kind.slacks(tris, sides.transpose(1, 0, 2))   # (8, n - 2, m)
-    valid = np.all(slack >= -TOLERANCE * stretch.kind.scale(tris)[:, None], axis=-1).T
+    valid = np.all(slack >= -TOLERANCE * stretch.slack_scale[:, None], axis=-1).T
     return valid[:, _PREFIXES[:, 0]] & valid[:, _PREFIXES[:, 1]]
 
 

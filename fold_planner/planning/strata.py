@@ -25,9 +25,10 @@ from fold_planner.simplex.stretch import DStretch, TOLERANCE
 
 #: Weight of the L1 path length against the slacks in the crossing LP (unitless).
 _LENGTH_WEIGHT = 1e-3
-#: Margins kept between crossing diagonals and 0 or pi, tried in turn, rad.  A diagonal
-#: of length 0 or pi makes two crease directions coincide or oppose; the fold angles are
-#: not continuous there, so a path must not pass through such a point.
+#: Margins kept between crossing diagonals and the kind's own bounds, tried in turn: rad
+#: from 0 and pi on the sphere, shares of the longest link from length 0 for loops.  There
+#: two crease directions (two joints) coincide or oppose and the placement is not
+#: determined, so a path must not pass through such a point.
 MARGINS = (0.05, 1e-3)
 #: Most sign choices tried for the triangles singular at the start or the goal.
 MAX_SIGN_CHOICES = 64
@@ -91,12 +92,12 @@ def check_connected(stretch: DStretch, start_signs: np.ndarray, goal_signs: np.n
         box, unit = stretch.triangle_boxes[t], stretch.kind.unit
         if unit == 'rad':
             box, unit = np.degrees(box), 'deg'
+        sides = '; '.join(f'[{lo:.6g}, {hi:.6g}]' for lo, hi in box)
         raise NoPathError(
             f'no path: triangle {t} {tri} has sign {int(start_signs[t]):+d} at the start and '
             f'{int(goal_signs[t]):+d} at the goal, but it is never singular in DStretch (its '
-            f'sides stay within {np.round(box, 3).tolist()} {unit}, where it cannot '
-            'degenerate), so its orientation cannot change: start and goal lie in different '
-            'components of DSpace')
+            f'sides stay within {sides} {unit}, where it cannot degenerate), so its '
+            'orientation cannot change: start and goal lie in different components of DSpace')
 
 
 @lru_cache(maxsize=32)
@@ -174,7 +175,8 @@ def crossings(stretch: DStretch, start: np.ndarray, goal: np.ndarray, start_sign
 
 def _rows(stretch: DStretch, here: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     """Per triangle, the slack row of its reachable face nearest to ``here``."""
-    reachable = stretch.least_slacks[triangles] <= TOLERANCE
+    scale = stretch.slack_scale[triangles, None]
+    reachable = stretch.least_slacks[triangles] <= TOLERANCE * scale
     slack = np.where(reachable, stretch.slacks(here)[triangles], np.inf)
     return stretch.slack_rows * triangles + np.argmin(slack, axis=-1)
 
@@ -190,7 +192,12 @@ def _single_crossing(stretch: DStretch, here: np.ndarray, goal: np.ndarray,
             singular = stretch.singular(w)
             if stretch.contains(w) and singular[t]:
                 return w, singular
+    if stretch.kind.unit == 'rad':
+        where = (f'within {MARGINS[-1]:g} rad of 0 or pi (two creases coincide or oppose, and '
+                 'the fold angles jump there)')
+    else:
+        where = (f'within {MARGINS[-1] * stretch.unit:g} {stretch.kind.unit} of its least '
+                 'value (two points coincide, and the placement is not determined there)')
     raise NoPathError(f'no path: triangle {t} {stretch.tree.triangles[t].tolist()} is singular '
-                      f'only where a diagonal is within {MARGINS[-1]:g} rad of 0 or pi (two '
-                      'creases coincide or oppose, and the fold angles jump there), so its '
-                      'sign cannot change along a continuous motion')
+                      f'only where a diagonal is {where}, so its sign cannot change along a '
+                      'continuous motion')

@@ -119,7 +119,7 @@ class ConeTetrahedra:
     edges ``O i`` are fixed and edge ``(i, k)`` of the loop has squared length
     ``D = r_i^2 + r_k^2 - 2 r_i r_k cos beta``, increasing in the central angle ``beta``
     of the two creases.  A tetrahedron exists iff its Gram matrix is positive
-    semidefinite (:func:`fold_planner.geometry.euclidean.gram_slacks`, the slacks), and,
+    semidefinite (the slacks: eigenvalues of its normalised form, :meth:`slacks`), and,
     ``D`` being monotone in ``beta`` edge by edge, iff the spherical triangle of the
     three creases does: projections (:meth:`third_side`) are exact through that map.
 
@@ -174,17 +174,22 @@ class ConeTetrahedra:
         return (r2[:, 0], r2[:, 1], r2[:, 2], sides[..., 0], sides[..., 2], sides[..., 1])
 
     def slacks(self, tris: np.ndarray, sides: np.ndarray) -> np.ndarray:
-        """Eigenvalues of the Gram matrices of the tetrahedra over tree triangles ``tris``
-        (shape (t,)), shape (..., t, 3), m^2, from their squared sides ``(i, j), (j, k),
-        (i, k)`` (shape (..., t, 3))."""
-        return euclidean.gram_slacks(*self._gram_args(tris, sides))
+        """Eigenvalues of the normalised Gram matrices ``R^-1 G R^-1`` (``R`` the radii of
+        the tetrahedron's three points) of the tetrahedra over tree triangles ``tris``
+        (shape (t,)), shape (..., t, 3), unitless, ascending, from their squared sides
+        ``(i, j), (j, k), (i, k)`` (m^2, shape (..., t, 3)).  ``R^-1 G R^-1`` is congruent
+        to the Gram matrix ``G`` (PSD iff ``G`` is) and is the matrix of the cosines of the
+        creases' central angles, so one tolerance serves every choice of radii."""
+        r = self.radii[self.tree.triangles[tris]]                       # (t, 3)
+        gram = euclidean.gram(*self._gram_args(tris, sides))
+        return np.linalg.eigvalsh(gram / (r[:, :, None] * r[:, None, :]))
 
     def least_slacks(self, tris: np.ndarray, boxes: np.ndarray) -> np.ndarray:
         """Least spherical-triangle slack of each tetrahedron over boxes of its squared
-        sides (shape (t, 3, 2)), shape (t, 4), rad: 0 where it can be flat (coplanar)."""
+        sides (shape (t, 3, 2)), shape (t, 4), rad: ``<= 0`` where it can be flat."""
         angles = self.angle(self.tree.triangle_edges[tris][..., None], boxes)
         return SPHERE.least_slacks(tris, angles)
 
     def scale(self, tris: np.ndarray) -> np.ndarray:
-        """Size of each tetrahedron's Gram eigenvalues: its largest ``r^2``, m^2."""
-        return np.max(self.radii[self.tree.triangles[tris]], axis=-1) ** 2
+        """Size of each tetrahedron's slacks: 1 (they are unitless)."""
+        return np.ones(len(tris))

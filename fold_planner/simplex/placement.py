@@ -56,7 +56,11 @@ def place(tree: ConstructionTree, kind, values: np.ndarray,
     points = np.zeros(batch + (tree.n, kind.dim))
     u, v = tree.edge_endpoints(tree.root_edge)
     _place_root(kind, tree.root_edge, values, points, u, v)
-    for depth, level in enumerate(tree.levels):
+    levels = tree.levels
+    if kind.name == 'space' and len(levels[0]) == 2:    # the second root triangle hinges on
+        # the first one's third point: place them one after the other
+        levels = (levels[0][:1], levels[0][1:]) + levels[1:]
+    for depth, level in enumerate(levels):
         a, b, c = tree.placement[level].T
         ab = values[..., tree.parent_edge[level]]
         ac, bc = (values[..., e] for e in tree.child_edges[level].T)

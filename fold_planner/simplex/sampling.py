@@ -23,7 +23,8 @@
 ``uniform``
     Coordinate hit-and-run (the Gibbs sampler of the uniform law on DStretch).
     Chains start at ``fast`` samples and run ``sweeps`` full sweeps; each
-    sweep redraws every diagonal uniformly on its chord given the others.
+    sweep redraws every diagonal uniformly on its chord given the others (the kind's
+    exact third side in both of its triangles, cut by the diagonal's bounds and limits).
     Diagonals that share no triangle are redrawn together.  The uniform law
     is stationary and each step keeps the chain inside DStretch; with the
     default 20 sweeps the coordinate means and variances agree with long
@@ -60,7 +61,7 @@ CHUNK_WORK = 100_000
 
 
 def _tree_draw(stretch: DStretch, count: int, rng: np.random.Generator) -> np.ndarray:
-    """Root-to-leaves draws over ``stretch.tree``, shape (count, n - 3), rad."""
+    """Root-to-leaves draws over ``stretch.tree``, shape (count, n - 3), the kind's unit."""
     return stretch.draw(rng.random((2 * len(stretch.tree.triangles) + 1, count)))
 
 
@@ -83,7 +84,7 @@ def random_orientation(kind, n: int, count: int, rng: np.random.Generator) -> np
 
 def sample_fast(stretch: DStretch, count: int, rng: np.random.Generator,
                 total: Optional[int] = None) -> np.ndarray:
-    """Exact structured samples of DStretch, shape (count, n - 3), rad.
+    """Exact structured samples of DStretch, shape (count, n - 3), the kind's unit.
 
     ``total``: the size of the whole batch when this is a chunk of it (default ``count``);
     it chooses the route (a balanced tree for small batches of deep trees), the same for
@@ -110,8 +111,8 @@ def _colour_classes(stretch: DStretch) -> List[np.ndarray]:
 
 def sample_uniform(stretch: DStretch, count: int, rng: np.random.Generator,
                    sweeps: int = UNIFORM_SWEEPS, total: Optional[int] = None) -> np.ndarray:
-    """Approximately uniform samples of DStretch by hit-and-run, shape (count, n - 3), rad,
-    started from :func:`sample_fast` draws (``total`` as there)."""
+    """Approximately uniform samples of DStretch by hit-and-run, shape (count, n - 3), the
+    kind's unit, started from :func:`sample_fast` draws (``total`` as there)."""
     tree = stretch.tree
     n = tree.n
     edges = np.empty((count, n + stretch.dimension))
@@ -125,9 +126,10 @@ def sample_uniform(stretch: DStretch, count: int, rng: np.random.Generator,
     for _ in range(sweeps):
         budget.check()
         for diag in classes:
-            chord = _chord(stretch, diagonals[diag], others[diag], edges)
-            edges[:, n + diag] = np.clip(uniform_in(rng.random(chord[0].shape), *chord),
-                                         *stretch.bounds[n + diag].T)
+            lo, hi = _chord(stretch, diagonals[diag], others[diag], edges)
+            bounds = stretch.bounds[n + diag].T
+            lo, hi = np.maximum(lo, bounds[0]), np.minimum(hi, bounds[1])
+            edges[:, n + diag] = np.clip(uniform_in(rng.random(lo.shape), lo, hi), *bounds)
     return edges[:, n:]
 
 
@@ -144,7 +146,7 @@ def _chord(stretch: DStretch, diagonals: np.ndarray, others: np.ndarray, edges: 
 
 
 def sample_lp(stretch: DStretch, count: int, rng: np.random.Generator) -> np.ndarray:
-    """Baseline samples from one HiGHS LP each, shape (count, n - 3), rad."""
+    """Baseline samples from one HiGHS LP each, shape (count, n - 3), the kind's unit."""
     a, b = stretch.matrix
     centre, _ = stretch.chebyshev_center
     out = np.empty((count, stretch.dimension))
@@ -180,7 +182,7 @@ def sample(stretch: DStretch, count: int, method: str, rng: np.random.Generator)
     """Dispatch to a sampler by name (one of ``METHODS``), in chunks of ``CHUNK_WORK``
     crease-deformations with :func:`fold_planner.budget.check` between them.
 
-    Returns shape (count, n - 3), rad: O(count n) memory.
+    Returns shape (count, n - 3), the kind's unit: O(count n) memory.
     """
     if stretch.dimension == 0:
         return np.empty((count, 0))

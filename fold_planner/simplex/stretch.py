@@ -52,7 +52,11 @@ class DStretch:
         Per edge id, the interval it can take given the simplices below it
         (sides: their value twice; the root diagonal: its exact range).
     is_empty : bool
-        True when no shape parameters are feasible (within ``TOLERANCE``).
+        True when no shape parameters are feasible (within ``TOLERANCE``, see ``unit``).
+    unit : float
+        What one unit of tolerance is: 1 for central angles and tetrahedra (whose slacks
+        are unitless), the longest side for lengths (m), so that a loop's tolerances are
+        relative to its size.
     """
 
     def __init__(self, sides: np.ndarray, tree: ConstructionTree, kind=SPHERE,
@@ -63,11 +67,15 @@ class DStretch:
         self.dimension = tree.n - 3
         self.limits = limits
         self.bounds = np.stack(self.kind.bounds(np.arange(2 * tree.n - 3)), axis=-1)
+        #: the kind's own bounds, where placement is not determined (limits are not)
+        self.kind_bounds = self.bounds[tree.n:].copy()
+        self.unit = float(np.max(sides)) if self.kind.unit == 'm' else 1.0
         if limits is not None:
             self.bounds[tree.n:, 0] = np.maximum(self.bounds[tree.n:, 0], limits[:, 0])
             self.bounds[tree.n:, 1] = np.minimum(self.bounds[tree.n:, 1], limits[:, 1])
         self.below, self.subtree = self._below_intervals()
-        self.is_empty = bool(np.any(self.below[:, 0] > self.below[:, 1] + TOLERANCE))
+        self.is_empty = bool(np.any(self.below[:, 0] > self.below[:, 1]
+                                    + TOLERANCE * self._bound_unit))
 
     @property
     def sector_angles(self) -> np.ndarray:
@@ -228,7 +236,7 @@ class DStretch:
         meets the singular boundary iff some slack is ``<= 0`` somewhere in the
         box (:attr:`least_slacks`).
         """
-        return np.min(self.least_slacks, axis=-1) <= TOLERANCE
+        return np.min(self.least_slacks, axis=-1) <= TOLERANCE * self.slack_scale
 
     @cached_property
     def slack_system(self) -> Tuple[scipy.sparse.csr_matrix, np.ndarray]:
@@ -255,13 +263,17 @@ class DStretch:
         return s, g
 
     def with_margin(self, margin: float) -> np.ndarray:
-        """``b`` of :attr:`matrix` with every diagonal kept ``margin`` inside its bounds (away
-        from 0 and ``pi`` on the sphere, from 0 for lengths), ``margin`` in rad or, for
-        lengths, as a share of the longest side."""
-        a, b = self.matrix
-        rows = self.dimension + int(np.isfinite(self.bounds[self.tree.n:, 1]).sum())
-        scale = 1.0 if self.kind.unit == 'rad' else float(np.max(self.sides))
-        return np.concatenate([b[:len(b) - rows], b[len(b) - rows:] - margin * scale])
+        """``b`` of :attr:`matrix` with every diagonal kept ``margin`` (times :attr:`unit`)
+        away from the kind's own bounds, where placement is not determined (0 and ``pi`` on
+        the sphere, 0 for lengths); limits are kept as they are."""
+        _, b = self.matrix
+        lo, hi = self.bounds[self.tree.n:].T
+        kind_lo, kind_hi = self.kind_bounds.T
+        capped = np.isfinite(hi)
+        step = margin * self.unit
+        tight_hi = np.minimum(hi, kind_hi - step)[capped]
+        tight_lo = np.maximum(lo, kind_lo + step)
+        return np.concatenate([b[:len(b) - len(tight_hi) - len(tight_lo)], tight_hi, -tight_lo])
 
     @property
     def slack_rows(self) -> int:
@@ -301,8 +313,8 @@ class DStretch:
         (HiGHS LP).  Where HiGHS returns no solution (a polytope flat or empty to
         rounding, a numerical status), and for tetrahedra: the tree's middle draw (every
         interval of :meth:`draw` at its middle), a point of DStretch by construction, with
-        its least distance to a face (triangles) or its least scaled Gram eigenvalue
-        (tetrahedra, m^2 per m^2 of ``r^2``).
+        its least distance to a face (triangles) or its least normalised Gram eigenvalue
+        (tetrahedra, unitless).
         """
         if self.dimension == 0:
             return np.empty(0), 0.0
@@ -331,24 +343,35 @@ class DStretch:
         return self.kind.slacks(np.arange(len(self.tree.triangles)), lengths)
 
     def scaled_slacks(self, beta: np.ndarray) -> np.ndarray:
-        """:meth:`slacks` divided by each simplex's scale (1 for triangles, ``max r^2`` of a
-        tetrahedron), so that one tolerance serves every kind; shape (..., n - 2, m)."""
-        return self.slacks(beta) / self._scale[:, None]
+        """:meth:`slacks` divided by :attr:`slack_scale`, so that one tolerance serves every
+        kind and size; shape (..., n - 2, m)."""
+        return self.slacks(beta) / self.slack_scale[:, None]
 
     @cached_property
-    def _scale(self) -> np.ndarray:
-        return self.kind.scale(np.arange(len(self.tree.triangles)))
+    def slack_scale(self) -> np.ndarray:
+        """What a unit of tolerance is in each simplex's slacks, shape (n - 2,): ``unit`` for
+        triangles, 1 for tetrahedra (unitless slacks and ``least_slacks`` in rad)."""
+        scale = self.kind.scale(np.arange(len(self.tree.triangles)))
+        return scale * self.unit if self.kind.linear else scale
+
+    @property
+    def _bound_unit(self) -> float:
+        """A unit of tolerance of the edge values themselves (m^2 for tetrahedra)."""
+        return float(np.max(self.sides)) if self.kind.unit == 'm^2' else self.unit
 
     def contains(self, beta: np.ndarray, tol: float = TOLERANCE) -> np.ndarray:
-        """Whether ``beta`` (shape (..., n - 3)) is in DStretch up to ``tol`` (the kind's unit,
-        relative to ``r^2`` for tetrahedra); shape (...)."""
+        """Whether ``beta`` (shape (..., n - 3)) is in DStretch up to ``tol`` times
+        :attr:`slack_scale` (rad, a share of the longest side, unitless for tetrahedra);
+        shape (...)."""
         beta = np.asarray(beta, dtype=float)
         inside = np.all(self.scaled_slacks(beta) >= -tol, axis=(-2, -1))
         lo, hi = self.bounds[self.tree.n:].T
-        return inside & np.all((beta >= lo - tol) & (beta <= hi + tol), axis=-1)
+        room = tol * self._bound_unit
+        return inside & np.all((beta >= lo - room) & (beta <= hi + room), axis=-1)
 
     def singular(self, beta: np.ndarray, tol: float = TOLERANCE) -> np.ndarray:
-        """Which simplices are singular (flat) at ``beta``: shape (..., n - 2), bool."""
+        """Which simplices are singular (flat) at ``beta`` (slacks within ``tol`` times
+        :attr:`slack_scale` of 0): shape (..., n - 2), bool."""
         return np.min(self.scaled_slacks(beta), axis=-1) <= tol
 
     def retract(self, beta: np.ndarray) -> np.ndarray:

@@ -25,7 +25,7 @@ from fold_planner.simplex import placement, sampling
 from fold_planner.simplex.construction_tree import make_tree, TreeSpec
 from fold_planner.simplex.kinds import PLANE, SPACE
 from fold_planner.simplex.stretch import DStretch
-from fold_planner.tolerances import REGULAR, TOLERANCE
+from fold_planner.tolerances import REGULAR
 
 
 class LoopDeformations:
@@ -42,15 +42,18 @@ class LoopDeformations:
         triangle), for a spatial one.
     """
 
-    def __init__(self, loop: 'Loop', diagonals: np.ndarray, orientation: np.ndarray) -> None:
+    def __init__(self, loop: 'Loop', diagonals: np.ndarray, orientation: np.ndarray,
+                 points: Optional[np.ndarray] = None) -> None:
         self.loop = loop
         self.diagonals = diagonals
         self._orientation = orientation
+        if points is not None:
+            self.__dict__['points'] = points          # the cached_property's value
 
     @cached_property
     def singular(self) -> np.ndarray:
         """Which triangles are singular (collinear), shape (..., n - 2), bool."""
-        return self.loop.stretch.singular(self.diagonals, TOLERANCE * self.loop.scale)
+        return self.loop.stretch.singular(self.diagonals)
 
     @cached_property
     def orientation(self) -> np.ndarray:
@@ -63,7 +66,8 @@ class LoopDeformations:
 
     @cached_property
     def points(self) -> np.ndarray:
-        """Joint positions in the base frame, shape (..., n, 2) or (..., n, 3), m."""
+        """Joint positions, shape (..., n, 2) or (..., n, 3), m: in the base frame, or as
+        given (a path's points, in one continuous frame)."""
         loop = self.loop
         values = loop.stretch.lengths(self.diagonals)
         return base_frame(placement.place(loop.tree, loop.kind, values, self._orientation))
@@ -97,7 +101,7 @@ class Loop:
     FoldInputError
         Bad lengths, tree or limits.
     EmptyStretchError
-        The loop cannot close (a link at least as long as all the others together), or
+        The loop cannot close (a link longer than all the others together), or
         the limits leave no room.
     """
 
@@ -110,12 +114,11 @@ class Loop:
         self.stretch = DStretch(self.lengths, self.tree, self.kind, _limits(limits, self.n))
         #: m: the longest link; tolerances of lengths are relative to it
         self.scale = float(self.lengths.max())
-        below = self.stretch.below          # empty to the tolerance forward holds it to, too
-        if self.stretch.is_empty or np.any(below[:, 0] > below[:, 1] + TOLERANCE * self.scale):
+        if self.stretch.is_empty:
             raise EmptyStretchError(
                 f'lengths {shown(self.lengths)} m: DStretch is empty, the loop cannot close'
                 + (' within the limits' if limits is not None else
-                   ' (a link is at least as long as all the others together)'))
+                   ' (a link is longer than all the others together)'))
 
     dimension = property(lambda self: self.n - 3, doc='Number of diagonals, ``n - 3``.')
 
@@ -152,7 +155,7 @@ class Loop:
         x = as_batch(np.empty(np.shape(orientation)[:-1] + (0,)) if self.n == 3 else diagonals,
                      self.n - 3, 'diagonals')
         orient = self._orientation(orientation, x.shape[:-1])
-        far = np.argwhere(~self.stretch.contains(x, TOLERANCE * self.scale).reshape(-1))
+        far = np.argwhere(~self.stretch.contains(x).reshape(-1))
         if far.size:
             row = x[np.unravel_index(far[0, 0], x.shape[:-1])]
             t = int(np.argmin(self.stretch.slacks(row).min(axis=-1)))
