@@ -65,11 +65,14 @@ $(PKG_LIST): FORCE | $(PY)
 $(PKG_STAMP): $(PKG_SRCS) $(PKG_LIST) setup.py setup.cfg package.xml resource/$(PKG) \
               tools/install_ament_python.sh $(REQ_STAMP) $(IFACE_STAMP)
 	tools/install_ament_python.sh $(VENV) .
+	@echo "compiling the numba kernels into the installed package's cache (once, ~10 s)"
+	cd $(VENV) && $(PY) -c 'from fold_planner.simplex.kernels import warm; warm()'
 	touch $@
 
 # --- targets -----------------------------------------------------------------
 test: setup
 	@echo "ROS_DOMAIN_ID=$(ROS_DOMAIN_ID) ROS_AUTOMATIC_DISCOVERY_RANGE=$(ROS_AUTOMATIC_DISCOVERY_RANGE)"
+	$(PY) -c 'from fold_planner.simplex.kernels import warm; warm()'   # the checkout's cache
 	$(PY) -m pytest test/ -q
 	$(PY) -m flake8 --max-line-length=99 $(PKG) test bench
 

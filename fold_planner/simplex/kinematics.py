@@ -34,6 +34,7 @@ import scipy.sparse
 
 from fold_planner.geometry.spherical import (apex_angle, central_angle, cross,
                                              place_third_vertex, unit)
+from fold_planner.simplex import kernels
 from fold_planner.simplex.construction_tree import ConstructionTree
 from fold_planner.tolerances import SNAP
 
@@ -132,6 +133,9 @@ def crease_directions(tree: ConstructionTree, lengths: np.ndarray, signs: np.nda
     -------
     ndarray, shape (..., n, 3)
     """
+    if kernels.compiled_for(tree.n):
+        sides = np.asarray(lengths).reshape(-1, 2 * tree.n - 3)[0, :tree.n]
+        return kernels.crease_directions(tree, lengths, signs, base_panel, sides)
     place = _place_fan if tree.fan_anchor is not None else place_tree
     return to_base_frame(place(tree, lengths, np.asarray(signs)), base_panel)
 

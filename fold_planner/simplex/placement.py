@@ -27,7 +27,7 @@ from typing import Tuple
 import numpy as np
 
 from fold_planner.geometry import euclidean
-from fold_planner.simplex import kinematics
+from fold_planner.simplex import kernels, kinematics
 from fold_planner.simplex.construction_tree import ConstructionTree
 
 
@@ -52,6 +52,8 @@ def place(tree: ConstructionTree, kind, values: np.ndarray,
     """
     if kind.name == 'sphere':
         return kinematics.place_tree(tree, values, np.asarray(orientation))
+    if kind.name == 'tetrahedra' and kernels.compiled_for(tree.n):
+        return kernels.place_cone(tree, kind.radii, values, orientation)
     batch = values.shape[:-1]
     points = np.zeros(batch + (tree.n, kind.dim))
     u, v = tree.edge_endpoints(tree.root_edge)

@@ -19,7 +19,9 @@
     over the batch and over the triangles of a tree level.  A deep tree (the
     fan has ``n / 2`` levels) and a small batch would spend the time in
     per-level overhead, so such draws go over a balanced tree of the same
-    polygon (``log2 n`` levels), are placed and measured in the user's tree.
+    polygon (``log2 n`` levels), are placed and measured in the user's tree.  From
+    ``kernels.COMPILED_FROM`` creases on, spherical draws run compiled in the user's
+    tree (:mod:`fold_planner.simplex.kernels`).
 ``uniform``
     Coordinate hit-and-run (the Gibbs sampler of the uniform law on DStretch).
     Chains start at ``fast`` samples and run ``sweeps`` full sweeps; each
@@ -43,7 +45,8 @@ import numpy as np
 import scipy.optimize
 
 from fold_planner import budget
-from fold_planner.simplex import placement
+from fold_planner.simplex import kernels, placement
+from fold_planner.simplex.kinds import SPHERE
 from fold_planner.simplex.polytope import uniform_in
 from fold_planner.simplex.stretch import DStretch
 
@@ -90,6 +93,8 @@ def sample_fast(stretch: DStretch, count: int, rng: np.random.Generator,
     it chooses the route (a balanced tree for small batches of deep trees), the same for
     every chunk, so that all samples of a batch have one distribution.
     """
+    if stretch.kind is SPHERE and kernels.compiled_for(stretch.tree.n):
+        return kernels.draw(stretch, count, rng)
     deep = len(stretch.tree.levels) > 2 * len(stretch.balanced.tree.levels)
     small = (count if total is None else total) * stretch.tree.n <= BALANCED_ROUTE_SIZE
     draw = (_balanced_draw if deep and small else _tree_draw)(stretch, count, rng)

@@ -95,12 +95,17 @@ class TetrahedralVertexFold:
         """Draw ``count`` deformations in squared lengths, with random signs or the sign
         vector ``signs`` for all (as :meth:`SingleVertexFold.sample`).
 
-        ``method`` is one of ``METHODS``; ``'uniform'`` is uniform in ``D`` (not in
-        ``beta``).
+        ``method`` is one of ``METHODS``.  ``'fast'`` maps the fold's fast spherical draws
+        to squared lengths edge by edge (exact: the map is one-to-one between the two
+        DStretches, and compiled for large folds); ``'uniform'`` is the Gibbs sampler of the
+        uniform law in ``D`` (not in ``beta``).
         """
         rng = sample_request(count, method, METHODS, self.fold.n, rng)
         sign_batch = self.fold.sample_signs(int(count), rng, signs)
-        squared = sampling.sample(self.stretch, int(count), method, rng)
+        if method == 'fast':
+            squared = self.squared(sampling.sample(self.fold.stretch, int(count), method, rng))
+        else:
+            squared = sampling.sample(self.stretch, int(count), method, rng)
         return self._placed(squared, sign_batch)
 
     def _placed(self, squared: np.ndarray, signs: np.ndarray) -> TetrahedralDeformations:
