@@ -73,7 +73,7 @@ def test_three_creases_have_no_shape_parameters():
     arrays = compiled.tree_arrays(stretch.tree)
     for ours in (compiled.crease_directions(arrays, lengths, signs, 1),
                  compiled.crease_directions(arrays._replace(fan=None), lengths, signs, 1)):
-        assert np.abs(ours - kinematics.crease_directions(stretch.tree, lengths, signs, 1)
+        assert np.abs(ours - kinematics.numpy_crease_directions(stretch.tree, lengths, signs, 1)
                       ).max() <= EXACT
 
 
@@ -138,9 +138,10 @@ def test_placement_is_the_numpy_placement(stretch):
     base = int(rng.integers(-tree.n, tree.n))
     ours = compiled.crease_directions(arrays, lengths, signs, base,
                                       compiled.fan_table(stretch.sector_angles))
-    assert np.abs(ours - kinematics.crease_directions(tree, lengths, signs, base)).max() <= EXACT
+    numpy = kinematics.numpy_crease_directions
+    assert np.abs(ours - numpy(tree, lengths, signs, base)).max() <= EXACT
     single = compiled.crease_directions(arrays, lengths[0], signs[0].astype(float))
-    assert np.abs(single - kinematics.crease_directions(tree, lengths[0], signs[0])).max() <= EXACT
+    assert np.abs(single - numpy(tree, lengths[0], signs[0])).max() <= EXACT
     # invariants of any placement: unit vectors, the edge lengths and the signs reproduced
     assert np.allclose(np.linalg.norm(ours, axis=-1), 1.0, atol=1e-12)
     assert np.abs(kinematics.edge_lengths(tree, ours) - lengths).max() < 1e-9
@@ -186,7 +187,7 @@ def test_singular_and_super_singular_placements_are_the_numpy_ones(degrees, spec
     assert np.abs(compiled.place_levels(arrays, lengths, signs)
                   - kinematics.place_tree(tree, lengths, signs)).max() <= EXACT
     assert np.abs(compiled.crease_directions(arrays, lengths, signs)
-                  - kinematics.crease_directions(tree, lengths, signs)).max() <= EXACT
+                  - kinematics.numpy_crease_directions(tree, lengths, signs)).max() <= EXACT
 
 
 @pytest.mark.parametrize('slack', [0.0, 4e-13, 3e-12, 1e-9, 1e-3])

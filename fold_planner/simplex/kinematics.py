@@ -136,6 +136,12 @@ def crease_directions(tree: ConstructionTree, lengths: np.ndarray, signs: np.nda
     if kernels.compiled_for(tree.n):
         sides = np.asarray(lengths).reshape(-1, 2 * tree.n - 3)[0, :tree.n]
         return kernels.crease_directions(tree, lengths, signs, base_panel, sides)
+    return numpy_crease_directions(tree, lengths, signs, base_panel)
+
+
+def numpy_crease_directions(tree: ConstructionTree, lengths: np.ndarray, signs: np.ndarray,
+                            base_panel: int = 0) -> np.ndarray:
+    """:func:`crease_directions` in numpy at any size (the compiled kernels' reference)."""
     place = _place_fan if tree.fan_anchor is not None else place_tree
     return to_base_frame(place(tree, lengths, np.asarray(signs)), base_panel)
 

@@ -95,6 +95,12 @@ def sample_fast(stretch: DStretch, count: int, rng: np.random.Generator,
     """
     if stretch.kind is SPHERE and kernels.compiled_for(stretch.tree.n):
         return kernels.draw(stretch, count, rng)
+    return numpy_fast(stretch, count, rng, total)
+
+
+def numpy_fast(stretch: DStretch, count: int, rng: np.random.Generator,
+               total: Optional[int] = None) -> np.ndarray:
+    """:func:`sample_fast` in numpy at any size (the compiled draws' reference)."""
     deep = len(stretch.tree.levels) > 2 * len(stretch.balanced.tree.levels)
     small = (count if total is None else total) * stretch.tree.n <= BALANCED_ROUTE_SIZE
     draw = (_balanced_draw if deep and small else _tree_draw)(stretch, count, rng)

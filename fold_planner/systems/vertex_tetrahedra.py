@@ -140,7 +140,8 @@ class TetrahedralVertexFold:
                                      f'(r_i + r_k)^2 (to {RANGE_END:g} of their gap): creases '
                                      f'{self.fold.tree.diagonals[d].tolist()} coincide or are '
                                      'opposite, and the deformation is not determined there')
-        loose = (sign_arr == 0) & ~self.stretch.singular(squared)
+        zero = sign_arr == 0
+        loose = zero & ~self.stretch.singular(squared) if zero.any() else zero
         if np.any(loose):
             t = int(np.argwhere(loose)[0][-1])
             raise FoldInputError(f'signs[{t}] = 0 but tetrahedron {t} is not flat: give +-1')
