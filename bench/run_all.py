@@ -12,7 +12,10 @@ Every figure is a ratio to its baseline with the absolute times beside it:
 * fold-angle inverse kinematics against the previous SQP solver (``ik_bench.py``);
 * scale: sampling throughput against the core kernels and fold-angle goals at n = 100,
   1000, 2000, and every core operation at the crease cap (``scale_bench.py``);
-* the node across processes (``ros_bench.py``).
+* the node across processes (``ros_bench.py``);
+* the engine's compiled kernels against numpy and the LP sampler at n = 1000, with their
+  start-up (``engine_bench.py``), and its systems: Approach One against Approach Two, planar
+  and spatial loops (``systems_bench.py``).
 """
 
 import json
@@ -27,10 +30,12 @@ from baselines import close, CLOSED, closure_residual, flat_axes
 from common import developable_fold, seconds
 from fold_planner import SingleVertexFold
 import base_bench
+import engine_bench
 import ik_bench
 import plan_bench
 import ros_bench
 import scale_bench
+import systems_bench
 
 SIZES = (10, 100, 1000)
 RESULTS = pathlib.Path(__file__).with_name('results.json')
@@ -91,6 +96,10 @@ def main() -> None:
     print('\n' + ik_bench.table(ik))
     scale = scale_bench.run(rng)
     print('\n' + scale_bench.table(scale))
+    engine = engine_bench.run(rng)
+    print('\n' + engine_bench.table(engine))
+    systems = systems_bench.run(rng)
+    print('\n' + systems_bench.table(systems))
     print('node benchmarks (a fresh process)', flush=True)
     out = subprocess.run([sys.executable, str(pathlib.Path(__file__).with_name('ros_bench.py'))],
                          check=True, stdout=subprocess.PIPE, text=True).stdout
@@ -100,7 +109,7 @@ def main() -> None:
     print(f"PlanPath round trip against the n = 6 joint-angle baseline: "
           f"{baseline / node['plan_path_n6']['median_s']:.0f}x faster")
     results = {'solver': rows, 'planning': paths, 'bases': bases, 'ik': ik, 'scale': scale,
-               'node': node}
+               'engine': engine, 'systems': systems, 'node': node}
     RESULTS.write_text(json.dumps(results, indent=2))
     print(f'\nJSON: {RESULTS}')
     print(json.dumps(results))
