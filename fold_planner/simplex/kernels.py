@@ -3,8 +3,9 @@
 Numpy's cost per tree level (a few microseconds per array operation) dominates sampling
 and placement of large trees: the fan of 1000 creases has 500 levels.  From
 ``COMPILED_FROM`` creases on, the spherical kind's fast draws and crease directions, and
-the placement of Approach One's tetrahedra, run in numba kernels
-(:mod:`fold_planner.simplex.compiled`, :mod:`fold_planner.simplex.compiled_cone`), which
+the placement of Approach One's tetrahedra and of loops, run in numba kernels
+(:mod:`fold_planner.simplex.compiled`, :mod:`fold_planner.simplex.compiled_cone`,
+:mod:`fold_planner.simplex.compiled_loops`), which
 agree with the numpy code to rounding.  Smaller folds (the node's default fold among them)
 keep the numpy code and never import numba, so they pay none of its start-up (about 0.5 s
 to import numba, about 1 s to load the cached kernels, about 8 s to compile them once into
@@ -69,10 +70,23 @@ def place_cone(tree, radii: np.ndarray, values: np.ndarray, signs: np.ndarray) -
     return compiled_cone.place_cone(tree_arrays(tree), radii, values, signs)
 
 
+def place_loop(tree, values: np.ndarray, orientation: np.ndarray, hinges=None) -> np.ndarray:
+    """A loop's placement (:func:`fold_planner.simplex.placement.place`), compiled: in the
+    plane (``hinges`` None; signs) or in space (``hinges``: ``placement._hinges`` by
+    triangle id; dihedral angles, rad); points (..., n, 2 or 3), m."""
+    from fold_planner.simplex import compiled_loops
+    arrays = tree_arrays(tree)
+    if hinges is not None:
+        hinges = tuple(np.ascontiguousarray(h[arrays.order], dtype=dtype) for h, dtype in
+                       zip(hinges, (np.int64, np.int64, float)))
+    return compiled_loops.place_loop(arrays, hinges, values, orientation)
+
+
 def warm() -> None:
     """Compile (or load from the cache) every kernel the package runs, on a small fold of
     ``COMPILED_FROM`` creases: fan and level placement, draws, tetrahedra."""
     from fold_planner.simplex.construction_tree import balanced
+    from fold_planner.systems.loops import PlanarLoop, SpatialLoop
     from fold_planner.systems.vertex_fold import SingleVertexFold
     from fold_planner.systems.vertex_tetrahedra import TetrahedralVertexFold
     n = COMPILED_FROM
@@ -80,3 +94,5 @@ def warm() -> None:
         fold = SingleVertexFold(np.full(n, 2 * np.pi / n), tree)
         fold.sample(2, rng=0).crease_directions
         TetrahedralVertexFold(fold).sample(2, rng=0)
+        for loop in (PlanarLoop(np.ones(n), tree), SpatialLoop(np.ones(n), tree)):
+            loop.sample(2, rng=0).points

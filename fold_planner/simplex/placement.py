@@ -52,8 +52,11 @@ def place(tree: ConstructionTree, kind, values: np.ndarray,
     """
     if kind.name == 'sphere':
         return kinematics.place_tree(tree, values, np.asarray(orientation))
-    if kind.name == 'tetrahedra' and kernels.compiled_for(tree.n):
-        return kernels.place_cone(tree, kind.radii, values, orientation)
+    if kernels.compiled_for(tree.n):
+        if kind.name == 'tetrahedra':
+            return kernels.place_cone(tree, kind.radii, values, orientation)
+        return kernels.place_loop(tree, values, orientation,
+                                  _hinges(tree) if kind.name == 'space' else None)
     batch = values.shape[:-1]
     points = np.zeros(batch + (tree.n, kind.dim))
     u, v = tree.edge_endpoints(tree.root_edge)
