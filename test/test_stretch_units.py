@@ -56,3 +56,22 @@ def test_tetrahedra_tolerances_do_not_grow_with_unequal_radii():
     assert np.allclose(np.linalg.norm(placed.crease_directions, axis=-1), 1.0, atol=1e-12)
     sphere = fold.forward(beta, [1, 1])
     assert np.allclose(placed.fold_angles, sphere.fold_angles, atol=1e-9)
+
+
+def test_tetrahedra_slacks_are_the_gram_test_and_cayley_menger():
+    from fold_planner.geometry import euclidean
+    rng = np.random.default_rng(8)
+    fold = SingleVertexFold(np.radians([80, 100, 90, 90]))
+    approach = TetrahedralVertexFold(fold, [0.7, 1.9, 1.2, 0.4])
+    lo, hi = approach.kind.bounds(np.array([4]))
+    squared = rng.uniform(lo[0], hi[0], 4000)[:, None]
+    slacks = approach.stretch.slacks(squared)                     # (4000, 2, 4)
+    r2 = approach.radii ** 2
+    for t, (i, j, k) in enumerate(fold.tree.triangles):
+        sides = approach.stretch.lengths(squared)[:, fold.tree.triangle_edges[t]]
+        args = (r2[i], r2[j], r2[k], sides[:, 0], sides[:, 2], sides[:, 1])
+        psd = np.linalg.eigvalsh(euclidean.gram(*args)).min(axis=-1) >= 0
+        clear = np.abs(slacks[:, t, 3]) > 1e-9
+        assert np.array_equal((slacks[:, t].min(axis=-1) >= 0)[clear], psd[clear])
+        cm = euclidean.cayley_menger(*args)
+        assert np.allclose(slacks[:, t, 3] * 8 * r2[i] * r2[j] * r2[k], cm, atol=1e-9)

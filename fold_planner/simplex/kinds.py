@@ -119,7 +119,7 @@ class ConeTetrahedra:
     edges ``O i`` are fixed and edge ``(i, k)`` of the loop has squared length
     ``D = r_i^2 + r_k^2 - 2 r_i r_k cos beta``, increasing in the central angle ``beta``
     of the two creases.  A tetrahedron exists iff its Gram matrix is positive
-    semidefinite (the slacks: eigenvalues of its normalised form, :meth:`slacks`), and,
+    semidefinite (the slacks: principal minors of its normalised form, :meth:`slacks`), and,
     ``D`` being monotone in ``beta`` edge by edge, iff the spherical triangle of the
     three creases does: projections (:meth:`third_side`) are exact through that map.
 
@@ -169,20 +169,25 @@ class ConeTetrahedra:
                                                self.angle(e2, lo2), self.angle(e2, hi2))
         return self.squared(e3, lo), self.squared(e3, hi)
 
-    def _gram_args(self, tris: np.ndarray, sides: np.ndarray) -> Tuple[np.ndarray, ...]:
-        r2 = self.radii[self.tree.triangles[tris]] ** 2                 # (t, 3)
-        return (r2[:, 0], r2[:, 1], r2[:, 2], sides[..., 0], sides[..., 2], sides[..., 1])
-
     def slacks(self, tris: np.ndarray, sides: np.ndarray) -> np.ndarray:
-        """Eigenvalues of the normalised Gram matrices ``R^-1 G R^-1`` (``R`` the radii of
-        the tetrahedron's three points) of the tetrahedra over tree triangles ``tris``
-        (shape (t,)), shape (..., t, 3), unitless, ascending, from their squared sides
-        ``(i, j), (j, k), (i, k)`` (m^2, shape (..., t, 3)).  ``R^-1 G R^-1`` is congruent
-        to the Gram matrix ``G`` (PSD iff ``G`` is) and is the matrix of the cosines of the
-        creases' central angles, so one tolerance serves every choice of radii."""
+        """Principal minors of the normalised Gram matrices ``C = R^-1 G R^-1`` of the
+        tetrahedra over tree triangles ``tris`` (shape (t,)), from their squared sides
+        ``(i, j), (j, k), (i, k)`` (m^2, shape (..., t, 3)); shape (..., t, 4), unitless.
+
+        ``R`` holds the radii of the tetrahedron's three points; ``C`` is congruent to the
+        Gram matrix ``G`` of DESIGN.md section 3 (PSD iff ``G`` is) and holds the cosines
+        ``c`` of the creases' central angles (unit diagonal).  A symmetric matrix is PSD iff
+        all its principal minors are ``>= 0``: the slacks are ``1 - c^2`` of the three
+        edges (``(i, j), (j, k), (i, k)``) and ``det C``, which is the Cayley-Menger
+        determinant of eq. (2) divided by ``8 r_i^2 r_j^2 r_k^2`` (0 iff the tetrahedron is
+        flat).  Unitless, so one tolerance serves every choice of radii.
+        """
         r = self.radii[self.tree.triangles[tris]]                       # (t, 3)
-        gram = euclidean.gram(*self._gram_args(tris, sides))
-        return np.linalg.eigvalsh(gram / (r[:, :, None] * r[:, None, :]))
+        pairs = ((0, 1), (1, 2), (0, 2))
+        c = np.stack([(r[:, i] ** 2 + r[:, k] ** 2 - sides[..., q]) / (2 * r[:, i] * r[:, k])
+                      for q, (i, k) in enumerate(pairs)], axis=-1)     # (..., t, 3)
+        det = 1.0 + 2.0 * c[..., 0] * c[..., 1] * c[..., 2] - np.sum(c * c, axis=-1)
+        return np.concatenate([1.0 - c * c, det[..., None]], axis=-1)
 
     def least_slacks(self, tris: np.ndarray, boxes: np.ndarray) -> np.ndarray:
         """Least spherical-triangle slack of each tetrahedron over boxes of its squared

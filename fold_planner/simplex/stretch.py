@@ -313,8 +313,8 @@ class DStretch:
         (HiGHS LP).  Where HiGHS returns no solution (a polytope flat or empty to
         rounding, a numerical status), and for tetrahedra: the tree's middle draw (every
         interval of :meth:`draw` at its middle), a point of DStretch by construction, with
-        its least distance to a face (triangles) or its least normalised Gram eigenvalue
-        (tetrahedra, unitless).
+        its least distance to a face (triangles) or its least slack (tetrahedra, a
+        principal minor of the normalised Gram matrix, unitless).
         """
         if self.dimension == 0:
             return np.empty(0), 0.0
@@ -338,7 +338,8 @@ class DStretch:
     def slacks(self, beta: np.ndarray) -> np.ndarray:
         """Slacks of every simplex, shape (..., n - 2, m), in the kind's unit: the triangle
         inequalities (``m`` = 4 on the sphere, 3 otherwise; see the kinds'
-        ``slack_signs``), or the three Gram eigenvalues of a tetrahedron (m^2)."""
+        ``slack_signs``), or the four principal minors of a tetrahedron's normalised Gram
+        matrix (unitless, :meth:`ConeTetrahedra.slacks`)."""
         lengths = self.lengths(beta)[..., self.tree.triangle_edges]
         return self.kind.slacks(np.arange(len(self.tree.triangles)), lengths)
 

@@ -132,7 +132,8 @@ class TetrahedralVertexFold:
         outside = ~self.stretch.contains(squared)
         if np.any(outside):
             raise FoldInputError('squared_diagonals are outside DStretch: a tetrahedron has a '
-                                 'negative Gram eigenvalue (it cannot be formed)')
+                                 'Gram matrix that is not positive semidefinite (it cannot be '
+                                 'formed)')
         near = self.super_singular(squared)
         if np.any(near):
             d = int(np.argwhere(near)[0][-1])
