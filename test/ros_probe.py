@@ -37,12 +37,24 @@ class Probe:
         self._thread.start()
 
     def call(self, srv_type, name: str, request, timeout: float = 20.0):
-        """Call a service and return its response (waits for the service first)."""
+        """Call a service and return its response (waits for the service first).
+
+        The first call of a new client is sent again once if its answer does not come in
+        half the timeout: Fast DDS's service waits at most 100 ms for the client's response
+        reader to match before it drops the response (ros2/rmw_fastrtps#390, #467), which a
+        loaded machine can exceed just after discovery.  The node still has to answer.
+        """
         client = self._clients.get(name)
-        if client is None:
+        first = client is None
+        if first:
             client = self._clients[name] = self.node.create_client(srv_type, name)
         assert client.wait_for_service(timeout_sec=timeout), f'{name} not available'
-        return self._wait(client.call_async(request), name, timeout)
+        future = client.call_async(request)
+        if first:
+            if self._answered(future, 0.5 * timeout):
+                return future.result()
+            future = client.call_async(request)
+        return self._wait(future, name, 0.5 * timeout if first else timeout)
 
     @staticmethod
     def wait(future, what: str = 'future', timeout: float = 20.0):
@@ -51,10 +63,14 @@ class Probe:
         return Probe._wait(future, what, timeout)
 
     @staticmethod
-    def _wait(future, what: str, timeout: float):
+    def _answered(future, timeout: float) -> bool:
         done = threading.Event()
         future.add_done_callback(lambda _: done.set())
-        assert done.wait(timeout), f'{what}: no answer within {timeout} s'
+        return done.wait(timeout)
+
+    @staticmethod
+    def _wait(future, what: str, timeout: float):
+        assert Probe._answered(future, timeout), f'{what}: no answer within {timeout} s'
         return future.result()
 
     def send_goal(self, action_type, name: str, goal, feedback: List, timeout: float = 20.0):
