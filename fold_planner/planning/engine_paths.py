@@ -24,6 +24,7 @@ from fold_planner import budget
 from fold_planner.errors import FoldInputError
 from fold_planner.planning import strata
 from fold_planner.simplex.stretch import DStretch
+from fold_planner.systems.loops import LoopDeformations
 
 #: Default largest step of a diagonal between path points, as a share of its range.
 STEP_SHARE = 0.02
@@ -76,13 +77,15 @@ def sign_waypoints(stretch: DStretch, start: np.ndarray, goal: np.ndarray,
     return points + [goal], signs + [np.asarray(goal_signs, dtype=np.int8)]
 
 
-def discretise(stretch: DStretch, waypoints: List[np.ndarray], signs: List[np.ndarray],
-               step: Optional[float] = None) -> Tuple[np.ndarray, np.ndarray]:
+def discretise(stretch: DStretch, waypoints: List[np.ndarray],
+               signs: Optional[List[np.ndarray]], step: Optional[float] = None
+               ) -> Tuple[np.ndarray, Optional[np.ndarray]]:
     """Points of the straight legs between waypoints, no diagonal moving more than ``step``
     (the kind's unit; by default ``STEP_SHARE`` of its smallest nonzero range) between two.
 
-    Returns the parameters (m, n - 3) and the stratum signs of every point (m, k): a leg's
-    interior points carry the signs of its stratum, the waypoints their own.
+    Returns the parameters (m, n - 3) and, given the waypoints' ``signs``, the stratum signs
+    of every point (m, k): a leg's interior points carry the signs of its stratum, the
+    waypoints their own (None without ``signs``).
     """
     if step is None:
         width = np.diff(stretch.ranges, axis=-1).ravel()
@@ -90,31 +93,36 @@ def discretise(stretch: DStretch, waypoints: List[np.ndarray], signs: List[np.nd
         step = STEP_SHARE * (float(width.min()) if width.size else 1.0)
     if not (np.isfinite(step) and step > 0):
         raise FoldInputError(f'step: {step!r} must be a positive number')
-    params, orient = [waypoints[0][None]], [signs[0][None]]
+    params, orient = [waypoints[0][None]], [] if signs is None else [signs[0][None]]
     for k in range(1, len(waypoints)):
         a, b = waypoints[k - 1], waypoints[k]
         count = max(1, int(np.ceil(np.max(np.abs(b - a), initial=0.0) / step)))
         t = np.linspace(0.0, 1.0, count + 1)[1:, None]
         params.append((1 - t) * a + t * b)
-        inner = np.where(signs[k - 1] != 0, signs[k - 1], signs[k])
-        leg = np.repeat(inner[None], count, axis=0)
-        leg[-1] = signs[k]
-        orient.append(leg)
-    return np.concatenate(params), np.concatenate(orient)
+        if signs is not None:
+            inner = np.where(signs[k - 1] != 0, signs[k - 1], signs[k])
+            leg = np.repeat(inner[None], count, axis=0)
+            leg[-1] = signs[k]
+            orient.append(leg)
+    return np.concatenate(params), None if signs is None else np.concatenate(orient)
 
 
 def refine(place, params: np.ndarray, orient: np.ndarray, spacing: float,
-           dihedral: bool) -> Tuple[np.ndarray, np.ndarray]:
-    """Insert midpoints where ``place(params, orient)`` (points, shape (m, n, dim)) moves a
-    point more than ``spacing`` between consecutive path points, up to ``REFINE_ROUNDS``
-    times.  A midpoint carries its step's stratum signs, or the short-way mean dihedral."""
-    for _ in range(REFINE_ROUNDS):
+           dihedral: bool):
+    """Insert midpoints where the placed points move more than ``spacing`` between
+    consecutive path points, up to ``REFINE_ROUNDS`` times.  A midpoint carries its step's
+    stratum signs, or the short-way mean dihedral.
+
+    ``place(params, orient)`` places a batch (``.points`` shape (m, n, dim)); returns the
+    refined parameters and orientation and their placed batch.
+    """
+    for rounds in range(REFINE_ROUNDS + 1):
         budget.check()
-        points = place(params, orient)
-        far = np.flatnonzero(np.max(np.linalg.norm(np.diff(points, axis=0), axis=-1),
-                                    axis=-1) > spacing)
-        if not far.size:
-            break
+        placed = place(params, orient)
+        step = np.linalg.norm(np.diff(placed.points, axis=0), axis=-1)
+        far = np.flatnonzero(np.max(step, axis=-1) > spacing)
+        if not far.size or rounds == REFINE_ROUNDS:
+            return params, orient, placed
         mid = 0.5 * (params[far] + params[far + 1])
         if dihedral:
             turn = np.angle(np.exp(1j * (orient[far + 1] - orient[far])))
@@ -123,7 +131,6 @@ def refine(place, params: np.ndarray, orient: np.ndarray, spacing: float,
             mid_orient = np.where(orient[far] != 0, orient[far], orient[far + 1])
         params = np.insert(params, far + 1, mid, axis=0)
         orient = np.insert(orient, far + 1, mid_orient.astype(orient.dtype), axis=0)
-    return params, orient
 
 
 def plan_loop(loop, start, goal, step: Optional[float] = None):
@@ -149,9 +156,10 @@ def plan_loop(loop, start, goal, step: Optional[float] = None):
         if end.loop is not loop or end.diagonals.ndim != 1:
             raise FoldInputError(f'{name}: one deformation of this loop')
     a, b = start.diagonals, goal.diagonals
-    if loop.kind.orientation == 'dihedral':
+    spatial = loop.kind.orientation == 'dihedral'
+    if spatial:
         ways, orient = [a, b], [start.orientation, goal.orientation]
-        params, _ = discretise(loop.stretch, ways, [np.zeros(0), np.zeros(0)], step)
+        params, _ = discretise(loop.stretch, ways, None, step)
         turn = np.angle(np.exp(1j * (orient[1] - orient[0])))
         t = np.linspace(0.0, 1.0, len(params))[:, None]
         along = np.angle(np.exp(1j * (orient[0] + t * turn)))
@@ -159,28 +167,30 @@ def plan_loop(loop, start, goal, step: Optional[float] = None):
     else:
         ways, orient = sign_waypoints(loop.stretch, a, b, start.orientation, goal.orientation)
         params, along = discretise(loop.stretch, ways, orient, step)
-    spatial = loop.kind.orientation == 'dihedral'
 
     def place(x, o):
-        points = loop.forward(x, o).points
-        return continuous(points) if spatial else points
-    params, along = refine(place, params, along, SPACING_SHARE * float(loop.lengths.sum()),
-                           spatial)
-    path = EnginePath(np.array(ways), np.array(orient), params, along)
-    placed = loop.forward(params, along)
-    return path, type(placed)(loop, params, along, place(params, along))
+        placed = loop.forward(x, o)
+        return LoopDeformations(loop, x, o, continuous(placed.points)) if spatial else placed
+    params, along, placed = refine(place, params, along,
+                                   SPACING_SHARE * float(loop.lengths.sum()), spatial)
+    return EnginePath(np.array(ways), np.array(orient), params, along), placed
 
 
 def continuous(points: np.ndarray) -> np.ndarray:
     """Points of a path (m, n, 3) each turned about the origin onto the one before (the
     rotation of least squares, Kabsch), so that the frame moves continuously: a frame fixed
     by the points themselves turns over where they pass through a line."""
-    out = points.copy()
-    for k in range(1, len(out)):
-        u, _, vt = np.linalg.svd(out[k].T @ out[k - 1])
-        flip = np.sign(np.linalg.det(u @ vt))
-        out[k] = out[k] @ (u @ np.diag([1.0, 1.0, flip]) @ vt)
-    return out
+    # the rotation R_k of P_k onto P_(k-1), all at once; Kabsch commutes with rotating the
+    # target, so P_k turns by R_k R_(k-1) ... R_1
+    u, _, vt = np.linalg.svd(np.swapaxes(points[1:], -1, -2) @ points[:-1])
+    fix = np.ones(u.shape[:-1])
+    fix[:, -1] = np.sign(np.linalg.det(u @ vt))
+    turns = (u * fix[:, None, :]) @ vt
+    total = np.empty((len(points), 3, 3))
+    total[0] = np.eye(3)
+    for k, turn in enumerate(turns, start=1):
+        total[k] = turn @ total[k - 1]
+    return points @ total
 
 
 def plan_tetrahedra(approach, start, goal, step: Optional[float] = None):
@@ -196,7 +206,6 @@ def plan_tetrahedra(approach, start, goal, step: Optional[float] = None):
     squared = [approach.squared(w) for w in ways]
     squared[0], squared[-1] = start.squared_diagonals, goal.squared_diagonals
     params, along = discretise(approach.stretch, squared, signs, step)
-    params, along = refine(lambda x, o: approach.forward(x, o).points, params, along,
-                           SPACING_SHARE * float(approach.radii.max()), False)
-    path = EnginePath(np.array(squared), np.array(signs), params, along)
-    return path, approach.forward(params, along)
+    params, along, placed = refine(approach.forward, params, along,
+                                   SPACING_SHARE * float(approach.radii.max()), False)
+    return EnginePath(np.array(squared), np.array(signs), params, along), placed

@@ -65,7 +65,7 @@ def place(tree: ConstructionTree, kind, values: np.ndarray,
     if kind.name == 'space' and len(levels[0]) == 2:    # the second root triangle hinges on
         # the first one's third point: place them one after the other
         levels = (levels[0][:1], levels[0][1:]) + levels[1:]
-    for depth, level in enumerate(levels):
+    for level in levels:
         a, b, c = tree.placement[level].T
         ab = values[..., tree.parent_edge[level]]
         ac, bc = (values[..., e] for e in tree.child_edges[level].T)
@@ -73,7 +73,7 @@ def place(tree: ConstructionTree, kind, values: np.ndarray,
         if kind.name == 'plane':
             new = euclidean.place_in_plane(pa, pb, ab, ac, bc, orientation[..., level])
         elif kind.name == 'space':
-            new = _hinged(tree, level, depth, points, pa, pb, ac, bc, orientation)
+            new = _hinged(tree, level, points, pa, pb, ac, bc, orientation)
         else:
             r2 = kind.radii[c] ** 2
             new = euclidean.place_in_space(np.zeros(3), pa, pb, r2, ac, bc,
@@ -117,7 +117,7 @@ def _hinges(tree: ConstructionTree) -> Tuple[np.ndarray, np.ndarray, np.ndarray]
     return diagonal, reference, factor
 
 
-def _hinged(tree, level, depth, points, pa, pb, ac, bc, dihedrals) -> np.ndarray:
+def _hinged(tree, level, points, pa, pb, ac, bc, dihedrals) -> np.ndarray:
     """Third points of the ``space`` triangles of one level, hinged on their parent edge."""
     diagonal, reference, factor = _hinges(tree)
     d, ref = diagonal[level], reference[level]
