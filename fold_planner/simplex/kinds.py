@@ -34,6 +34,7 @@ from typing import Tuple
 import numpy as np
 
 from fold_planner.geometry import euclidean, spherical
+from fold_planner.simplex.polytope import uniform_in
 
 Interval = Tuple[np.ndarray, np.ndarray]
 
@@ -81,6 +82,28 @@ class TriangleKind:
         ``[lo1, hi1]`` and ``[lo2, hi2]`` (ids unused by triangle kinds)."""
         geometry = spherical if self.name == 'sphere' else euclidean
         return geometry.third_side_interval(lo1, hi1, lo2, hi2)
+
+    def children(self, edges, x: np.ndarray, boxes, u1: np.ndarray, u2: np.ndarray):
+        """The root-to-leaves draw of a level's two child edges (see :func:`children`), in
+        the closed forms of the triangle inequalities given the parent edge ``x``."""
+        lo1, hi1, lo2, hi2 = boxes
+        if self.name == 'sphere':
+            y_lo = np.maximum(np.maximum(x - hi2, lo2 - x), lo1)
+            y_hi = np.minimum(np.minimum(x + hi2, (spherical.TWO_PI - lo2) - x), hi1)
+        else:
+            y_lo = np.maximum(np.maximum(x - hi2, lo2 - x), lo1)
+            y_hi = np.minimum(x + hi2, hi1)
+        y = np.minimum(uniform_in(u1, y_lo, y_hi), hi1)
+        z_lo = np.maximum(np.abs(x - y), lo2)
+        z_hi = x + y if self.name != 'sphere' else np.pi - np.abs(np.pi - x - y)
+        return y, np.minimum(uniform_in(u2, z_lo, np.minimum(z_hi, hi2)), hi2)
+
+    def chord(self, others, diagonals, side: np.ndarray) -> Interval:
+        """The conditional interval of diagonals given their two triangles' other sides
+        (see :func:`chord`), in the triangle inequalities' closed forms."""
+        total = side[..., 0] + side[..., 1]
+        hi = np.minimum(total, spherical.TWO_PI - total) if self.name == 'sphere' else total
+        return np.abs(side[..., 0] - side[..., 1]).max(axis=-1), hi.min(axis=-1)
 
     def slacks(self, tris: np.ndarray, sides: np.ndarray) -> np.ndarray:
         """Slacks of the conditions of tree triangles ``tris`` (shape (t,)), shape
@@ -163,6 +186,14 @@ class ConeTetrahedra:
         """Range of free edges: ``[(r_i - r_k)^2, (r_i + r_k)^2]``, m^2."""
         return self._sum[edges] - self._product[edges], self._sum[edges] + self._product[edges]
 
+    def children(self, edges, x: np.ndarray, boxes, u1: np.ndarray, u2: np.ndarray):
+        """The root-to-leaves draw of a level's two child edges (:func:`children`)."""
+        return children(self, edges, x, boxes, u1, u2)
+
+    def chord(self, others: np.ndarray, diagonals: np.ndarray, side: np.ndarray) -> Interval:
+        """The conditional interval of diagonals (:func:`chord`)."""
+        return chord(self, others, diagonals, side)
+
     def third_side(self, e1, e2, e3, lo1, hi1, lo2, hi2) -> Interval:
         """Exact range of squared edge ``e3`` when ``e1``, ``e2`` vary in intervals (m^2)."""
         lo, hi = spherical.third_side_interval(self.angle(e1, lo1), self.angle(e1, hi1),
@@ -198,3 +229,44 @@ class ConeTetrahedra:
     def scale(self, tris: np.ndarray) -> np.ndarray:
         """Size of each tetrahedron's slacks: 1 (they are unitless)."""
         return np.ones(len(tris))
+
+
+def children(kind, edges, x: np.ndarray, boxes, u1: np.ndarray, u2: np.ndarray):
+    """Draw the two child edges of the triangles of a tree level given their parent edge.
+
+    Parameters
+    ----------
+    kind : simplex kind
+    edges : tuple of ndarray, shape (w,)
+        Edge ids of the parent and the two children ``c1``, ``c2``.
+    x : ndarray, shape (w, count)
+        The parent edge's drawn values.
+    boxes : tuple of ndarray, shape (w, 1)
+        ``lo1, hi1, lo2, hi2``: the children's intervals given the simplices below them.
+    u1, u2 : ndarray, shape (w, count)
+        Uniforms in ``[0, 1)``.
+
+    Returns
+    -------
+    y, z : ndarray, shape (w, count)
+        ``c1`` uniformly in what ``x`` and ``c2``'s interval leave (the kind's exact third
+        side), then ``c2`` uniformly in what ``x`` and ``y`` leave: the simplex forms.
+        ``y <= hi1`` and ``z <= hi2`` matter only when rounding empties an interval; then
+        they keep a polygon side (``lo = hi``) exact.
+    """
+    parent, c1, c2 = (e[:, None] for e in edges)
+    lo1, hi1, lo2, hi2 = boxes
+    y_lo, y_hi = kind.third_side(parent, c2, c1, x, x, lo2, hi2)
+    y = np.minimum(uniform_in(u1, np.maximum(y_lo, lo1), np.minimum(y_hi, hi1)), hi1)
+    z_lo, z_hi = kind.third_side(parent, c1, c2, x, x, y, y)
+    return y, np.minimum(uniform_in(u2, np.maximum(z_lo, lo2), np.minimum(z_hi, hi2)), hi2)
+
+
+def chord(kind, others: np.ndarray, diagonals: np.ndarray, side: np.ndarray) -> Interval:
+    """The values diagonals ``diagonals`` (ids, shape (k,)) can take with every other edge
+    fixed: the intersection over their two triangles (other edges ``others``, shape
+    (k, 2, 2), values ``side``, shape (count, k, 2, 2)) of the kind's third side.
+    Returns ``(lo, hi)``, each shape (count, k)."""
+    lo, hi = kind.third_side(others[..., 0], others[..., 1], diagonals[:, None],
+                             side[..., 0], side[..., 0], side[..., 1], side[..., 1])
+    return lo.max(axis=-1), hi.min(axis=-1)

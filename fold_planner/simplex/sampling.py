@@ -133,27 +133,16 @@ def sample_uniform(stretch: DStretch, count: int, rng: np.random.Generator,
     tri_edges = tree.triangle_edges[tree.diagonal_triangles]          # (d, 2, 3)
     others = np.sort(np.where(tri_edges == diagonals[:, None, None],
                               -1, tri_edges), axis=-1)[..., 1:]       # (d, 2, 2)
-    classes = _colour_classes(stretch)
+    classes = [(diag, others[diag], stretch.bounds[n + diag].T)
+               for diag in _colour_classes(stretch)]
     for _ in range(sweeps):
         budget.check()
-        for diag in classes:
-            lo, hi = _chord(stretch, diagonals[diag], others[diag], edges)
-            bounds = stretch.bounds[n + diag].T
-            lo, hi = np.maximum(lo, bounds[0]), np.minimum(hi, bounds[1])
+        for diag, other, bounds in classes:
+            lo, hi = stretch.kind.chord(other, diagonals[diag], edges[:, other])
+            if stretch.limits is not None:      # the kind's chords keep its own bounds
+                lo, hi = np.maximum(lo, bounds[0]), np.minimum(hi, bounds[1])
             edges[:, n + diag] = np.clip(uniform_in(rng.random(lo.shape), lo, hi), *bounds)
     return edges[:, n:]
-
-
-def _chord(stretch: DStretch, diagonals: np.ndarray, others: np.ndarray, edges: np.ndarray):
-    """The values diagonals ``diagonals`` (ids, shape (k,)) can take with every other edge
-    fixed at ``edges`` (shape (count, 2 n - 3)): the intersection over their two
-    triangles (other edges ``others``, shape (k, 2, 2)) of the kind's third side.
-    Returns ``(lo, hi)``, each shape (count, k)."""
-    side = edges[:, others]                                           # (count, k, 2, 2)
-    third = stretch.kind.third_side
-    lo, hi = third(others[..., 0], others[..., 1], diagonals[:, None],
-                   side[..., 0], side[..., 0], side[..., 1], side[..., 1])
-    return lo.max(axis=-1), hi.min(axis=-1)
 
 
 def sample_lp(stretch: DStretch, count: int, rng: np.random.Generator) -> np.ndarray:

@@ -129,20 +129,11 @@ class DStretch:
         root = tree.root_edge
         edges[root] = uniform_in(uniforms[0], below[root, 0], below[root, 1])
         row = 1
-        third = self.kind.third_side
         for parent, c1, c2, lo1, hi1, lo2, hi2 in self.level_data:
-            x = edges[parent]
             u = uniforms[row:row + 2 * len(c1)]
             row += 2 * len(c1)
-            # y <= hi1 and z <= hi2 only matter when rounding empties an interval; then they
-            # keep a polygon side (lo = hi) exact
-            y_lo, y_hi = third(parent[:, None], c2[:, None], c1[:, None], x, x, lo2, hi2)
-            y = np.minimum(uniform_in(u[0::2], np.maximum(y_lo, lo1), np.minimum(y_hi, hi1)),
-                           hi1)
-            z_lo, z_hi = third(parent[:, None], c1[:, None], c2[:, None], x, x, y, y)
-            edges[c1] = y
-            edges[c2] = np.minimum(uniform_in(u[1::2], np.maximum(z_lo, lo2),
-                                              np.minimum(z_hi, hi2)), hi2)
+            edges[c1], edges[c2] = self.kind.children((parent, c1, c2), edges[parent],
+                                                      (lo1, hi1, lo2, hi2), u[0::2], u[1::2])
         return edges[n:].T
 
     @cached_property
@@ -346,7 +337,12 @@ class DStretch:
     def scaled_slacks(self, beta: np.ndarray) -> np.ndarray:
         """:meth:`slacks` divided by :attr:`slack_scale`, so that one tolerance serves every
         kind and size; shape (..., n - 2, m)."""
-        return self.slacks(beta) / self.slack_scale[:, None]
+        slacks = self.slacks(beta)
+        return slacks if self._unit_slacks else slacks / self.slack_scale[:, None]
+
+    @cached_property
+    def _unit_slacks(self) -> bool:
+        return bool(np.all(self.slack_scale == 1.0))
 
     @cached_property
     def slack_scale(self) -> np.ndarray:
