@@ -14,7 +14,7 @@ import numpy as np
 
 from fold_planner import cli_loop, cli_pattern, DEFAULT_SECTOR_ANGLES_DEG
 from fold_planner.cli_args import add_motion_arguments, floats, motion_arguments, \
-    parse_fold_angles, parse_signs
+    parse_fold_angles, parse_signs, signs_text
 from fold_planner.cli_stretch import stretch_json, stretch_lines
 from fold_planner.errors import FoldInputError
 from fold_planner.planning import planner
@@ -73,10 +73,6 @@ def _deg(values) -> str:
     return ' '.join(f'{v:9.4f}' for v in np.degrees(values))
 
 
-def _signs_text(signs) -> str:
-    return ''.join({1: '+', -1: '-', 0: '0'}[int(s)] for s in signs)
-
-
 def _fold_table(fold: SingleVertexFold) -> List[str]:
     tris = ' '.join('Tri(' + ','.join(map(str, t)) + ')' for t in fold.tree.triangles)
     return [f'fold: n = {fold.n}, {fold.dof} dof, {fold.strata_text} strata, '
@@ -90,7 +86,7 @@ def _deformation_table(batch: Deformations) -> List[str]:
     rows = zip(batch.diagonals, batch.signs, batch.fold_angles, batch.singular)
     tetrahedra = isinstance(batch, TetrahedralDeformations)
     for k, (d, s, r, m) in enumerate(rows):
-        lines += [f'deformation {k}: signs {_signs_text(s)}  singular triangles '
+        lines += [f'deformation {k}: signs {signs_text(s)}  singular triangles '
                   f'{np.flatnonzero(m).tolist()}',
                   f'  diagonals (deg):   {_deg(d)}']
         if tetrahedra:
@@ -218,7 +214,7 @@ def _plan_table(plan: planner.Plan) -> List[str]:
     traj = plan.trajectory
     states = plan.waypoint_states
     lines = [f'waypoints (tree {plan.fold.tree.spec}; diagonals and fold angles in deg):']
-    lines += [f'  {k}: {_deg(d)}  signs {_signs_text(s)}  singular {m}\n'
+    lines += [f'  {k}: {_deg(d)}  signs {signs_text(s)}  singular {m}\n'
               f'     fold angles {_deg(r)}' for k, (d, s, m, r) in enumerate(zip(
                   states.diagonals, states.signs, states.singular_triangles,
                   states.fold_angles))]

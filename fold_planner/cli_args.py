@@ -36,6 +36,11 @@ def parse_signs(text: str, flag: str = '--signs') -> List[int]:
     return [_SIGN_WORDS[w] for w in words]
 
 
+def signs_text(signs) -> str:
+    """Signs as ``'+-0'`` text, one character each."""
+    return ''.join({1: '+', -1: '-', 0: '0'}[int(s)] for s in signs)
+
+
 def parse_fold_angles(text: str, flag: str, degrees: bool) -> Dict[int, float]:
     """``'2:0.5,3:-0.2'`` (crease:angle) to ``{crease: angle in rad}``."""
     targets = {}

@@ -11,7 +11,7 @@ from typing import List
 
 import numpy as np
 
-from fold_planner.cli_args import floats, parse_signs
+from fold_planner.cli_args import floats, parse_signs, signs_text
 from fold_planner.cli_stretch import stretch_json, stretch_lines
 from fold_planner.errors import FoldInputError
 from fold_planner.simplex import sampling
@@ -89,8 +89,7 @@ def _table(loop: Loop, batch: LoopDeformations) -> List[str]:
         orient = batch.orientation[k]
         points = '  '.join('(' + ', '.join(f'{c:.4f}' for c in p) + ')' for p in batch.points[k])
         text = (f'dihedrals (deg) {" ".join(f"{v:9.4f}" for v in np.degrees(orient))}'
-                if spatial else 'signs ' + ''.join('+-0'[[1, -1, 0].index(int(s))]
-                                                   for s in orient))
+                if spatial else 'signs ' + signs_text(orient))
         lines += [f'deformation {k}: {text}  singular triangles '
                   f'{np.flatnonzero(batch.singular[k]).tolist()}',
                   f'  diagonals (m): {" ".join(f"{v:9.4f}" for v in batch.diagonals[k])}',
