@@ -1,4 +1,5 @@
-"""fold_planner: simplex-tree kinematics of single-vertex folds and closed loops.
+"""fold_planner: simplex-tree kinematics of single-vertex folds, closed loops and point sets
+with a construction tree of tetrahedra.
 
 The solver is pure numpy/scipy: import it without ROS::
 
@@ -13,6 +14,7 @@ The solver is pure numpy/scipy: import it without ROS::
 from fold_planner.errors import EmptyStretchError, FoldInputError
 from fold_planner.simplex.construction_tree import ConstructionTree, make_tree
 from fold_planner.simplex.stretch import DStretch
+from fold_planner.systems.framework import TetrahedralFramework
 from fold_planner.systems.loops import PlanarLoop, SpatialLoop
 from fold_planner.systems.vertex_fold import Deformations, SingleVertexFold
 from fold_planner.systems.vertex_tetrahedra import TetrahedralVertexFold
@@ -22,4 +24,4 @@ DEFAULT_SECTOR_ANGLES_DEG = (45.0, 30.0, 65.0, 50.0, 70.0, 100.0)
 
 __all__ = ['ConstructionTree', 'DEFAULT_SECTOR_ANGLES_DEG', 'Deformations', 'DStretch',
            'EmptyStretchError', 'FoldInputError', 'make_tree', 'PlanarLoop', 'SingleVertexFold',
-           'SpatialLoop', 'TetrahedralVertexFold']
+           'SpatialLoop', 'TetrahedralFramework', 'TetrahedralVertexFold']

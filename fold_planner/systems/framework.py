@@ -1,0 +1,300 @@
+"""Points in R^3 under distance constraints, with a construction tree of tetrahedra.
+
+The general system of the paper's Section II in space (Theorem 1, Fig. 7): any number of
+points, links between some of them (fixed lengths, or ranges such as a prismatic joint's
+stroke), and a tree of tetrahedra (:mod:`fold_planner.simplex.point_tree`) whose edges
+include every link.  The shape parameters are the squared lengths of the tree edges that
+are not fixed links; DStretch is the spectrahedron where every tetrahedron's Gram matrix is
+positive semidefinite (:mod:`fold_planner.simplex.spectrahedron`), DFlip a sign per
+tetrahedron.  A multi-vertex fold whose panels are triangles is one: points are the pattern
+vertices, links the panel edges (creases and borders), and two vertices sharing a crease
+share the tetrahedron of the two triangles beside it (Fig. 7).
+"""
+
+from functools import cached_property
+from typing import Mapping, Tuple
+
+import numpy as np
+
+from fold_planner.errors import EmptyStretchError, FoldInputError, SuperSingularError
+from fold_planner.inputs import as_batch, sample_request
+from fold_planner.simplex.point_tree import (make_tetrahedron_tree, measure_points,
+                                             place_points, SLOTS)
+from fold_planner.simplex.spectrahedron import Spectrahedron
+from fold_planner.tolerances import TOLERANCE
+
+#: Sampling methods of a framework.
+METHODS = ('fast', 'uniform')
+#: Hit-and-run steps of the ``uniform`` sampler (at least; 3 per parameter beyond).
+SWEEPS = 20
+
+
+def _slot_basis() -> np.ndarray:
+    """``dG / dD[slot]`` of a tetrahedron's Gram matrix (DESIGN.md section 3), (6, 3, 3)."""
+    basis = np.zeros((6, 3, 3))
+    for j, (a, b) in enumerate(SLOTS):
+        if a == 0:
+            basis[j, b - 1, :] += 0.5
+            basis[j, :, b - 1] += 0.5
+        else:
+            basis[j, a - 1, b - 1] = basis[j, b - 1, a - 1] = -0.5
+    return basis
+
+
+BASIS = _slot_basis()
+
+
+def _link_bounds(tree, links: Mapping) -> Tuple[np.ndarray, np.ndarray]:
+    """Squared-length bounds (E,), m^2, of every tree edge: a link's ``[l^2, l^2]`` or
+    ``[lo^2, hi^2]``, a diagonal's ``[0, inf]``."""
+    lo, hi = np.zeros(len(tree.edges)), np.full(len(tree.edges), np.inf)
+    if not isinstance(links, Mapping):
+        raise FoldInputError('links: need a mapping {(a, b): length or (lo, hi)} in m')
+    for key, value in links.items():
+        try:
+            a, b = (int(p) for p in key)
+            bounds = np.broadcast_to(np.asarray(value, dtype=float), (2,))
+        except (TypeError, ValueError):
+            raise FoldInputError(f'links[{key!r}] = {value!r}: need (a, b): length or '
+                                 '(lo, hi) in m') from None
+        ok = np.all(bounds >= 0) and bounds[0] <= bounds[1] and np.isfinite(bounds[0]) \
+            and bounds[1] >= TOLERANCE
+        if not ok or np.isnan(bounds).any():
+            raise FoldInputError(f'links[{key!r}] = {value!r}: a length must be finite and > 0, '
+                                 'a range (lo, hi) must have 0 <= lo <= hi (hi may be inf)')
+        e = tree.edge_id(a, b)
+        lo[e], hi[e] = bounds ** 2
+    return lo, hi
+
+
+def _check_bounded(tree, hi: np.ndarray) -> None:
+    """Every edge's length must be bounded by a path of links with finite lengths."""
+    root = list(range(tree.m))
+
+    def find(p: int) -> int:
+        while root[p] != p:
+            root[p] = root[root[p]]
+            p = root[p]
+        return p
+    for e in np.flatnonzero(np.isfinite(hi)):
+        root[find(int(tree.edges[e, 0]))] = find(int(tree.edges[e, 1]))
+    for a, b in tree.edges.tolist():
+        if find(a) != find(b):
+            raise FoldInputError(f'links: points {a} and {b} are joined by no path of links of '
+                                 'bounded length, so their distance is unbounded; add a link '
+                                 'or give a range')
+
+
+class FrameworkDeformations:
+    """A batch of deformations of a :class:`TetrahedralFramework`.
+
+    Attributes
+    ----------
+    squared : ndarray, shape (..., p)
+        The shape parameters, m^2 (squared lengths of :attr:`TetrahedralFramework.edges`).
+    signs : ndarray of int8, shape (..., K)
+        The orientation sign of every tetrahedron.
+    """
+
+    def __init__(self, framework: 'TetrahedralFramework', squared: np.ndarray,
+                 signs: np.ndarray) -> None:
+        self.framework, self.squared, self.signs = framework, squared, signs
+
+    def __len__(self) -> int:
+        return len(self.squared)
+
+    @cached_property
+    def points(self) -> np.ndarray:
+        """Point positions, shape (..., m, 3), m (the placement procedure)."""
+        return place_points(self.framework.tree, self.framework.full(self.squared), self.signs)
+
+    @property
+    def singular(self) -> np.ndarray:
+        """Flat tetrahedra (sign 0 allowed), shape (..., K)."""
+        return self.framework.singular(self.squared)
+
+
+class TetrahedralFramework:
+    """Points in R^3 with distance links and a construction tree of tetrahedra.
+
+    Parameters
+    ----------
+    tetrahedra : sequence of quadruples of int, shape (K, 4)
+        The tree (:func:`~fold_planner.simplex.point_tree.make_tetrahedron_tree`): points
+        ``0..K+2``; each tetrahedron after the first shares a face with an earlier one.
+    links : mapping ``(a, b) -> length`` or ``(a, b) -> (lo, hi)``
+        Link lengths, m (``hi`` may be ``inf``); every link an edge of the tree.  Tree
+        edges that are no link are diagonals, free.
+
+    Raises
+    ------
+    FoldInputError
+        A bad tree, link or length; an edge whose length no path of bounded links bounds.
+    EmptyStretchError
+        No configuration meets the links, or every one is flat (DStretch has no interior).
+    """
+
+    def __init__(self, tetrahedra, links: Mapping) -> None:
+        self.tree = make_tetrahedron_tree(tetrahedra)
+        lo, hi = _link_bounds(self.tree, links)
+        _check_bounded(self.tree, hi)
+        self._fixed = np.where(lo == hi, lo, 0.0)
+        #: ids (into ``tree.edges``) of the parameters: the edges that are not fixed links
+        self.variable = np.flatnonzero(lo < hi)
+        #: m^2: the largest squared link length; tolerances are relative to it
+        self.scale = float(hi[np.isfinite(hi)].max())
+        index = np.full(len(self.tree.edges), -1)
+        index[self.variable] = np.arange(len(self.variable))
+        slot_vars = index[self.tree.slot_edges]
+        fixed = self._fixed[self.tree.slot_edges] / self.scale
+        low, high = lo[self.variable] / self.scale, hi[self.variable] / self.scale
+        self.body = Spectrahedron(np.einsum('kj,jab->kab', fixed, BASIS),
+                                  np.broadcast_to(BASIS, slot_vars.shape + (3, 3)), slot_vars,
+                                  np.where(low > 0, low, -np.inf), high)
+        start, s = self.body.feasible_start(np.where(np.isfinite(high), (low + high) / 2, 1.0))
+        if start is None:
+            why = ('every configuration that meets the links is flat somewhere (DStretch has '
+                   'no interior)' if s <= TOLERANCE else 'no configuration meets the links')
+            raise EmptyStretchError(f'links: {why}')
+        self._centre = self.body.newton(start, np.zeros(self.body.p)) if self.body.p else start
+
+    @property
+    def edges(self) -> np.ndarray:
+        """Point pairs of the shape parameters, shape (p, 2)."""
+        return self.tree.edges[self.variable]
+
+    dimension = property(lambda self: len(self.variable), doc='Number of shape parameters.')
+
+    def full(self, squared: np.ndarray) -> np.ndarray:
+        """Squared lengths of every tree edge, shape (..., E), m^2, from the parameters."""
+        out = np.broadcast_to(self._fixed, squared.shape[:-1] + self._fixed.shape).copy()
+        out[..., self.variable] = squared
+        return out
+
+    def slacks(self, squared) -> np.ndarray:
+        """Least eigenvalue of every tetrahedron's Gram matrix over ``scale``, shape (..., K):
+        all ``>= 0`` iff every tetrahedron forms (the box of ranged links aside)."""
+        return self.body.least(np.asarray(squared, dtype=float) / self.scale)
+
+    def singular(self, squared) -> np.ndarray:
+        """Flat tetrahedra, shape (..., K)."""
+        return self.slacks(squared) <= TOLERANCE
+
+    @cached_property
+    def centre(self) -> np.ndarray:
+        """The analytic centre of DStretch, shape (p,), m^2: every tetrahedron well formed."""
+        return self._centre * self.scale
+
+    @cached_property
+    def ranges(self) -> np.ndarray:
+        """Range of every parameter over DStretch, shape (p, 2), m^2, each end within
+        ``1e-10 scale`` (the barrier method's duality gap)."""
+        eye = np.eye(self.body.p)
+        ends = [[self.body.extreme(self._centre, sign * eye[j])[j] for sign in (1.0, -1.0)]
+                for j in range(self.body.p)]
+        return np.array(ends).reshape(-1, 2) * self.scale
+
+    def super_singular(self, squared) -> np.ndarray:
+        """Placements that do not determine the deformation, shape (...,): a tetrahedron
+        whose new point is placed from a collinear face (a circle of positions)."""
+        full = self.full(np.asarray(squared, dtype=float)) / self.scale
+        f = self.tree.faces
+        sides = [full[..., [self.tree.edge_id(int(a), int(b)) for a, b in f[:, pair]]]
+                 for pair in ((0, 1), (0, 2), (1, 2))]
+        a, b = sides[0], sides[1]
+        g = (a + b - sides[2]) / 2.0
+        least = ((a + b) - np.sqrt((a - b) ** 2 + 4.0 * g * g)) / 2.0   # of the face's Gram
+        return np.any(least <= TOLERANCE, axis=-1)
+
+    def sample(self, count: int = 1, method: str = 'fast', rng=None) -> FrameworkDeformations:
+        """Draw ``count`` deformations with random signs (0 on flat tetrahedra).
+
+        ``fast``: from the analytic centre ``c`` along a uniform direction ``d`` to
+        ``c + u^(1/p) s d`` with ``s`` where the ray leaves DStretch: exact (inside by
+        convexity), not uniform.  ``uniform``: hit-and-run (:data:`SWEEPS` or ``3 p``
+        steps, each a uniform point of a random line's exact chord) from ``fast`` draws,
+        approximately uniform.  ``rng``: a Generator or a seed.
+        """
+        rng = sample_request(count, method, METHODS, self.tree.m, rng)
+        p, count = self.body.p, int(count)
+        y = np.broadcast_to(self._centre, (count, p)).copy()
+        if p:
+            y = self._walk(y, rng, radial=True)
+            for _ in range(max(SWEEPS, 3 * p) if method == 'uniform' else 0):
+                y = self._walk(y, rng, radial=False)
+        squared = y * self.scale
+        signs = rng.choice(np.array([-1, 1], dtype=np.int8), (count, len(self.tree.tetrahedra)))
+        return FrameworkDeformations(self, squared, np.where(self.singular(squared), 0, signs))
+
+    def _walk(self, y: np.ndarray, rng: np.random.Generator, radial: bool) -> np.ndarray:
+        """One step of every row along a random direction: to ``u^(1/p)`` of the ray from
+        the centre (radial), or uniformly on the chord (hit-and-run)."""
+        d = rng.standard_normal(y.shape)
+        d /= np.linalg.norm(d, axis=-1, keepdims=True)
+        lo, hi = self.body.chord(y, d)
+        u = rng.random(len(y))
+        s = hi * u ** (1.0 / y.shape[1]) if radial else lo + (hi - lo) * u
+        return y + s[:, None] * d
+
+    def forward(self, squared, signs) -> FrameworkDeformations:
+        """Forward kinematics of one deformation or a batch.
+
+        Parameters
+        ----------
+        squared : array_like, shape (..., p)
+            The shape parameters, m^2, in DStretch (to ``1e-9 scale``).
+        signs : array_like, shape (..., K)
+            Signs in {-1, 0, 1}, 0 only on flat tetrahedra.
+
+        Raises
+        ------
+        FoldInputError
+            Bad shapes or values, a parameter outside DStretch.
+        SuperSingularError
+            A point placed from a collinear face: the deformation is not determined.
+        """
+        x = as_batch(squared, self.body.p, 'squared') if self.body.p else \
+            np.zeros(np.shape(signs)[:-1] + (0,))
+        s = as_batch(signs, len(self.tree.tetrahedra), 'signs')
+        if s.shape[:-1] != x.shape[:-1] or not np.all(np.isin(s, (-1, 0, 1))):
+            raise FoldInputError(f'signs: need -1, 0 or 1 per tetrahedron in a batch of shape '
+                                 f'{x.shape[:-1]}, got shape {s.shape}')
+        slack = self.slacks(x)
+        y = x / self.scale
+        box = np.minimum(y - self.body.lo, self.body.hi - y)
+        if np.any(slack < -TOLERANCE) or np.any(box < -TOLERANCE):
+            k = int(np.argmin(slack.reshape(-1, slack.shape[-1]).min(axis=0)))
+            raise FoldInputError(f'squared: outside DStretch: tetrahedron {k} '
+                                 f'{self.tree.tetrahedra[k].tolist()} cannot be formed (or a '
+                                 'ranged link is outside its range)')
+        if np.any((s == 0) & (slack > TOLERANCE)):
+            k = int(np.argwhere((s == 0) & (slack > TOLERANCE))[0][-1])
+            raise FoldInputError(f'signs[{k}] = 0 but tetrahedron {k} is not flat: give +-1')
+        if np.any(self.super_singular(x)):
+            raise SuperSingularError('squared: a point is placed from a collinear face, so it '
+                                     'may turn on a circle: the deformation is not determined')
+        return FrameworkDeformations(self, x, s.astype(np.int8))
+
+    def inverse(self, points, atol: float = 1e-6) -> Tuple[np.ndarray, np.ndarray]:
+        """Shape parameters (m^2) and signs from point positions (..., m, 3), any rigid
+        placement; ``atol`` (m) is how far a link may miss its length or range."""
+        arr = as_batch(points, 3, 'points')
+        if arr.ndim < 2 or arr.shape[-2] != self.tree.m:
+            raise FoldInputError(f'points: expected shape (..., {self.tree.m}, 3), got '
+                                 f'{arr.shape}')
+        squared, det = measure_points(self.tree, arr)
+        length = np.sqrt(squared)
+        links = np.setdiff1d(np.arange(len(self.tree.edges)), self.variable)
+        ranged = self.variable[np.isfinite(self.body.lo) | np.isfinite(self.body.hi)]
+        low = np.sqrt(np.maximum(np.where(np.isfinite(self.body.lo), self.body.lo, 0.0),
+                                 0.0) * self.scale)
+        bounds = np.sqrt(self._fixed[links]), np.sqrt(self.body.hi * self.scale)
+        miss = np.abs(length[..., links] - bounds[0])
+        out = np.maximum(low - length[..., self.variable],
+                         length[..., self.variable] - bounds[1])[..., np.isin(self.variable,
+                                                                             ranged)]
+        if np.any(miss > atol) or np.any(out > atol):
+            raise FoldInputError(f'points: a link misses its length by '
+                                 f'{max(miss.max(initial=0), out.max(initial=0)):.3g} m')
+        x = squared[..., self.variable]
+        return x, np.where(self.singular(x), 0, np.sign(det)).astype(np.int8)
