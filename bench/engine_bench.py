@@ -6,8 +6,8 @@ developable set, and the paper's 45, 30, 65, 50, 70, 100 deg fold (n = 6).
 * sampling, per sample, in a batch of 1000 and alone: the numpy fast sampler
   ``sampling.numpy_fast`` (the package's below ``kernels.COMPILED_FROM`` creases; one
   sample of a deep tree goes over a balanced tree), the numpy tree draw ``DStretch.draw``
-  pulled to the Chebyshev centre as ``sample_fast`` does, and ``compiled.draw_random``
-  (the same, uniforms from the Generator inside the kernel); the HiGHS LP sampler
+  pulled to the Chebyshev centre as ``sample_fast`` does, and ``compiled_draws.draw_random``
+  (the same, with xoshiro256+ uniforms seeded from the Generator); the HiGHS LP sampler
   ``sampling.sample_lp`` (a few samples at n = 1000);
 * forward kinematics (crease directions in the base frame from edge lengths and signs):
   ``kinematics.numpy_crease_directions`` against ``compiled.crease_directions`` (with
@@ -35,7 +35,7 @@ from typing import Callable, Dict, List
 import numpy as np
 
 from common import developable_fold, seconds
-from fold_planner.simplex import compiled, kinematics, sampling
+from fold_planner.simplex import compiled, compiled_draws, kinematics, sampling
 from fold_planner.simplex.construction_tree import make_tree
 from fold_planner.simplex.stretch import DStretch
 
@@ -50,7 +50,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 STARTUP = '''
 import json, time
 start = time.perf_counter()
-from fold_planner.simplex import compiled
+from fold_planner.simplex import compiled, compiled_draws
 imported = time.perf_counter()
 import numpy as np
 from fold_planner.simplex.construction_tree import make_tree
@@ -62,8 +62,9 @@ rng = np.random.default_rng(0)
 lengths = stretch.lengths(stretch.draw(rng.random((9, 4))))
 signs = np.ones((4, 4), dtype=np.int8)
 calls = {
-    'draw_levels': lambda: compiled.draw_levels(*args, rng.random((9, 4))),
-    'draw_random': lambda: compiled.draw_random(*args, 4, rng, np.zeros(3), True),
+    'draw_levels': lambda: compiled_draws.draw_levels(*args, rng.random((9, 4))),
+    'draw_random': lambda: compiled_draws.draw_random(*args, 4, compiled_draws.seeded(rng),
+                                                np.zeros(3), True),
     'fan FK': lambda: compiled.crease_directions(arrays, lengths, signs),
     'level FK': lambda: compiled.crease_directions(arrays._replace(fan=None), lengths, signs)}
 out = {'import_s': imported - start}
@@ -99,7 +100,8 @@ def sampling_row(stretch: DStretch, rng: np.random.Generator) -> Dict[str, float
         'today': lambda count: sampling.numpy_fast(stretch, count, rng),
         'numpy_tree': lambda count: centre + rng.random((count, 1)) * (
             stretch.draw(rng.random((2 * n - 3, count))) - centre),
-        'compiled': lambda count: compiled.draw_random(*args, count, rng, centre, True)}
+        'compiled': lambda count: compiled_draws.draw_random(
+            *args, count, compiled_draws.seeded(rng), centre, True)}
     row = {}
     for name, draw in samplers.items():
         draw(2)                                                    # compile, caches

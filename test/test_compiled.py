@@ -8,7 +8,7 @@ import pytest
 from conftest import random_sector_angles, random_tree
 from fold_planner.errors import FoldInputError
 from fold_planner.geometry.spherical import apex_angle
-from fold_planner.simplex import compiled, kinematics
+from fold_planner.simplex import compiled, compiled_draws, kinematics
 from fold_planner.simplex.construction_tree import balanced, from_triangles, make_tree
 from fold_planner.simplex.stretch import DStretch
 
@@ -44,9 +44,24 @@ def _args(stretch: DStretch) -> Tuple:
 
 
 def _draw(stretch: DStretch, count: int, rng, pull: bool = False) -> np.ndarray:
-    """``compiled.draw_random`` of ``stretch``, pulled to its Chebyshev centre or not."""
+    """``compiled_draws.draw_random`` of ``stretch``, pulled to its Chebyshev centre or not;
+    ``rng`` a kernel state (advanced) or a Generator (seeding one)."""
     centre = stretch.chebyshev_center[0] if pull else np.zeros(stretch.dimension)
-    return compiled.draw_random(*_args(stretch), count, rng, centre, pull)
+    state = rng if isinstance(rng, np.ndarray) else compiled_draws.seeded(rng)
+    return compiled_draws.draw_random(*_args(stretch), count, state, centre, pull)
+
+
+def _state(seed: int) -> np.ndarray:
+    """A kernel RNG state seeded from ``default_rng(seed)``."""
+    return compiled_draws.seeded(np.random.default_rng(seed))
+
+
+def _advanced(state: np.ndarray, steps: int) -> np.ndarray:
+    """``state`` after ``steps`` uniforms (a copy)."""
+    state = state.copy()
+    for _ in range(steps):
+        compiled_draws.uniform(state)
+    return state
 
 
 def _free_edges(stretch: DStretch) -> int:
@@ -56,19 +71,20 @@ def _free_edges(stretch: DStretch) -> int:
 
 def test_pinched_stretch_is_drawn_at_its_point_and_draws_nothing():
     assert np.array_equal(PINCHED.below[4], [1.0, 1.0])
-    rng = np.random.default_rng(0)
+    rng = _state(0)
     draws = _draw(PINCHED, 5, rng)
     assert np.array_equal(draws, np.ones((5, 1)))
-    assert rng.random() == np.random.default_rng(0).random()      # no uniform consumed
+    assert np.array_equal(rng, _state(0))                         # no uniform consumed
     uniforms = np.random.default_rng(1).random((5, 3))
-    assert np.array_equal(compiled.draw_levels(*_args(PINCHED), uniforms), PINCHED.draw(uniforms))
+    assert np.array_equal(compiled_draws.draw_levels(*_args(PINCHED), uniforms),
+                          PINCHED.draw(uniforms))
 
 
 def test_three_creases_have_no_shape_parameters():
     stretch = DStretch(np.array([0.9, 1.0, 1.2]), make_tree('fan:0', 3))
     rng = np.random.default_rng(2)
-    assert compiled.draw_levels(*_args(stretch), rng.random((3, 4))).shape == (4, 0)
-    assert _draw(stretch, 4, rng, pull=True).shape == (4, 0)
+    assert compiled_draws.draw_levels(*_args(stretch), rng.random((3, 4))).shape == (4, 0)
+    assert _draw(stretch, 4, _state(2), pull=True).shape == (4, 0)
     lengths, signs = stretch.lengths(np.empty((2, 0))), np.array([[1], [-1]], dtype=np.int8)
     arrays = compiled.tree_arrays(stretch.tree)
     for ours in (compiled.crease_directions(arrays, lengths, signs, 1),
@@ -81,21 +97,20 @@ def test_three_creases_have_no_shape_parameters():
 def test_draw_levels_is_dstretch_draw(stretch):
     uniforms = np.random.default_rng(stretch.tree.n).random((2 * stretch.tree.n - 3, 40))
     uniforms[:, :4] = [0.0, 1.0 - 1e-16, 0.5, 1e-300]              # interval ends, middle
-    got = compiled.draw_levels(*_args(stretch), uniforms)
+    got = compiled_draws.draw_levels(*_args(stretch), uniforms)
     assert got.shape == (40, stretch.dimension)
     assert np.abs(got - stretch.draw(uniforms)).max() <= EXACT
 
 
 @pytest.mark.parametrize('stretch', CASES, ids=lambda s: f'n{s.tree.n}-{s.tree.spec[:10]}')
 def test_generator_draws_are_in_dstretch_and_use_one_uniform_per_free_edge(stretch):
-    rng = np.random.default_rng(5)
-    draws = _draw(stretch, 70, rng, pull=True)                      # two blocks of samples
+    rng = _state(5)
+    draws = _draw(stretch, 70, rng, pull=True)                      # several blocks
     assert np.all(stretch.slacks(draws) >= -1e-9)
     assert np.all(stretch.contains(draws)) and draws.shape == (70, stretch.dimension)
-    assert np.array_equal(draws, _draw(stretch, 70, np.random.default_rng(5), pull=True))
-    reference = np.random.default_rng(5)
-    reference.random(70 * (_free_edges(stretch) + 1))               # + 1: the pull
-    assert rng.random() == reference.random()
+    assert np.array_equal(draws, _draw(stretch, 70, _state(5), pull=True))
+    steps = 70 * (_free_edges(stretch) + 1)                         # + 1: the pull
+    assert np.array_equal(rng, _advanced(_state(5), steps))
 
 
 def test_a_fan_draws_one_uniform_per_diagonal():

@@ -1,8 +1,8 @@
-"""Compiled (numba) kernels of the spherical kind: DStretch draws and simplex placement.
+"""Compiled (numba) kernels of the spherical kind: simplex placement (the draws of its
+DStretch are in :mod:`fold_planner.simplex.compiled_draws`).
 
 The numpy code's maths on plain arrays, equal to rounding (about 1e-15 rad a triangle):
-:func:`draw_levels` is ``DStretch.draw``, :func:`draw_random` the same draw with uniforms
-from a ``numpy.random.Generator``, :func:`place_levels` / :func:`place_fan` /
+:func:`place_levels` / :func:`place_fan` /
 :func:`crease_directions` are ``kinematics.place_tree`` / ``_place_fan`` /
 ``crease_directions``.  Placement turns by the half-angle formula's apex angle
 (``spherical.apex_angle``, same snapping) through its cosine and sine, with no ``atan2``;
@@ -29,7 +29,6 @@ TANGENT_FLOOR = 1e-12     #: norm of an undefined tangent (``spherical._tangent_
 #: rad: half slacks within this of 0 or pi take their sine from a Taylor series (relative
 #: error 2e-16); beyond, the addition formulas' 1e-15 absolute error is 4e-15 relative.
 TAYLOR = 0.25
-BLOCK = 64      #: samples :func:`draw_random` draws side by side (their chains overlap)
 TWO_PI = 2.0 * math.pi
 _INT8 = np.dtype(np.int8)
 _PI_LO = 1.2246467991473532e-16                    # pi - float(pi)
@@ -71,114 +70,6 @@ def fan_table(sector_angles: np.ndarray) -> np.ndarray:
     :func:`place_fan` (one sine and cosine less per crease); ``sector_angles`` rad."""
     alpha = np.asarray(sector_angles, dtype=float)
     return np.ascontiguousarray(np.stack([alpha, np.sin(0.5 * alpha), np.cos(0.5 * alpha)], -1))
-
-
-@_jit
-def _pick(lo: float, hi: float, u: float) -> float:
-    """``lo + u max(hi - lo, 0)`` (``stretch.uniform_in``), rad."""
-    return lo + u * max(hi - lo, 0.0)
-
-
-@_jit
-def _children(x: float, lo1: float, hi1: float, lo2: float, hi2: float, u1: float,
-              u2: float) -> Tuple[float, float]:
-    """A triangle's child edges ``(y, z)`` given its parent edge ``x`` (``DStretch.draw``),
-    their ``below`` intervals ``[lo1, hi1]``, ``[lo2, hi2]`` and uniforms ``u1``, ``u2``
-    (unused where an interval is a point: the child is then ``hi``, as there), rad."""
-    y = hi1
-    if lo1 < hi1:
-        y_lo = max(max(x - hi2, lo2 - x), lo1)
-        y_hi = min(min(x + hi2, (TWO_PI - lo2) - x), hi1)
-        y = min(_pick(y_lo, y_hi, u1), hi1)
-    if hi2 <= lo2:
-        return y, hi2
-    z_lo = max(abs(x - y), lo2)
-    z_hi = min(math.pi - abs(math.pi - x - y), hi2)
-    return y, min(_pick(z_lo, z_hi, u2), hi2)
-
-
-@_jit
-def draw_levels(sector_angles: np.ndarray, below: np.ndarray, root_edge: int,
-                parent: np.ndarray, children: np.ndarray, uniforms: np.ndarray) -> np.ndarray:
-    """``DStretch.draw(uniforms)``: root-to-leaves draws, shape (count, n - 3), rad.
-
-    Parameters
-    ----------
-    sector_angles : ndarray, shape (n,)
-        rad.
-    below : ndarray, shape (2 n - 3, 2)
-        ``DStretch.below``, rad.
-    root_edge, parent, children
-        :class:`TreeArrays`.
-    uniforms : ndarray, shape (2 (n - 2) + 1, count)
-        In ``[0, 1)``: the root, then per triangle in level order its two children.  The
-        result is a transposed view of an edge-major array, like ``DStretch.draw``'s.
-    """
-    n, count = sector_angles.shape[0], uniforms.shape[1]
-    edges = np.empty((below.shape[0], count))
-    for e in range(n):
-        edges[e, :] = sector_angles[e]
-    for s in range(count):
-        edges[root_edge, s] = _pick(below[root_edge, 0], below[root_edge, 1], uniforms[0, s])
-    for t in range(parent.shape[0]):
-        p, a, b = parent[t], children[t, 0], children[t, 1]
-        lo1, hi1, lo2, hi2 = below[a, 0], below[a, 1], below[b, 0], below[b, 1]
-        for s in range(count):
-            edges[a, s], edges[b, s] = _children(edges[p, s], lo1, hi1, lo2, hi2,
-                                                 uniforms[1 + 2 * t, s], uniforms[2 + 2 * t, s])
-    return edges[n:].T
-
-
-@_jit
-def _draw_block(edges: np.ndarray, width: int, below: np.ndarray, root_edge: int,
-                parent: np.ndarray, children: np.ndarray, rng) -> None:
-    """Draws (rad) of ``width`` samples into ``edges`` (2 n - 3, >= width), sides set: from
-    ``rng`` the roots', then per triangle and sample its children's uniforms, if free."""
-    lo, hi = below[root_edge, 0], below[root_edge, 1]
-    for j in range(width):
-        edges[root_edge, j] = _pick(lo, hi, rng.random()) if lo < hi else lo
-    for t in range(parent.shape[0]):
-        p, a, b = parent[t], children[t, 0], children[t, 1]
-        lo1, hi1, lo2, hi2 = below[a, 0], below[a, 1], below[b, 0], below[b, 1]
-        free1, free2 = lo1 < hi1, lo2 < hi2
-        for j in range(width):
-            u1, u2 = rng.random() if free1 else 0.0, rng.random() if free2 else 0.0
-            edges[a, j], edges[b, j] = _children(edges[p, j], lo1, hi1, lo2, hi2, u1, u2)
-
-
-@_jit
-def draw_random(sector_angles: np.ndarray, below: np.ndarray, root_edge: int,
-                parent: np.ndarray, children: np.ndarray, count: int, rng,
-                centre: np.ndarray, pull: bool) -> np.ndarray:
-    """Root-to-leaves draws, shape (count, n - 3), rad: the law of ``DStretch.draw`` of
-    independent uniforms, drawn from ``rng`` only for edges whose ``below`` interval is
-    more than a point, ``BLOCK`` samples at a time (``_draw_block``, then their pulls).
-
-    Parameters
-    ----------
-    sector_angles, below, root_edge, parent, children
-        As for :func:`draw_levels`.
-    count : int
-    rng : numpy.random.Generator
-        Advanced in place.
-    centre : ndarray, shape (n - 3,)
-        Chebyshev centre ``c``, rad: with ``pull``, each draw ``t`` gives ``c + u (t - c)``
-        with one more uniform ``u`` (``sampling.sample_fast``); without, ``t``.
-    """
-    n, width = sector_angles.shape[0], max(1, min(BLOCK, count))
-    dim, edges = below.shape[0] - n, np.empty((below.shape[0], width))
-    out = np.empty((count, dim))
-    for e in range(n):
-        edges[e, :] = sector_angles[e]
-    for first in range(0, count, width):
-        block = min(width, count - first)
-        _draw_block(edges, block, below, root_edge, parent, children, rng)
-        for j in range(block):
-            u = rng.random() if pull else 1.0
-            for k in range(dim):
-                t = edges[n + k, j]
-                out[first + j, k] = centre[k] + u * (t - centre[k]) if pull else t
-    return out
 
 
 @_jit
@@ -353,11 +244,10 @@ def place_fan_batch(lengths: np.ndarray, signs: np.ndarray, anchor: int, spokes:
     return points
 
 
-def _placed(arrays: TreeArrays, lengths, signs, base_panel: int,
-            table: Optional[np.ndarray]) -> np.ndarray:
-    """The fan or level kernel on ``lengths`` (..., 2 n - 3), rad, and ``signs`` (..., n - 2)
-    broadcast and flattened to 2-d C arrays (signs as int8); shape (..., n, 3)."""
-    lengths, signs, n = np.asarray(lengths, dtype=float), np.asarray(signs), len(arrays.order) + 2
+def _as_batch(lengths, signs, n: int) -> Tuple[Tuple[int, ...], np.ndarray, np.ndarray]:
+    """Batch shape and 2-d C arrays of ``lengths`` (..., 2 n - 3) and ``signs`` (..., n - 2)
+    broadcast and flattened (signs as int8)."""
+    lengths, signs = np.asarray(lengths, dtype=float), np.asarray(signs)
     if lengths.shape[-1:] != (2 * n - 3,) or signs.shape[-1:] != (n - 2,):
         raise FoldInputError(f'lengths, signs: shapes {lengths.shape}, {signs.shape} must end '
                              f'in {2 * n - 3} and {n - 2} for {n} creases')
@@ -366,7 +256,21 @@ def _placed(arrays: TreeArrays, lengths, signs, base_panel: int,
     if batch != signs.shape[:-1]:
         batch = np.broadcast_shapes(batch, signs.shape[:-1])
         lengths, signs = (np.broadcast_to(a, batch + a.shape[-1:]) for a in (lengths, signs))
-    lengths, signs = (np.ascontiguousarray(a.reshape(-1, a.shape[-1])) for a in (lengths, signs))
+    return batch, *(np.ascontiguousarray(a.reshape(-1, a.shape[-1])) for a in (lengths, signs))
+
+
+def _placed(arrays: TreeArrays, lengths, signs, base_panel: int,
+            table: Optional[np.ndarray]) -> np.ndarray:
+    """The fan or level kernel on ``lengths`` (..., 2 n - 3), rad, and ``signs`` (..., n - 2)
+    broadcast and flattened to 2-d C arrays (signs as int8); shape (..., n, 3)."""
+    n = len(arrays.order) + 2
+    if type(lengths) is np.ndarray and type(signs) is np.ndarray and lengths.ndim == 1 \
+            and signs.ndim == 1 and lengths.dtype == np.float64 and signs.dtype == _INT8 \
+            and lengths.flags.c_contiguous and signs.flags.c_contiguous \
+            and len(lengths) == 2 * n - 3 and len(signs) == n - 2:
+        batch, lengths, signs = (), lengths.reshape(1, -1), signs.reshape(1, -1)  # one, as is
+    else:
+        batch, lengths, signs = _as_batch(lengths, signs, n)
     if arrays.fan is None:
         points = place_levels_batch(lengths, signs, *arrays[:6], base_panel)
     else:

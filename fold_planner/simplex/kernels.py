@@ -44,13 +44,13 @@ def draw(stretch, count: int, rng: np.random.Generator) -> np.ndarray:
     """``count`` fast draws of a spherical DStretch pulled towards its Chebyshev centre, as
     :func:`fold_planner.simplex.sampling.sample_fast` draws them (shape (count, n - 3),
     rad), compiled."""
-    from fold_planner.simplex import compiled
+    from fold_planner.simplex import compiled_draws
     arrays = tree_arrays(stretch.tree)
     centre, _ = stretch.chebyshev_center
-    return compiled.draw_random(np.ascontiguousarray(stretch.sides, dtype=float),
-                                np.ascontiguousarray(stretch.below), arrays.root_edge,
-                                arrays.parent, arrays.children, int(count), rng,
-                                np.ascontiguousarray(centre, dtype=float), True)
+    return compiled_draws.draw_random(
+        np.ascontiguousarray(stretch.sides, dtype=float), np.ascontiguousarray(stretch.below),
+        arrays.root_edge, arrays.parent, arrays.children, int(count),
+        compiled_draws.seeded(rng), np.ascontiguousarray(centre, dtype=float), True)
 
 
 def crease_directions(tree, lengths: np.ndarray, signs: np.ndarray, base_panel: int,

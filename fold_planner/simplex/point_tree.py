@@ -52,6 +52,8 @@ class TetrahedronTree:
         The earlier tetrahedron holding that face (-1 for the root).
     reach : ndarray of int, shape (K, 3)
         Edge ids from the new point to ``faces[:, 0]``, ``faces[:, 1]``, ``faces[:, 2]``.
+    face_edges : ndarray of int, shape (K, 3)
+        Edge ids of the face's pairs ``01, 02, 12``.
     """
 
     m: int
@@ -63,6 +65,7 @@ class TetrahedronTree:
     faces: np.ndarray
     parent: np.ndarray
     reach: np.ndarray
+    face_edges: np.ndarray
 
     @property
     def face_signs(self) -> np.ndarray:
@@ -146,8 +149,10 @@ def make_tetrahedron_tree(tetrahedra: Sequence[Sequence[int]]) -> TetrahedronTre
     faces = np.array(faces)
     reach = np.array([[ids[(min(q, f), max(q, f))] for f in face.tolist()]
                       for q, face in zip(new, faces)])
+    face_edges = np.array([[ids[(int(f[a]), int(f[b]))] for a, b in ((0, 1), (0, 2), (1, 2))]
+                           for f in faces])
     return TetrahedronTree(m, tets, np.array(list(ids), dtype=int).reshape(-1, 2), slot_edges,
-                           new_point, position, faces, np.array(parent), reach)
+                           new_point, position, faces, np.array(parent), reach, face_edges)
 
 
 def place_points(tree: TetrahedronTree, squared: np.ndarray, signs: np.ndarray) -> np.ndarray:

@@ -39,7 +39,7 @@
 """
 
 from functools import partial
-from typing import List, Optional
+from typing import List, Optional, Tuple
 
 import numpy as np
 import scipy.optimize
@@ -77,12 +77,20 @@ def _balanced_draw(stretch: DStretch, count: int, rng: np.random.Generator) -> n
     return placement.measure(stretch.tree, stretch.kind, points)[:, stretch.tree.n:]
 
 
+def random_signs(rng: np.random.Generator, shape: Tuple[int, int]) -> np.ndarray:
+    """Independent fair signs +-1, int8, of ``shape``: one random bit each (random bytes
+    unpacked, ten times faster than ``rng.choice`` at a thousand signs a sample)."""
+    size = int(np.prod(shape))
+    bits = np.unpackbits(rng.integers(0, 256, size=(size + 7) // 8, dtype=np.uint8))[:size]
+    return (bits.view(np.int8) * np.int8(2) - np.int8(1)).reshape(shape)
+
+
 def random_orientation(kind, n: int, count: int, rng: np.random.Generator) -> np.ndarray:
     """Random orientation data: signs +-1, shape (count, n - 2), int8, or dihedral angles
     uniform in ``[-pi, pi)``, shape (count, n - 3), rad."""
     if kind.orientation == 'dihedral':
         return rng.uniform(-np.pi, np.pi, size=(count, n - 3))
-    return rng.choice(np.array([-1, 1], dtype=np.int8), size=(count, n - 2))
+    return random_signs(rng, (count, n - 2))
 
 
 def sample_fast(stretch: DStretch, count: int, rng: np.random.Generator,

@@ -20,6 +20,7 @@ from fold_planner.errors import EmptyStretchError, FoldInputError, SuperSingular
 from fold_planner.inputs import as_batch, sample_request
 from fold_planner.simplex.point_tree import (make_tetrahedron_tree, measure_points,
                                              place_points, SLOTS)
+from fold_planner.simplex.sampling import random_signs
 from fold_planner.simplex.spectrahedron import Spectrahedron
 from fold_planner.tolerances import TOLERANCE
 
@@ -139,6 +140,7 @@ class TetrahedralFramework:
         lo, hi = _link_bounds(self.tree, links)
         _check_bounded(self.tree, hi)
         self._fixed = np.where(lo == hi, lo, 0.0)
+        self._bounds = lo, hi
         #: ids (into ``tree.edges``) of the parameters: the edges that are not fixed links
         self.variable = np.flatnonzero(lo < hi)
         #: m^2: the largest squared link length; tolerances are relative to it
@@ -198,11 +200,8 @@ class TetrahedralFramework:
         """Placements that do not determine the deformation, shape (...,): a tetrahedron
         whose new point is placed from a collinear face (a circle of positions)."""
         full = self.full(np.asarray(squared, dtype=float)) / self.scale
-        f = self.tree.faces
-        sides = [full[..., [self.tree.edge_id(int(a), int(b)) for a, b in f[:, pair]]]
-                 for pair in ((0, 1), (0, 2), (1, 2))]
-        a, b = sides[0], sides[1]
-        g = (a + b - sides[2]) / 2.0
+        a, b, c = (full[..., self.tree.face_edges[:, j]] for j in range(3))
+        g = (a + b - c) / 2.0
         least = ((a + b) - np.sqrt((a - b) ** 2 + 4.0 * g * g)) / 2.0   # of the face's Gram
         return np.any(least <= TOLERANCE, axis=-1)
 
@@ -223,7 +222,7 @@ class TetrahedralFramework:
             for _ in range(max(SWEEPS, 3 * p) if method == 'uniform' else 0):
                 y = self._walk(y, rng, radial=False)
         squared = y * self.scale
-        signs = rng.choice(np.array([-1, 1], dtype=np.int8), (count, len(self.tree.tetrahedra)))
+        signs = random_signs(rng, (count, len(self.tree.tetrahedra)))
         return FrameworkDeformations(self, squared, np.where(self.singular(squared), 0, signs))
 
     def _walk(self, y: np.ndarray, rng: np.random.Generator, radial: bool) -> np.ndarray:
@@ -284,17 +283,9 @@ class TetrahedralFramework:
                                  f'{arr.shape}')
         squared, det = measure_points(self.tree, arr)
         length = np.sqrt(squared)
-        links = np.setdiff1d(np.arange(len(self.tree.edges)), self.variable)
-        ranged = self.variable[np.isfinite(self.body.lo) | np.isfinite(self.body.hi)]
-        low = np.sqrt(np.maximum(np.where(np.isfinite(self.body.lo), self.body.lo, 0.0),
-                                 0.0) * self.scale)
-        bounds = np.sqrt(self._fixed[links]), np.sqrt(self.body.hi * self.scale)
-        miss = np.abs(length[..., links] - bounds[0])
-        out = np.maximum(low - length[..., self.variable],
-                         length[..., self.variable] - bounds[1])[..., np.isin(self.variable,
-                                                                             ranged)]
-        if np.any(miss > atol) or np.any(out > atol):
-            raise FoldInputError(f'points: a link misses its length by '
-                                 f'{max(miss.max(initial=0), out.max(initial=0)):.3g} m')
+        miss = np.maximum(np.sqrt(self._bounds[0]) - length, length - np.sqrt(self._bounds[1]))
+        if np.any(miss > atol):
+            raise FoldInputError(f'points: a link misses its length or range by '
+                                 f'{miss.max():.3g} m (atol {atol:g} m)')
         x = squared[..., self.variable]
         return x, np.where(self.singular(x), 0, np.sign(det)).astype(np.int8)

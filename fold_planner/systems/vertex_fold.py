@@ -236,7 +236,7 @@ class SingleVertexFold:
         """Signs of ``count`` samples, shape (count, n - 2), int8: random +-1, or the one
         sign vector ``signs`` (+-1 each) for all."""
         if signs is None:
-            return rng.choice(np.array([-1, 1], dtype=np.int8), size=(count, self.n - 2))
+            return sampling.random_signs(rng, (count, self.n - 2))
         fixed = self.validate_signs(signs)
         if fixed.ndim != 1:
             raise FoldInputError(f'signs: give one sign vector of {self.n - 2} values for '
