@@ -100,6 +100,7 @@ def main() -> None:
     print('\n' + engine_bench.table(engine))
     systems = systems_bench.run(rng)
     print('\n' + systems_bench.table(systems))
+    print('\n' + systems_bench.framework_table(systems['framework']))
     print('node benchmarks (a fresh process)', flush=True)
     out = subprocess.run([sys.executable, str(pathlib.Path(__file__).with_name('ros_bench.py'))],
                          check=True, stdout=subprocess.PIPE, text=True).stdout

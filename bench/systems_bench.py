@@ -16,6 +16,7 @@ import numpy as np
 
 from common import developable_fold, seconds
 from fold_planner import PlanarLoop, SingleVertexFold, SpatialLoop, TetrahedralVertexFold
+from fold_planner.systems.framework import vertex_framework
 
 BATCH = 1000
 
@@ -55,7 +56,51 @@ def run(rng: np.random.Generator) -> Dict[str, List[dict]]:
                          'single_s': seconds(lambda: _placed(system.sample(1, rng=rng)), 20),
                          'forward_s': seconds(lambda: _placed(system.forward(*one)), 20)})
         print(f'systems, n = {n} done', flush=True)
-    return {'rows': rows}
+    return {'rows': rows, 'framework': framework_rows(rng)}
+
+
+def framework_rows(rng: np.random.Generator) -> List[dict]:
+    """The general tree of tetrahedra (a point set, the spectrahedron's barrier method and
+    chords) against Approach One's cone kind on the same fold: construction (phase I and
+    analytic centre), exact ranges, and the three figures of :func:`run`."""
+    rows = []
+    for n in (6, 30, 100):
+        fold = (SingleVertexFold(np.radians([45.0, 30, 65, 50, 70, 100])) if n == 6
+                else developable_fold(n, rng))
+        radii = rng.uniform(0.5, 2.0, n)
+        cone = TetrahedralVertexFold(fold, radii)
+        row = {'n': n, 'build_s': seconds(lambda: vertex_framework(fold, radii), repeat=3)}
+        general = vertex_framework(fold, radii)
+        row['ranges_s'] = seconds(lambda: vertex_framework(fold, radii).ranges, 1)
+        order = [general.edges.tolist().index([i + 1, k + 1]) for i, k in fold.tree.diagonals]
+        row['ranges_miss'] = float(np.abs(general.ranges[order] - cone.stretch.ranges).max())
+        for label, system in (('cone', cone), ('general', general)):
+            one = system.sample(1, rng=rng)
+            squared = one.squared_diagonals if label == 'cone' else one.squared
+            row[label + '_batch_s'] = seconds(lambda: system.sample(BATCH, rng=rng).points,
+                                              repeat=3) / BATCH
+            row[label + '_single_s'] = seconds(lambda: system.sample(1, rng=rng).points, 20)
+            row[label + '_forward_s'] = seconds(
+                lambda: system.forward(squared[0], one.signs[0]).points, 20)
+        rows.append(row)
+        print(f'framework, n = {n} done', flush=True)
+    return rows
+
+
+def framework_table(rows: List[dict]) -> str:
+    """A markdown table of :func:`framework_rows`."""
+    us = 1e6
+    lines = ['| n | build | exact ranges (miss against the cone kind) | sample, per sample of '
+             '1000 | one sample | forward, one | against the cone kind (batch, one, '
+             'forward) |', '|---|---|---|---|---|---|---|']
+    for r in rows:
+        ratios = ', '.join(f"{r['general_' + k] / r['cone_' + k]:.0f}x"
+                           for k in ('batch_s', 'single_s', 'forward_s'))
+        lines.append(f"| {r['n']} | {r['build_s'] * 1e3:.0f} ms | {r['ranges_s']:.2f} s "
+                     f"({r['ranges_miss']:.1e} m^2) | {r['general_batch_s'] * us:.0f} us | "
+                     f"{r['general_single_s'] * us:.0f} us | {r['general_forward_s'] * us:.0f}"
+                     f" us | {ratios} |")
+    return '\n'.join(lines)
 
 
 def table(results: Dict[str, List[dict]]) -> str:
@@ -75,4 +120,5 @@ def table(results: Dict[str, List[dict]]) -> str:
 if __name__ == '__main__':
     figures = run(np.random.default_rng(2026))
     print('\n' + table(figures))
+    print('\n' + framework_table(figures['framework']))
     print(json.dumps(figures))

@@ -14,18 +14,7 @@ from fold_planner import SingleVertexFold, TetrahedralFramework, TetrahedralVert
 from fold_planner.errors import EmptyStretchError, FoldInputError, SuperSingularError
 from fold_planner.geometry import euclidean
 from fold_planner.simplex.point_tree import SLOTS
-
-
-def cone_framework(fold: SingleVertexFold, radii: np.ndarray) -> TetrahedralFramework:
-    """A single vertex as a point set: apex 0, point ``i + 1`` on crease ``i``."""
-    n, a = fold.n, fold.sector_angles
-    tets = [(0, i + 1, j + 1, k + 1) for i, j, k in fold.tree.triangles]
-    links = {(0, i + 1): radii[i] for i in range(n)}
-    for i in range(n):
-        k = (i + 1) % n
-        links[(i + 1, k + 1)] = np.sqrt(radii[i] ** 2 + radii[k] ** 2
-                                        - 2 * radii[i] * radii[k] * np.cos(a[i]))
-    return TetrahedralFramework(tets, links)
+from fold_planner.systems.framework import vertex_framework
 
 
 def _fig7(scale: float = 1.0):
@@ -78,7 +67,7 @@ def test_cone_is_approach_one(angles, tree):
     rng = np.random.default_rng(7)
     fold = SingleVertexFold(np.radians(angles), tree=tree)
     radii = rng.uniform(0.6, 1.6, fold.n)
-    framework = cone_framework(fold, radii)
+    framework = vertex_framework(fold, radii)
     cone = TetrahedralVertexFold(fold, radii)
     order = [framework.edges.tolist().index([i + 1, k + 1]) for i, k in fold.tree.diagonals]
     assert np.abs(framework.ranges[order] - cone.stretch.ranges).max() < 1e-9 * framework.scale
@@ -158,7 +147,7 @@ def test_ranged_link_and_rigid():
 def test_super_singular_and_flat():
     """The flat 90-90-90-90 vertex on fan:0: creases 0 and 2 opposite, a collinear face."""
     fold = SingleVertexFold(np.radians([90, 90, 90, 90]), tree='fan:0')
-    framework = cone_framework(fold, np.ones(4))
+    framework = vertex_framework(fold, np.ones(4))
     assert framework.ranges[0, 1] == pytest.approx(4.0, abs=1e-9)
     with pytest.raises(SuperSingularError):
         framework.forward([4.0], [0, 0])

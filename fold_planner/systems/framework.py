@@ -17,7 +17,7 @@ from typing import Mapping, Tuple
 import numpy as np
 
 from fold_planner.errors import EmptyStretchError, FoldInputError, SuperSingularError
-from fold_planner.inputs import as_batch, sample_request
+from fold_planner.inputs import as_batch, positive_values, sample_request
 from fold_planner.simplex.point_tree import (make_tetrahedron_tree, measure_points,
                                              place_points, SLOTS)
 from fold_planner.simplex.sampling import random_signs
@@ -289,3 +289,20 @@ class TetrahedralFramework:
                                  f'{miss.max():.3g} m (atol {atol:g} m)')
         x = squared[..., self.variable]
         return x, np.where(self.singular(x), 0, np.sign(det)).astype(np.int8)
+
+
+def vertex_framework(fold, radii=None) -> TetrahedralFramework:
+    """A single-vertex fold as a point set (Approach One on the general engine): the apex is
+    point 0, point ``i + 1`` lies on crease ``i`` at ``radii[i]`` (m, default 1), the links
+    are the creases' segments and the panels' chords, the tetrahedra ``(0, i+1, j+1, k+1)``
+    of the fold's tree triangles ``(i, j, k)``.  Its parameters are the squared diagonals
+    of :class:`~fold_planner.systems.vertex_tetrahedra.TetrahedralVertexFold` (in the order
+    of :attr:`TetrahedralFramework.edges`) and its signs the same."""
+    n, alpha = fold.n, fold.sector_angles
+    r = np.ones(n) if radii is None else positive_values(radii, 'radii', n)
+    nxt = np.roll(np.arange(n), -1)
+    chords = np.sqrt(r ** 2 + r[nxt] ** 2 - 2.0 * r * r[nxt] * np.cos(alpha))
+    links = {(0, i + 1): r[i] for i in range(n)}
+    links.update({(i + 1, int(nxt[i]) + 1): chords[i] for i in range(n)})
+    apex = np.zeros((n - 2, 1), dtype=int)
+    return TetrahedralFramework(np.hstack([apex, fold.tree.triangles + 1]), links)
