@@ -234,20 +234,31 @@ def test_minus_180_is_shown_as_minus_180():
 @pytest.mark.parametrize('seed', range(2))
 def test_dense_and_sparse_step_solves_agree(seed, monkeypatch):
     """The KKT systems of small steps are solved densely, large ones by sparse LU: the same
-    goals solved both ways reach the same deformations."""
+    systems solved both ways agree, and goals solved both ways are met.  (The solution set
+    of a goal on a few creases is a manifold, so two exact solvers may end on two points of
+    it: a goal met is the invariant, not the same point.)"""
+    import scipy.sparse
     from fold_planner.planning import fold_jacobian
     rng = np.random.default_rng(40 + seed)
+    for c, m, k in ((6, 2, 1), (20, 5, 3), (40, 1, 10)):
+        root = rng.normal(size=(c, c))
+        block = scipy.sparse.csr_matrix(root @ root.T + np.eye(c))
+        jc, rc = (scipy.sparse.csr_matrix(rng.normal(size=(rows, c))) for rows in (m, k))
+        rhs = rng.normal(size=c + m + k)
+        solved = []
+        for size in (10 ** 6, 0):
+            monkeypatch.setattr(fold_jacobian, 'DENSE_KKT', size)
+            solved.append(fold_jacobian._kkt_solve(block, jc, rc, rhs))
+        assert np.abs(solved[0] - solved[1]).max() <= 1e-9 * np.abs(solved[0]).max()
     folds = [SingleVertexFold(random_sector_angles(rng, int(rng.integers(5, 12)), k % 2 == 0))
              for k in range(6)]
     goals = [random_goal(fold, rng) for fold in folds]
-    answers = {}
     for size in (fold_jacobian.DENSE_KKT, 0):
         monkeypatch.setattr(fold_jacobian, 'DENSE_KKT', size)
-        answers[size] = []
         for fold, goal in zip(folds, goals):
             start = fold.sample(1, rng=5)[0]
             beta, signs, _ = solve_fold_angles(fold, FoldAngleGoal(goal), start.diagonals,
                                                start.signs, rng=3)
-            answers[size].append(Deformations(fold, beta, signs).fold_angles)
-    for dense, sparse in zip(*answers.values()):
-        assert np.allclose(dense, sparse, atol=1e-7, rtol=0)
+            rho = Deformations(fold, beta, signs).fold_angles
+            for crease, target in goal.items():
+                assert abs(np.angle(np.exp(1j * (rho[crease] - target)))) <= 1e-7

@@ -30,6 +30,10 @@ _MAX_FREE = 8
 IK_SAMPLES = 256
 IK_SAMPLE_WORK = 25_600
 IK_SEEDS = 12
+#: Batches of samples drawn at most while fewer than IK_SEEDS of them are physical (a
+#: strict assignment leaves about 1 physical sample in 150 on 45 deg x 8, so one batch
+#: of 256 holds none about one time in six).
+IK_ROUNDS = 8
 
 Goal = Union[str, FoldAngleGoal, Deformations, Tuple[Sequence[float], Sequence[int]]]
 
@@ -140,15 +144,23 @@ def _solve(fold: SingleVertexFold, goal: FoldAngleGoal, start: Deformations, rng
 
 def _seeds(fold: SingleVertexFold, angles: dict, start: Deformations, rng):
     """The start, then physical samples whose named creases are closest to the targets
-    (drawn only when the start's solution is not kept, after the goal was validated)."""
+    (drawn only when the start's solution is not kept, after the goal was validated), from
+    up to ``IK_ROUNDS`` batches until ``IK_SEEDS`` of them are physical."""
     yield start
-    batch = fold.sample(int(np.clip(IK_SAMPLE_WORK // fold.n, IK_SEEDS, IK_SAMPLES)), rng=rng)
-    keep = np.flatnonzero(physical_mask(batch))
+    rng = np.random.default_rng(rng)                 # one stream for every batch
     creases, target = list(angles), np.array(list(angles.values()), dtype=float)
-    miss = np.max(np.abs(np.angle(np.exp(1j * (batch.fold_angles[keep][:, creases] - target)))),
-                  axis=-1, initial=0.0)
-    for k in keep[np.argsort(miss, kind='stable')][:IK_SEEDS]:
-        yield batch[int(k)]
+    size, found = int(np.clip(IK_SAMPLE_WORK // fold.n, IK_SEEDS, IK_SAMPLES)), 0
+    for _ in range(IK_ROUNDS):
+        budget.check()
+        batch = fold.sample(size, rng=rng)
+        keep = np.flatnonzero(physical_mask(batch))
+        rho = batch.fold_angles[keep][:, creases]
+        miss = np.max(np.abs(np.angle(np.exp(1j * (rho - target)))), axis=-1, initial=0.0)
+        for k in keep[np.argsort(miss, kind='stable')][:IK_SEEDS - found]:
+            found += 1
+            yield batch[int(k)]
+        if found >= IK_SEEDS:
+            return
 
 
 def _fully_folded(state: Deformations) -> np.ndarray:
