@@ -120,7 +120,8 @@ def test_fig7_range_is_both_cones():
 def test_gram_blocks_are_euclidean_gram():
     framework, _, _ = _fig7(2.0)
     y = framework.sample(20, rng=1).squared
-    blocks = framework.body.matrices(y / framework.scale) * framework.scale
+    blocks = framework.body.matrices(y / framework.scale) \
+        * framework.block_scale[None, :, None, None]
     full = framework.full(y)
     for k in range(3):
         sq = [full[:, framework.tree.slot_edges[k, j]] for j in range(6)]
@@ -142,6 +143,32 @@ def test_ranged_link_and_rigid():
     batch = rigid.sample(4, rng=0)
     _check_links(batch.points, lengths)
     assert set(batch.signs.ravel().tolist()) <= {-1, 1}
+
+
+def test_a_long_stroke_and_mixed_scales():
+    """A stroke beyond the other links, and a chain growing 1e6 times along a spiral: each
+    tetrahedron is judged at its own size (no false flat or super-singular ones)."""
+    base = {(0, 1): 1.0, (0, 2): 1.0, (1, 2): 1.0, (0, 3): 1.0, (1, 3): 1.0}
+    stroke = TetrahedralFramework([(0, 1, 2, 3)], {**base, (2, 3): (1.5, np.inf)})
+    assert stroke.ranges[0] == pytest.approx([2.25, 3.0], abs=1e-9)
+    t = np.arange(12)
+    r = 1e6 ** (t / 11)
+    points = np.c_[r * np.cos(1.3 * t), r * np.sin(1.3 * t), 0.7 * r * np.cos(2.9 * t)]
+    tets = [tuple(range(k, k + 4)) for k in range(9)]
+    free = [(0, 3), (1, 4)]
+    lengths = {(a, b): float(np.linalg.norm(points[a] - points[b]))
+               for k in range(9) for a in range(k, k + 4) for b in range(a + 1, k + 4)
+               if (a, b) not in free}
+    spiral = TetrahedralFramework(tets, lengths)
+    squared, signs = spiral.inverse(points)
+    dets = [np.linalg.det(points[list(tet[1:])] - points[tet[0]]) for tet in tets]
+    assert np.all(signs == np.sign(dets)) and not spiral.super_singular(squared)
+    placed = spiral.forward(squared, signs).points
+    assert _kabsch_miss(placed, points) < 1e-9 * np.ptp(points)
+    batch = spiral.sample(100, rng=4)
+    for (a, b), length in lengths.items():
+        measured = np.linalg.norm(batch.points[:, a] - batch.points[:, b], axis=-1)
+        assert np.abs(measured / length - 1).max() < 1e-9
 
 
 def test_super_singular_and_flat():
@@ -168,6 +195,11 @@ BAD = [
     (lambda: TetrahedralFramework([(0, 1, 2, 3)], {(0, 1): (2.0, 1.0)}), 'links'),
     (lambda: TetrahedralFramework([(0, 1, 2, 3)], {(0, 1): 1.0}), 'links'),
     (lambda: TetrahedralFramework([(0, 1, 2, 3)], [1.0]), 'links'),
+    (lambda: TetrahedralFramework([(0, 1, 2, 3)], {(0, 1): 1.0, (1, 0): 1.5}), 'twice'),
+    (lambda: TetrahedralFramework([(0, 1, 2, 3)], {(0, 1): 1.0, (0, 2): 1.0, (1, 2): 1.0,
+                                                   (0, 3): 1.0, (1, 3): 1.0,
+                                                   (2, 3): (0.5, 1.2)}).forward([0.2], [1]),
+     r'squared\[0\]: link \[2, 3\] is outside its range'),
     (lambda: _fig7()[0].forward([5.0], [1, 1, 1]), 'squared'),
     (lambda: _fig7()[0].forward([0.5], [1, 1]), 'signs'),
     (lambda: _fig7()[0].forward([0.5], [1, 0, 1]), 'signs'),

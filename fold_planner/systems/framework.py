@@ -12,10 +12,11 @@ share the tetrahedron of the two triangles beside it (Fig. 7).
 """
 
 from functools import cached_property
-from typing import Mapping, Tuple
+from typing import Mapping, Optional, Tuple
 
 import numpy as np
 
+from fold_planner import budget
 from fold_planner.errors import EmptyStretchError, FoldInputError, SuperSingularError
 from fold_planner.inputs import as_batch, positive_values, sample_request
 from fold_planner.simplex.point_tree import (make_tetrahedron_tree, measure_points,
@@ -26,8 +27,10 @@ from fold_planner.tolerances import TOLERANCE
 
 #: Sampling methods of a framework.
 METHODS = ('fast', 'uniform')
-#: Hit-and-run steps of the ``uniform`` sampler (at least; 3 per parameter beyond).
+#: Hit-and-run steps of the ``uniform`` sampler by default (at least; 3 per parameter
+#: beyond), and at most.
 SWEEPS = 20
+MAX_STEPS = 100_000
 
 
 def _slot_basis() -> np.ndarray:
@@ -51,6 +54,7 @@ def _link_bounds(tree, links: Mapping) -> Tuple[np.ndarray, np.ndarray]:
     lo, hi = np.zeros(len(tree.edges)), np.full(len(tree.edges), np.inf)
     if not isinstance(links, Mapping):
         raise FoldInputError('links: need a mapping {(a, b): length or (lo, hi)} in m')
+    given = set()
     for key, value in links.items():
         try:
             a, b = (int(p) for p in key)
@@ -64,8 +68,19 @@ def _link_bounds(tree, links: Mapping) -> Tuple[np.ndarray, np.ndarray]:
             raise FoldInputError(f'links[{key!r}] = {value!r}: a length must be finite and > 0, '
                                  'a range (lo, hi) must have 0 <= lo <= hi (hi may be inf)')
         e = tree.edge_id(a, b)
+        if e in given:
+            raise FoldInputError(f'links[{key!r}]: the link ({a}, {b}) is given twice')
+        given.add(e)
         lo[e], hi[e] = bounds ** 2
     return lo, hi
+
+
+def _block_scales(tree, fixed: np.ndarray, hi: np.ndarray, scale: float) -> np.ndarray:
+    """Per tetrahedron, m^2: its largest squared fixed link, else its largest finite bound,
+    else ``scale``."""
+    own = fixed[tree.slot_edges].max(axis=1)
+    bound = np.where(np.isfinite(hi), hi, 0.0)[tree.slot_edges].max(axis=1)
+    return np.where(own > 0, own, np.where(bound > 0, bound, scale))
 
 
 def _check_bounded(tree, hi: np.ndarray) -> None:
@@ -143,17 +158,21 @@ class TetrahedralFramework:
         self._bounds = lo, hi
         #: ids (into ``tree.edges``) of the parameters: the edges that are not fixed links
         self.variable = np.flatnonzero(lo < hi)
-        #: m^2: the largest squared link length; tolerances are relative to it
+        #: m^2: the largest squared link length, the unit of the parameters inside
         self.scale = float(hi[np.isfinite(hi)].max())
+        #: m^2 per tetrahedron: its largest squared fixed link (else largest finite bound,
+        #: else ``scale``); its Gram matrix is taken over this, so tolerances are its own
+        self.block_scale = _block_scales(self.tree, self._fixed, hi, self.scale)
         index = np.full(len(self.tree.edges), -1)
         index[self.variable] = np.arange(len(self.variable))
         slot_vars = index[self.tree.slot_edges]
-        fixed = self._fixed[self.tree.slot_edges] / self.scale
+        fixed = self._fixed[self.tree.slot_edges] / self.block_scale[:, None]
         low, high = lo[self.variable] / self.scale, hi[self.variable] / self.scale
-        self.body = Spectrahedron(np.einsum('kj,jab->kab', fixed, BASIS),
-                                  np.broadcast_to(BASIS, slot_vars.shape + (3, 3)), slot_vars,
-                                  np.where(low > 0, low, -np.inf), high)
-        start, s = self.body.feasible_start(np.where(np.isfinite(high), (low + high) / 2, 1.0))
+        ratio = (self.scale / self.block_scale)[:, None, None, None]
+        self.body = Spectrahedron(np.einsum('kj,jab->kab', fixed, BASIS), BASIS * ratio,
+                                  slot_vars, np.where(low > 0, low, -np.inf), high)
+        guess = np.where(np.isfinite(high), (low + high) / 2, low + np.maximum(low, 1.0))
+        start, s = self.body.feasible_start(guess)
         if start is None:
             why = ('every configuration that meets the links is flat somewhere (DStretch has '
                    'no interior)' if s <= TOLERANCE else 'no configuration meets the links')
@@ -174,8 +193,9 @@ class TetrahedralFramework:
         return out
 
     def slacks(self, squared) -> np.ndarray:
-        """Least eigenvalue of every tetrahedron's Gram matrix over ``scale``, shape (..., K):
-        all ``>= 0`` iff every tetrahedron forms (the box of ranged links aside)."""
+        """Least eigenvalue of every tetrahedron's Gram matrix over its
+        :attr:`block_scale`, shape (..., K): all ``>= 0`` iff every tetrahedron forms (the
+        ranges of ranged links aside); ``<= TOLERANCE``: flat, relative to its own size."""
         return self.body.least(np.asarray(squared, dtype=float) / self.scale)
 
     def singular(self, squared) -> np.ndarray:
@@ -199,27 +219,36 @@ class TetrahedralFramework:
     def super_singular(self, squared) -> np.ndarray:
         """Placements that do not determine the deformation, shape (...,): a tetrahedron
         whose new point is placed from a collinear face (a circle of positions)."""
-        full = self.full(np.asarray(squared, dtype=float)) / self.scale
+        full = self.full(np.asarray(squared, dtype=float))
         a, b, c = (full[..., self.tree.face_edges[:, j]] for j in range(3))
         g = (a + b - c) / 2.0
-        least = ((a + b) - np.sqrt((a - b) ** 2 + 4.0 * g * g)) / 2.0   # of the face's Gram
-        return np.any(least <= TOLERANCE, axis=-1)
+        root = np.sqrt((a - b) ** 2 + 4.0 * g * g)
+        least, most = ((a + b) - root) / 2.0, ((a + b) + root) / 2.0   # the face's Gram
+        return np.any(least <= TOLERANCE * most, axis=-1)
 
-    def sample(self, count: int = 1, method: str = 'fast', rng=None) -> FrameworkDeformations:
+    def sample(self, count: int = 1, method: str = 'fast', rng=None,
+               steps: Optional[int] = None) -> FrameworkDeformations:
         """Draw ``count`` deformations with random signs (0 on flat tetrahedra).
 
         ``fast``: from the analytic centre ``c`` along a uniform direction ``d`` to
         ``c + u^(1/p) s d`` with ``s`` where the ray leaves DStretch: exact (inside by
-        convexity), not uniform.  ``uniform``: hit-and-run (:data:`SWEEPS` or ``3 p``
-        steps, each a uniform point of a random line's exact chord) from ``fast`` draws,
-        approximately uniform.  ``rng``: a Generator or a seed.
+        convexity), not uniform.  ``uniform``: ``steps`` of hit-and-run (each a uniform
+        point of a random line's exact chord) from ``fast`` draws.  Hit-and-run mixes in
+        about ``p^2`` steps and more in thin bodies: the default ``max(SWEEPS, 3 p)`` is
+        uniform to the tests' resolution for a few parameters only; give more for large
+        ``p``.  ``rng``: a Generator or a seed.
         """
         rng = sample_request(count, method, METHODS, self.tree.m, rng)
         p, count = self.body.p, int(count)
+        if steps is None:
+            steps = max(SWEEPS, 3 * p)
+        elif not isinstance(steps, (int, np.integer)) or not 0 <= steps <= MAX_STEPS:
+            raise FoldInputError(f'steps: {steps!r} must be an integer in [0, {MAX_STEPS}]')
         y = np.broadcast_to(self._centre, (count, p)).copy()
         if p:
             y = self._walk(y, rng, radial=True)
-            for _ in range(max(SWEEPS, 3 * p) if method == 'uniform' else 0):
+            for _ in range(int(steps) if method == 'uniform' else 0):
+                budget.check()
                 y = self._walk(y, rng, radial=False)
         squared = y * self.scale
         signs = random_signs(rng, (count, len(self.tree.tetrahedra)))
@@ -259,13 +288,16 @@ class TetrahedralFramework:
             raise FoldInputError(f'signs: need -1, 0 or 1 per tetrahedron in a batch of shape '
                                  f'{x.shape[:-1]}, got shape {s.shape}')
         slack = self.slacks(x)
-        y = x / self.scale
-        box = np.minimum(y - self.body.lo, self.body.hi - y)
-        if np.any(slack < -TOLERANCE) or np.any(box < -TOLERANCE):
+        if np.any(slack < -TOLERANCE):
             k = int(np.argmin(slack.reshape(-1, slack.shape[-1]).min(axis=0)))
             raise FoldInputError(f'squared: outside DStretch: tetrahedron {k} '
-                                 f'{self.tree.tetrahedra[k].tolist()} cannot be formed (or a '
-                                 'ranged link is outside its range)')
+                                 f'{self.tree.tetrahedra[k].tolist()} cannot be formed')
+        lo, hi = (bound[self.variable] for bound in self._bounds)
+        out = np.maximum(lo - x, x - hi) / np.maximum(np.where(np.isfinite(hi), hi, lo), 1e-300)
+        if np.any(out > TOLERANCE):
+            j = int(np.argmax(out.reshape(-1, out.shape[-1]).max(axis=0)))
+            raise FoldInputError(f'squared[{j}]: link {self.edges[j].tolist()} is outside its '
+                                 f'range [{np.sqrt(lo[j]):g}, {np.sqrt(hi[j]):g}] m')
         if np.any((s == 0) & (slack > TOLERANCE)):
             k = int(np.argwhere((s == 0) & (slack > TOLERANCE))[0][-1])
             raise FoldInputError(f'signs[{k}] = 0 but tetrahedron {k} is not flat: give +-1')
