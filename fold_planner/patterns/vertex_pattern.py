@@ -102,10 +102,10 @@ def vertex_pattern(doc: FoldDocument) -> VertexPattern:
         one disk around the apex.
     """
     apex = _apex(doc)
-    spokes, faces = _walk(doc, apex)
+    spokes, faces = walk_around(doc, apex)
     letters = doc.edges_assignment
     creases = [k for k, e in enumerate(spokes) if letters[e] != 'F']
-    sectors = _sectors(doc, apex, spokes, creases)
+    sectors = measured_sectors(doc, apex, spokes, creases)
     total = float(sectors.sum())
     closure = abs(total - 2 * np.pi)
     if closure > CLOSURE_LIMIT:
@@ -232,7 +232,7 @@ def _apex(doc: FoldDocument) -> int:
     return apex
 
 
-def _walk(doc: FoldDocument, apex: int) -> Tuple[List[int], List[int]]:
+def walk_around(doc: FoldDocument, apex: int) -> Tuple[List[int], List[int]]:
     """Edges at the apex counter-clockwise (from the crease of smallest index), and faces.
 
     Returns
@@ -267,7 +267,8 @@ def _walk(doc: FoldDocument, apex: int) -> Tuple[List[int], List[int]]:
     return spokes, faces
 
 
-def _sectors(doc: FoldDocument, apex: int, spokes: List[int], creases: List[int]) -> np.ndarray:
+def measured_sectors(doc: FoldDocument, apex: int, spokes: List[int],
+                     creases: List[int]) -> np.ndarray:
     """Angles between consecutive creases at the apex, rad, F edges merged."""
     ends = doc.edges_vertices[spokes].sum(axis=1) - apex
     rays = doc.flat_coords[ends] - doc.flat_coords[apex]

@@ -1,0 +1,112 @@
+"""Configurations of a crease pattern meeting fold-angle goals: a start from vertex to
+vertex along the interior-vertex graph, then the coupled solve.
+
+The start walks the graph breadth-first from the vertices with driven creases: each vertex
+is solved alone (single-vertex inverse kinematics that keeps its assignment and does not
+penetrate, :func:`~fold_planner.planning.goals.goal_state`) for its driven creases and the
+crease it was reached by, at the fold angle its neighbour gave it.  On a forest that is
+already a configuration; creases that close cycles are then met by
+:meth:`CoupledPattern.solve <fold_planner.patterns.coupled.CoupledPattern.solve>`.  Each try
+draws its single-vertex seeds afresh; the answer is the first whose equations all hold to
+``IK_TOLERANCE``, or an honest outcome with the least residual found.
+"""
+
+from typing import Dict, List, Tuple
+
+import numpy as np
+
+from fold_planner import budget
+from fold_planner.errors import GoalUnreachableError, PlanningError, SuperSingularError
+from fold_planner.patterns.coupled import CoupledPattern, PatternState
+from fold_planner.planning.goals import goal_state
+from fold_planner.planning.targets import FoldAngleGoal
+from fold_planner.tolerances import IK_TOLERANCE
+
+#: Fresh starts tried before a goal is reported unreachable.
+TRIES = 8
+
+
+def _order(system: CoupledPattern, first: List[int]) -> List[Tuple[int, int]]:
+    """``(vertex, edge it is reached by or -1)`` breadth-first, from ``first`` then every
+    other component."""
+    pattern = system.pattern
+    neighbours: Dict[int, List[Tuple[int, int]]] = {k: [] for k in range(len(pattern.vertices))}
+    for e, (u, v) in zip(pattern.shared.tolist(), pattern.shared_ends.tolist()):
+        neighbours[u].append((v, e))
+        neighbours[v].append((u, e))
+    seen, out = set(), []
+    for root in first + list(range(len(pattern.vertices))):
+        if root in seen:
+            continue
+        seen.add(root)
+        queue = [(root, -1)]
+        for k, via in queue:
+            out.append((k, via))
+            for w, e in neighbours[k]:
+                if w not in seen:
+                    seen.add(w)
+                    queue.append((w, e))
+    return out
+
+
+def start_state(system: CoupledPattern, driven: Dict[int, float],
+                rng: np.random.Generator) -> Tuple[np.ndarray, List[np.ndarray]]:
+    """Stacked diagonals and per-vertex signs (``+-1``) of a start (module docstring).
+
+    Raises
+    ------
+    GoalUnreachableError, SuperSingularError
+        A vertex cannot meet its driven creases or the angle its neighbour gave it.
+    """
+    pattern = system.pattern
+    first = [system.seen[e][0][0] for e in driven]
+    known = dict(driven)
+    betas: Dict[int, np.ndarray] = {}
+    signs: Dict[int, np.ndarray] = {}
+    for k, via in _order(system, first):
+        budget.check()
+        vertex = pattern.vertices[k]
+        goal = {i: known[e] for i, e in enumerate(vertex.edges.tolist())
+                if e in known and (e in driven or e == via)}
+        seed = vertex.fold.sample(1, rng=rng)[0]
+        state = goal_state(vertex.fold, FoldAngleGoal(goal), seed, rng)[0] if goal else seed
+        betas[k] = state.diagonals
+        signs[k] = np.where(state.signs == 0, 1, state.signs).astype(np.int8)
+        for i, e in enumerate(vertex.edges.tolist()):
+            known.setdefault(e, float(state.fold_angles[i]))
+    order = range(len(pattern.vertices))
+    x = np.concatenate([betas[k] for k in order]) if betas else np.zeros(0)
+    return x, [signs[k] for k in order]
+
+
+def solve_pattern(system: CoupledPattern, driven: Dict[int, float], rng=0,
+                  tries: int = TRIES) -> PatternState:
+    """A configuration whose shared creases agree and whose driven creases (FOLD edge ->
+    rad) have their angles, every vertex inside its DStretch.
+
+    Raises
+    ------
+    GoalUnreachableError
+        No try met the equations to ``IK_TOLERANCE``; the message gives the least
+        residual found (rad) and, if every try failed at a vertex, why.
+    """
+    rng = np.random.default_rng(rng)
+    best, why = np.inf, None
+    for _ in range(tries):
+        try:
+            x0, signs = start_state(system, driven, rng)
+        except (PlanningError, SuperSingularError) as err:
+            why = err
+            continue
+        x, r = system.solve(x0, signs, driven)
+        miss = float(np.max(np.abs(r), initial=0.0))
+        if miss <= IK_TOLERANCE:
+            state = system.state(x, signs)
+            if state.coupling_residual <= IK_TOLERANCE:
+                return state
+            miss = state.coupling_residual
+        best = min(best, miss)
+    detail = f'the least residual found is {best:.3g} rad' if np.isfinite(best) else \
+        f'no start: {why}'
+    raise GoalUnreachableError(f'driven: no configuration meets the goal and closes every '
+                               f'vertex in {tries} tries ({detail})')

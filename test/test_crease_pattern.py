@@ -1,0 +1,128 @@
+"""Crease patterns with many interior vertices: topology, couplings, forward kinematics and
+configurations solved inside every vertex's DStretch.
+
+Checked independently of the solver: every face rigid (all pairwise distances of its
+vertices kept, with each vertex placed once), fold angles measured as dihedral angles of the
+placed faces, the assignment, and Miura-ori's closed form (all zigzag creases fold alike,
+``tan(|rho_straight| / 2) = cos(gamma) tan(|rho_zigzag| / 2)``).
+"""
+
+import numpy as np
+import pytest
+
+from pattern_makers import fold_document, miura
+from fold_planner.patterns import pattern_kinematics as pk
+from fold_planner.patterns.coupled import CoupledPattern
+from fold_planner.patterns.crease_pattern import crease_pattern, ear_tree
+from fold_planner.patterns.fold_format import FoldFileError, read_fold
+from fold_planner.patterns.pattern_solve import solve_pattern
+from fold_planner.simplex.construction_tree import make_tree
+
+
+def _placed(pattern, state):
+    tree = pk.panel_tree(pattern)
+    rot, shift = pk.panel_poses(pattern, state.fold_angles, tree)
+    return pk.vertex_coords(pattern, rot, shift), pk.closure_residual(
+        pattern, state.fold_angles, tree, rot, shift)
+
+
+def _check_rigid(pattern, coords: np.ndarray) -> None:
+    flat = pattern.doc.flat_coords
+    for face in pattern.doc.faces_vertices:
+        d3 = np.linalg.norm(coords[face][:, None] - coords[face][None], axis=-1)
+        d2 = np.linalg.norm(flat[face][:, None] - flat[face][None], axis=-1)
+        assert np.abs(d3 - d2).max() < 1e-9
+
+
+def _check_state(pattern, state, driven) -> np.ndarray:
+    coords, closure = _placed(pattern, state)
+    assert closure < 1e-9 and state.coupling_residual < 1e-9
+    _check_rigid(pattern, coords)
+    rho = state.fold_angles[pattern.creases]
+    assert np.abs(pk.measured_fold_angles(pattern, coords) - rho).max() < 1e-9
+    letters = pattern.doc.edges_assignment[pattern.creases]
+    assert np.all(rho[letters == 'M'] <= 1e-12) and np.all(rho[letters == 'V'] >= -1e-12)
+    for e, angle in driven.items():
+        assert abs(state.fold_angles[e] - angle) < 1e-9
+    return rho
+
+
+@pytest.mark.parametrize('rows, cols, letters', [(3, 3, 'MV'), (4, 5, 'VM'), (5, 4, 'MV')])
+def test_miura_meets_its_closed_form(rows, cols, letters):
+    gamma = np.radians(55.0)
+    pattern = crease_pattern(read_fold(miura(rows, cols, gamma, letters=tuple(letters))))
+    assert len(pattern.vertices) == (rows - 1) * (cols - 1)
+    assert pattern.exact_couplings + pattern.numerical_couplings == len(pattern.shared)
+    edge = int(pattern.vertices[0].edges[0])
+    angle = 0.9 if pattern.doc.edges_assignment[edge] == 'V' else -0.9
+    state = solve_pattern(CoupledPattern(pattern), {edge: angle}, rng=1)
+    rho = _check_state(pattern, state, {edge: angle})
+    ends = pattern.doc.edges_vertices[pattern.creases] // (cols + 1)
+    zigzag = ends[:, 0] != ends[:, 1]
+    assert np.ptp(np.abs(rho[zigzag])) < 1e-9
+    straight = np.tan(np.abs(rho[~zigzag]) / 2)
+    assert np.abs(straight - np.cos(gamma) * np.tan(np.abs(rho[zigzag][0]) / 2)).max() < 1e-9
+
+
+def test_a_row_of_vertices_is_all_exact():
+    pattern = crease_pattern(read_fold(miura(2, 6)))
+    assert len(pattern.vertices) == 5 and len(pattern.shared) == 4
+    assert pattern.exact_couplings == 4 and pattern.numerical_couplings == 0
+    for vertex in pattern.vertices:             # shared creases are ears of the tree
+        ears = {int(i) for i, e in enumerate(vertex.edges) if e in pattern.shared}
+        tris = {tuple(t) for t in vertex.fold.tree.triangles.tolist()}
+        n = vertex.fold.n
+        assert all(tuple(sorted(((i - 1) % n, i, (i + 1) % n))) in tris for i in ears)
+
+
+def test_grid_couplings_are_split():
+    pattern = crease_pattern(read_fold(miura(4, 4)))
+    assert len(pattern.vertices) == 9 and len(pattern.shared) == 12
+    assert 0 < pattern.exact_couplings < 12
+
+
+@pytest.mark.parametrize('n, ears', [(4, [0, 2]), (6, [1, 3, 5]), (7, [0, 3]), (5, [])])
+def test_ear_tree_has_its_ears(n, ears):
+    tris = ear_tree(n, ears) if ears else [(0, k, k + 1) for k in range(1, n - 1)]
+    tree = make_tree(tris, n)
+    have = {tuple(t) for t in tree.triangles.tolist()}
+    assert all(tuple(sorted(((i - 1) % n, i, (i + 1) % n))) in have for i in ears)
+
+
+def test_hinges_between_boundary_vertices_fold_freely():
+    """A square cut by one crease corner to corner: no interior vertex, one free hinge."""
+    doc = read_fold(fold_document(np.array([[0, 0], [1, 0], [1, 1], [0, 1]]),
+                                  [[0, 1, 2], [0, 2, 3]], lambda u, v: 'V'))
+    pattern = crease_pattern(doc)
+    assert not pattern.vertices and len(pattern.creases) == 1
+    system = CoupledPattern(pattern)
+    state = system.state(np.zeros(0), [], {int(pattern.creases[0]): 1.1})
+    coords, closure = _placed(pattern, state)
+    _check_rigid(pattern, coords)
+    assert pk.measured_fold_angles(pattern, coords) == pytest.approx([1.1], abs=1e-12)
+
+
+def _square_with_hole():
+    outer = [[0, 0], [3, 0], [3, 3], [0, 3]]
+    inner = [[1, 1], [2, 1], [2, 2], [1, 2]]
+    faces = [[0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7]]
+    return fold_document(np.array(outer + inner), faces, lambda u, v: 'U')
+
+
+def test_holes_and_pieces_are_refused():
+    with pytest.raises(FoldFileError, match='faces_vertices: the sheet is not a disk.*hole'):
+        crease_pattern(read_fold(_square_with_hole()))
+    two = fold_document(np.array([[0, 0], [1, 0], [0, 1], [3, 0], [4, 0], [3, 1]]),
+                        [[0, 1, 2], [3, 4, 5]], lambda u, v: 'U')
+    with pytest.raises(FoldFileError, match='2 separate pieces'):
+        crease_pattern(read_fold(two))
+
+
+def test_a_vertex_with_two_creases_is_refused_clearly():
+    """A straight crease through an interior vertex (two collinear creases, F elsewhere)."""
+    coords = np.array([[0, 0], [2, 0], [2, 2], [0, 2], [1, 1], [1, 0], [1, 2]])
+    faces = [[0, 5, 4], [5, 1, 4], [1, 2, 4], [2, 6, 4], [6, 3, 4], [3, 0, 4]]
+    doc = fold_document(coords, faces, lambda u, v: 'V' if {u, v} in ({4, 5}, {4, 6})
+                        else 'F')
+    with pytest.raises(FoldFileError, match='vertex 4: 2 creases'):
+        crease_pattern(read_fold(doc))
