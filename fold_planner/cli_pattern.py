@@ -1,7 +1,9 @@
-"""``python -m fold_planner pattern info|plan FILE.fold``: one-vertex FOLD files.
+"""``python -m fold_planner pattern info|plan FILE.fold``: FOLD crease patterns.
 
-``info`` describes the interior vertex: its creases (with their FOLD edges), sector
-angles, assignment and target fold angles.  ``plan`` plans a fold path from flat to the
+``info`` describes the interior vertices: for one, its creases (with their FOLD edges),
+sector angles, assignment and target fold angles; for several, each vertex and how the
+shared creases couple them (exact: ears of both vertices' trees; numerical: one equation
+each).  ``plan`` (one interior vertex so far)  ``plan`` plans a fold path from flat to the
 file's fold angles (``--goal target``), to flat, or to ``--goal-fold-angles-deg
 EDGE:ANGLE,...`` (FOLD edge indices), and writes the animation as a FOLD file.
 """
@@ -14,6 +16,7 @@ import numpy as np
 from fold_planner.cli_args import add_motion_arguments, motion_arguments, parse_fold_angles
 from fold_planner.errors import FoldInputError
 from fold_planner.patterns import pattern_plan
+from fold_planner.patterns.crease_pattern import CreasePattern, crease_pattern
 from fold_planner.patterns.vertex_pattern import write_fold
 from fold_planner.planning.targets import FoldAngleGoal
 
@@ -40,9 +43,13 @@ def add_parser(sub) -> None:
 
 
 def _run(args) -> str:
-    loaded = pattern_plan.load(args.file, args.tree)
+    doc = pattern_plan.read_document(args.file)
     if args.pattern_command == 'info':
-        return _info(loaded, args.json)
+        many = crease_pattern(doc)
+        if len(many.vertices) != 1:
+            return _info_many(many, args.json)
+        return _info(pattern_plan.load(doc, args.tree), args.json)
+    loaded = pattern_plan.load(doc, args.tree)
     if (args.goal is None) == (args.goal_fold_angles_deg is None):
         raise FoldInputError('goal: give exactly one of --goal target|flat or '
                              '--goal-fold-angles-deg EDGE:ANGLE,...')
@@ -75,7 +82,8 @@ def _info(loaded, as_json: bool) -> str:
             'target_fold_angles': [None if np.isnan(a) else float(a)
                                    for a in pattern.target_fold_angles],
             'flat_edges': pattern.flat_edges, 'closure_error': pattern.closure_error,
-            'developable': fold.developable, 'flat_foldable': fold.flat_foldable}
+            'developable': fold.developable, 'flat_foldable': fold.flat_foldable,
+            'interior_vertices': 1, 'exact_couplings': 0, 'numerical_couplings': 0}
     if as_json:
         return json.dumps(info)
     lines: List[str] = [f'interior vertex {pattern.apex}: n = {fold.n} creases, '
@@ -89,4 +97,26 @@ def _info(loaded, as_json: bool) -> str:
         lines.append(f'{i:6d}  {edge:9d}  {letter:>10s}  {alpha:18.4f}  {target:>12s}')
     if pattern.flat_edges:
         lines.append(f'flat facet (F) edges, merged into panels: {pattern.flat_edges}')
+    return '\n'.join(lines)
+
+
+def _info_many(pattern: CreasePattern, as_json: bool) -> str:
+    """A pattern of zero or several interior vertices: the vertices and the couplings."""
+    vertices = [{'vertex': v.vertex, 'n': v.fold.n, 'crease_edges': v.edges.tolist(),
+                 'sector_angles': v.fold.sector_angles.tolist(),
+                 'assignment': v.fold.assignment, 'tree': v.fold.tree.label,
+                 'closure_error': v.closure_error} for v in pattern.vertices]
+    info = {'interior_vertices': len(pattern.vertices), 'creases': len(pattern.creases),
+            'shared_creases': pattern.shared.tolist(),
+            'exact_couplings': pattern.exact_couplings,
+            'numerical_couplings': pattern.numerical_couplings,
+            'exact_creases': pattern.shared[pattern.exact].tolist(), 'vertices': vertices}
+    if as_json:
+        return json.dumps(info)
+    lines = [f"{info['interior_vertices']} interior vertices, {info['creases']} creases, "
+             f"{len(pattern.shared)} shared: {info['exact_couplings']} exact couplings (ears "
+             f"of both vertices' trees), {info['numerical_couplings']} numerical",
+             'vertex  creases  assignment  tree']
+    lines += [f"{v['vertex']:6d}  {v['n']:7d}  {v['assignment']:>10s}  {v['tree']}"
+              for v in vertices]
     return '\n'.join(lines)

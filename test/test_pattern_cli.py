@@ -117,3 +117,20 @@ def test_fk_at_a_super_singular_diagonal_exits_2():
     lines = out.stderr.strip().splitlines()
     assert out.returncode == 2 and len(lines) == 1 and 'super-singular' in lines[0]
     assert 'diagonals[0] (0,2)' in lines[0]
+
+
+def test_info_of_a_pattern_with_many_vertices(tmp_path):
+    from pattern_makers import miura
+    path = write(tmp_path, miura(4, 4), 'miura.fold')
+    out = run('pattern', 'info', path, '--json')
+    assert out.returncode == 0, out.stderr
+    info = json.loads(out.stdout)
+    assert info['interior_vertices'] == 9 and info['creases'] == 24
+    assert info['exact_couplings'] + info['numerical_couplings'] == 12
+    assert len(info['vertices']) == 9 and all(v['n'] == 4 for v in info['vertices'])
+    table = run('pattern', 'info', path)
+    assert table.returncode == 0 and table.stdout.startswith('9 interior vertices')
+    single = run('pattern', 'info', write(tmp_path, fb.vertex_90x4('UVUV')), '--json')
+    assert json.loads(single.stdout)['interior_vertices'] == 1
+    out = run('pattern', 'plan', path, '--goal', 'flat', '--out', str(tmp_path / 'o.fold'))
+    assert out.returncode == 2 and '9 interior vertices' in out.stderr

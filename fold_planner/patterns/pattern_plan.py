@@ -59,13 +59,19 @@ class LoadedPattern:
         return FoldAngleGoal(goal)
 
 
-def load(source, tree: TreeSpec = 'fan:0') -> LoadedPattern:
-    """Read a one-vertex FOLD file; fold angles from frame 0, else a foldedForm frame."""
+def read_document(source) -> FoldDocument:
+    """Read a FOLD file: fold angles from frame 0, else from its first foldedForm frame."""
     doc = read_fold(source)
     if not np.any(np.isfinite(doc.edges_fold_angle)):
         folded = frames_with_class(doc, 'foldedForm')
         if folded:
             doc = read_fold(doc.raw, frame=folded[0])
+    return doc
+
+
+def load(source, tree: TreeSpec = 'fan:0') -> LoadedPattern:
+    """Read a one-vertex FOLD file (:func:`read_document`) as a fold."""
+    doc = source if isinstance(source, FoldDocument) else read_document(source)
     pattern = vertex_pattern(doc)
     return LoadedPattern(doc, pattern, SingleVertexFold(pattern.sector_angles, tree,
                                                         pattern.assignment))
