@@ -283,8 +283,8 @@ def test_interior_vertex_count_is_refused():
     square = {'vertices_coords': [[0, 0], [1, 0], [1, 1], [0, 1]],
               'edges_vertices': [[0, 1], [1, 2], [2, 3], [3, 0]],
               'edges_assignment': ['B'] * 4, 'faces_vertices': [[0, 1, 2, 3]]}
-    with pytest.raises(FoldInputError, match=r'^0 interior vertices: a single-vertex fold needs '
-                       r'exactly one \(patterns with several are not supported yet\)'):
+    with pytest.raises(FoldInputError, match=r'^vertices: 0 interior vertices: a single-vertex '
+                       r'fold needs exactly one \(plans and the node take one so far'):
         vertex_pattern(read_fold(square))
     doc = base_90x4()
     doc['vertices_coords'].append([0.5, 0])
@@ -293,7 +293,8 @@ def test_interior_vertex_count_is_refused():
     doc['edges_assignment'].append('M')
     doc['edges_foldAngle'].append(-60)
     doc['faces_vertices'] = [_split(f) for f in doc['faces_vertices']]
-    with pytest.raises(FoldInputError, match=r'^2 interior vertices \[0, 9\]: .*exactly one'):
+    with pytest.raises(FoldInputError,
+                       match=r'^vertices: 2 interior vertices \[0, 9\]: .*exactly one'):
         vertex_pattern(read_fold(doc))
 
 
@@ -389,3 +390,11 @@ def test_animation_inputs_are_checked(tmp_path):
     with pytest.raises(FoldInputError, match=r'cannot write: .*strict JSON'):
         write_fold(tmp_path / 'nan.fold', {'edges_foldAngle': [float('nan')]})
     assert json.loads(json.dumps(animation(pattern, read, frames, folds)))
+
+
+def test_frame_classes_that_are_no_list_name_no_class():
+    doc = base_90x4()
+    doc['frame_classes'] = None
+    assert frames_with_class(read_fold(doc), 'foldedForm') == []
+    doc['frame_classes'] = 3
+    assert frames_with_class(read_fold(doc), 'creasePattern') == []

@@ -48,6 +48,11 @@ class PatternState:
     coupling_residual: float
 
 
+#: Relative size of a singular value of the equations' Jacobian that counts for its rank:
+#: next to flat (fold angles of 1e-3 rad) a true null direction shows as about 1e-10.
+RANK = 1e-6
+
+
 class CoupledPattern:
     """The coupled system of a :class:`CreasePattern` (see the module docstring)."""
 
@@ -150,3 +155,20 @@ class CoupledPattern:
                 worst = max(worst, abs(float(wrap(values[0] - values[1]))))
         return PatternState(tuple(betas), tuple(np.asarray(s, dtype=np.int8) for s in signs),
                             rho, worst)
+
+    def hinges(self) -> np.ndarray:
+        """Creases with no interior vertex at either end (they fold freely), FOLD edges."""
+        return np.array([e for e in self.pattern.creases.tolist() if e not in self.seen],
+                        dtype=int)
+
+    def freedom(self, state: PatternState) -> int:
+        """Degrees of freedom at ``state``: the parameters of every vertex less the rank of
+        the shared creases' equations there (singular values above ``RANK`` of the
+        largest), plus the free hinges."""
+        x = np.concatenate(state.diagonals) if state.diagonals else np.zeros(0)
+        jac = self.residual_function(state.signs, {})(x)[1].toarray()
+        rank = 0
+        if jac.size:
+            values = np.linalg.svd(jac, compute_uv=False)
+            rank = int(np.sum(values > RANK * values[0])) if values[0] > 0 else 0
+        return int(len(x)) - rank + len(self.hinges())

@@ -162,9 +162,11 @@ def frames_with_class(doc: FoldDocument, frame_class: str) -> List[int]:
     """Indices of the frames whose ``frame_classes`` (inherited too) hold ``frame_class``.
 
     E.g. ``read_fold(path, frame=frames_with_class(read_fold(path), 'foldedForm')[0])``
-    reads the target fold angles of a file whose crease pattern (frame 0) has none.
+    reads the target fold angles of a file whose crease pattern (frame 0) has none.  A
+    ``frame_classes`` that is no list (``null``, a number) names no class.
     """
-    return [i for i, f in enumerate(doc.frames) if frame_class in f.get('frame_classes', [])]
+    return [i for i, f in enumerate(doc.frames)
+            if isinstance(f.get('frame_classes'), list) and frame_class in f['frame_classes']]
 
 
 def _parent(own: List[Dict[str, Any]], index: int) -> int:

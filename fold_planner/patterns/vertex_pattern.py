@@ -219,8 +219,9 @@ def _apex(doc: FoldDocument) -> int:
     interior = np.flatnonzero(~on_boundary)
     if len(interior) != 1:
         which = f' {interior[:8].tolist()}' if len(interior) else ''
-        raise FoldFileError(f'{len(interior)} interior vertices{which}: a single-vertex fold '
-                            'needs exactly one (patterns with several are not supported yet)')
+        raise FoldFileError(f'vertices: {len(interior)} interior vertices{which}: a '
+                            'single-vertex fold needs exactly one (plans and the node take '
+                            'one so far; pattern info reads any number)')
     apex = int(interior[0])
     away = ~boundary & (doc.edges_assignment != 'F') & (doc.edges_vertices != apex).all(axis=1)
     if away.any():
