@@ -16,7 +16,9 @@ import numpy as np
 from fold_planner.cli_args import add_motion_arguments, motion_arguments, parse_fold_angles
 from fold_planner.errors import FoldInputError
 from fold_planner.patterns import pattern_plan
+from fold_planner.patterns.coupled import CoupledPattern
 from fold_planner.patterns.crease_pattern import CreasePattern, crease_pattern
+from fold_planner.patterns.pattern_solve import dof_at_flat
 from fold_planner.patterns.vertex_pattern import write_fold
 from fold_planner.planning.targets import FoldAngleGoal
 
@@ -110,12 +112,14 @@ def _info_many(pattern: CreasePattern, as_json: bool) -> str:
             'shared_creases': pattern.shared.tolist(),
             'exact_couplings': pattern.exact_couplings,
             'numerical_couplings': pattern.numerical_couplings,
-            'exact_creases': pattern.shared[pattern.exact].tolist(), 'vertices': vertices}
+            'exact_creases': pattern.shared[pattern.exact].tolist(),
+            'dof_at_flat': dof_at_flat(CoupledPattern(pattern)), 'vertices': vertices}
     if as_json:
         return json.dumps(info)
     lines = [f"{info['interior_vertices']} interior vertices, {info['creases']} creases, "
              f"{len(pattern.shared)} shared: {info['exact_couplings']} exact couplings (ears "
-             f"of both vertices' trees), {info['numerical_couplings']} numerical",
+             f"of both vertices' trees), {info['numerical_couplings']} numerical; "
+             f"{info['dof_at_flat']} degrees of freedom next to flat",
              'vertex  creases  assignment  tree']
     lines += [f"{v['vertex']:6d}  {v['n']:7d}  {v['assignment']:>10s}  {v['tree']}"
               for v in vertices]

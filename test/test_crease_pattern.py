@@ -126,3 +126,22 @@ def test_a_vertex_with_two_creases_is_refused_clearly():
                         else 'F')
     with pytest.raises(FoldFileError, match='vertex 4: 2 creases'):
         crease_pattern(read_fold(doc))
+
+
+def test_degrees_of_freedom_next_to_flat():
+    """Miura-ori and a row of vertices move with one degree of freedom; a quad mesh with its
+    inner vertices moved at random (still flat, so developable) is locked at flat."""
+    from fold_planner.patterns.pattern_solve import dof_at_flat
+    for doc in (miura(3, 3), miura(4, 4), miura(2, 5)):
+        assert dof_at_flat(CoupledPattern(crease_pattern(read_fold(doc)))) == 1
+    rng = np.random.default_rng(8)
+    perturbed = miura(3, 3, letters=('U', 'U'))
+    for v in (5, 6, 9, 10):                                  # the interior vertices
+        perturbed['vertices_coords'][v] = list(np.add(perturbed['vertices_coords'][v],
+                                                      rng.uniform(-0.08, 0.08, 2)))
+    locked = crease_pattern(read_fold(perturbed))
+    assert len(locked.vertices) == 4
+    assert dof_at_flat(CoupledPattern(locked)) == 0
+    hinge = crease_pattern(read_fold(fold_document(
+        np.array([[0, 0], [1, 0], [1, 1], [0, 1]]), [[0, 1, 2], [0, 2, 3]], lambda u, v: 'V')))
+    assert dof_at_flat(CoupledPattern(hinge)) == 1

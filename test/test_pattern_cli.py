@@ -127,6 +127,7 @@ def test_info_of_a_pattern_with_many_vertices(tmp_path):
     info = json.loads(out.stdout)
     assert info['interior_vertices'] == 9 and info['creases'] == 24
     assert info['exact_couplings'] + info['numerical_couplings'] == 12
+    assert info['dof_at_flat'] == 1
     assert len(info['vertices']) == 9 and all(v['n'] == 4 for v in info['vertices'])
     table = run('pattern', 'info', path)
     assert table.returncode == 0 and table.stdout.startswith('9 interior vertices')

@@ -117,13 +117,11 @@ NEAR_FLAT = 1e-3
 
 
 def dof_at_flat(system: CoupledPattern, rng=0, creases: int = 3) -> int:
-    """Degrees of freedom next to the flat state: the largest :meth:`CoupledPattern.freedom`
-    of configurations with one crease (of the first ``creases`` vertices' first creases)
-    at ``NEAR_FLAT`` rad on the side of its assignment; 0 when none can be reached (the
-    pattern cannot move rigidly from flat)."""
+    """Degrees of freedom next to the flat state: :meth:`CoupledPattern.freedom` of the
+    first configuration found with one crease (the first crease of one of the first
+    ``creases`` vertices) at ``NEAR_FLAT`` rad on the side of its assignment; 0 when none
+    is reached (the pattern cannot move rigidly from flat)."""
     pattern = system.pattern
-    hinges = len(system.hinges())
-    best = 0
     for vertex in pattern.vertices[:creases]:
         e = int(vertex.edges[0])
         side = -1.0 if pattern.doc.edges_assignment[e] == 'M' else 1.0
@@ -131,5 +129,5 @@ def dof_at_flat(system: CoupledPattern, rng=0, creases: int = 3) -> int:
             state = solve_pattern(system, {e: side * NEAR_FLAT}, rng, tries=2)
         except GoalUnreachableError:
             continue
-        best = max(best, system.freedom(state))
-    return best if pattern.vertices else hinges
+        return system.freedom(state)
+    return 0 if pattern.vertices else len(system.hinges())
