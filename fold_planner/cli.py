@@ -309,9 +309,15 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                     'plan': _cmd_plan}
         print(_render(args, commands[args.command](args)))
     except ValueError as err:
-        print(f'error: {err}', file=sys.stderr)
+        print(f'error: {_one_line(str(err))}', file=sys.stderr)
         return 2
     except Exception as err:  # noqa: B902 -- a user sees one line, never a traceback
         print(f'error: internal error, please report: {err!r}', file=sys.stderr)
         return 1
     return 0
+
+
+def _one_line(text: str) -> str:
+    """``text`` with every unprintable character (line breaks among them, e.g. in an
+    echoed argument) escaped, so that an error is one line."""
+    return ''.join(c if c.isprintable() else repr(c)[1:-1] for c in text)

@@ -114,3 +114,10 @@ def test_plan_of_a_90x4_vertex_to_flat_is_sane():
     assert points[-1]['positions'] == [0.0, 0.0, 0.0, 0.0]
     steps = np.abs(np.diff([p['positions'] for p in points], axis=0))
     assert steps.max() < 0.03 and data['duration'] <= 2 * data['time_optimal_bound']
+
+
+def test_an_echoed_argument_with_line_breaks_stays_one_line(capsys):
+    from fold_planner.cli import main
+    assert main(['plan', 'h\x0bx\ny', '1,1,1']) == 2
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1 and err.startswith('error: ') and '\\x0b' in err
