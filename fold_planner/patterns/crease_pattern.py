@@ -22,6 +22,7 @@ from typing import Dict, List, Tuple
 
 import numpy as np
 
+from fold_planner.disjoint_sets import DisjointSets
 from fold_planner.patterns.fold_format import FoldDocument, FoldFileError
 from fold_planner.patterns.vertex_pattern import measured_sectors, walk_around
 from fold_planner.systems.vertex_fold import SingleVertexFold
@@ -103,16 +104,10 @@ def _on_boundary(doc: FoldDocument) -> np.ndarray:
 def _check_disk(doc: FoldDocument) -> None:
     """Connected, with Euler characteristic 1: a disk (holes are refused)."""
     v, e, f = len(doc.flat_coords), len(doc.edges_vertices), len(doc.faces_vertices)
-    root = list(range(v))
-
-    def find(p: int) -> int:
-        while root[p] != p:
-            root[p] = root[root[p]]
-            p = root[p]
-        return p
+    sets = DisjointSets(v)
     for a, b in doc.edges_vertices.tolist():
-        root[find(a)] = find(b)
-    parts = len({find(p) for p in range(v)})
+        sets.union(a, b)
+    parts = len({sets.find(p) for p in range(v)})
     if parts != 1 or v - e + f != 1:
         why = (f'{parts} separate pieces' if parts != 1 else
                f'V - E + F = {v - e + f}: it has {1 - (v - e + f)} hole(s)')
@@ -122,17 +117,12 @@ def _check_disk(doc: FoldDocument) -> None:
 
 def _panels(doc: FoldDocument) -> np.ndarray:
     """Panel id per face: faces joined by F edges are one panel (ids 0..P-1)."""
-    root = list(range(len(doc.faces_vertices)))
-
-    def find(p: int) -> int:
-        while root[p] != p:
-            root[p] = root[root[p]]
-            p = root[p]
-        return p
+    count = len(doc.faces_vertices)
+    sets = DisjointSets(count)
     flat = (doc.edges_assignment == 'F') & (doc.edges_faces >= 0).all(axis=1)
     for left, right in doc.edges_faces[flat].tolist():
-        root[find(left)] = find(right)
-    return np.unique([find(f) for f in range(len(root))], return_inverse=True)[1]
+        sets.union(left, right)
+    return np.unique([sets.find(f) for f in range(count)], return_inverse=True)[1]
 
 
 def _vertex(doc: FoldDocument, apex: int) -> Tuple[List[int], float, np.ndarray]:
@@ -165,23 +155,15 @@ def ear_tree(n: int, ears: List[int]) -> List[Tuple[int, int, int]]:
 def _exact(ends: np.ndarray, local: np.ndarray, degree: np.ndarray) -> np.ndarray:
     """Greedy exact couplings: a spanning forest of the vertex graph, skipping a crease
     whose position at either end neighbours one already exact there."""
-    root = list(range(len(degree)))
-
-    def find(p: int) -> int:
-        while root[p] != p:
-            root[p] = root[root[p]]
-            p = root[p]
-        return p
+    sets = DisjointSets(len(degree))
     taken: Dict[int, set] = {v: set() for v in range(len(degree))}
     exact = np.zeros(len(ends), bool)
     for s, (u, v) in enumerate(ends.tolist()):
-        if find(u) == find(v):
-            continue
         near = any((local[s, j] + d) % degree[w] in taken[w]
                    for j, w in enumerate((u, v)) for d in (-1, 1))
-        if near:
+        if near or sets.find(u) == sets.find(v):
             continue
-        root[find(u)] = find(v)
+        sets.union(u, v)
         exact[s] = True
         taken[u].add(int(local[s, 0]))
         taken[v].add(int(local[s, 1]))

@@ -17,6 +17,7 @@ from typing import Mapping, Optional, Tuple
 import numpy as np
 
 from fold_planner import budget
+from fold_planner.disjoint_sets import DisjointSets
 from fold_planner.errors import EmptyStretchError, FoldInputError, SuperSingularError
 from fold_planner.inputs import as_batch, positive_values, sample_request
 from fold_planner.simplex.point_tree import (make_tetrahedron_tree, measure_points,
@@ -85,17 +86,11 @@ def _block_scales(tree, fixed: np.ndarray, hi: np.ndarray, scale: float) -> np.n
 
 def _check_bounded(tree, hi: np.ndarray) -> None:
     """Every edge's length must be bounded by a path of links with finite lengths."""
-    root = list(range(tree.m))
-
-    def find(p: int) -> int:
-        while root[p] != p:
-            root[p] = root[root[p]]
-            p = root[p]
-        return p
+    sets = DisjointSets(tree.m)
     for e in np.flatnonzero(np.isfinite(hi)):
-        root[find(int(tree.edges[e, 0]))] = find(int(tree.edges[e, 1]))
+        sets.union(int(tree.edges[e, 0]), int(tree.edges[e, 1]))
     for a, b in tree.edges.tolist():
-        if find(a) != find(b):
+        if sets.find(a) != sets.find(b):
             raise FoldInputError(f'links: points {a} and {b} are joined by no path of links of '
                                  'bounded length, so their distance is unbounded; add a link '
                                  'or give a range')
