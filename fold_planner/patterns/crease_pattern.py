@@ -28,6 +28,10 @@ from fold_planner.patterns.vertex_pattern import measured_sectors, walk_around
 from fold_planner.systems.vertex_fold import SingleVertexFold
 from fold_planner.tolerances import CLOSURE_LIMIT
 
+#: rad: vertices whose sector angles agree to this (and whose assignment and tree agree)
+#: share one SingleVertexFold.
+SAME_VERTEX = 1e-12
+
 
 @dataclass(frozen=True, eq=False)
 class InteriorVertex:
@@ -170,6 +174,18 @@ def _exact(ends: np.ndarray, local: np.ndarray, degree: np.ndarray) -> np.ndarra
     return exact
 
 
+def _shared_fold(folds: Dict[tuple, SingleVertexFold], sectors: np.ndarray, tree,
+                 assignment: str) -> SingleVertexFold:
+    """One SingleVertexFold per distinct vertex (sector angles equal to ``SAME_VERTEX``
+    rad, assignment, tree): a tessellation's vertices share their DStretch, charts and
+    centres."""
+    key = (tuple(np.round(sectors / SAME_VERTEX).astype(np.int64).tolist()), assignment,
+           str(tree))
+    if key not in folds:
+        folds[key] = SingleVertexFold(sectors, tree=tree, assignment=assignment)
+    return folds[key]
+
+
 def crease_pattern(doc: FoldDocument) -> CreasePattern:
     """The crease pattern of a FOLD document (from
     :func:`~fold_planner.patterns.fold_format.read_fold`).
@@ -202,10 +218,11 @@ def crease_pattern(doc: FoldDocument) -> CreasePattern:
     for (u, v), (i, j) in zip(ends[exact].tolist(), local[exact].tolist()):
         ears[u].append(i)
         ears[v].append(j)
+    folds: Dict[tuple, SingleVertexFold] = {}
     vertices = tuple(
-        InteriorVertex(v, np.array(edges), SingleVertexFold(
-            sectors, tree=ear_tree(len(edges), ears[k]) if ears[k] else 'fan:0',
-            assignment=''.join(letters[edges])), closure)
+        InteriorVertex(v, np.array(edges), _shared_fold(
+            folds, sectors, ear_tree(len(edges), ears[k]) if ears[k] else 'fan:0',
+            ''.join(letters[edges])), closure)
         for k, (v, (edges, closure, sectors)) in enumerate(zip(apexes, walked)))
     return CreasePattern(doc, vertices, np.flatnonzero(folding), _panels(doc), shared, ends,
                          exact)

@@ -18,8 +18,10 @@ import numpy as np
 from fold_planner import budget
 from fold_planner.errors import GoalUnreachableError, PlanningError, SuperSingularError
 from fold_planner.patterns.coupled import CoupledPattern, PatternState
+from fold_planner.patterns.crease_pattern import ear_tree
 from fold_planner.planning.goals import goal_state
 from fold_planner.planning.targets import FoldAngleGoal
+from fold_planner.systems.vertex_fold import Deformations, SingleVertexFold
 from fold_planner.tolerances import IK_TOLERANCE
 
 #: Fresh starts tried before a goal is reported unreachable.
@@ -49,6 +51,23 @@ def _order(system: CoupledPattern, first: List[int]) -> List[Tuple[int, int]]:
     return out
 
 
+def _vertex_start(fold: SingleVertexFold, goal: Dict[int, float],
+                  rng: np.random.Generator) -> Deformations:
+    """A deformation of one vertex meeting ``goal`` (crease -> rad) that keeps its
+    assignment: solved in a chart where the goal's creases are ears when they are pairwise
+    apart (their fold angles then pin ear diagonals: no iteration), read back in the
+    vertex's own tree."""
+    if not goal:
+        return fold.sample(1, rng=rng)[0]
+    creases = sorted(goal)
+    apart = all((b - a) % fold.n not in (1, fold.n - 1) for a, b in zip(creases, creases[1:]))
+    chart = fold.with_tree(ear_tree(fold.n, creases)) if apart and fold.n > 3 else fold
+    state = goal_state(chart, FoldAngleGoal(goal), chart.sample(1, rng=rng)[0], rng)[0]
+    if chart is fold:
+        return state
+    return fold.configuration(state.crease_directions, state.fold_angles)
+
+
 def start_state(system: CoupledPattern, driven: Dict[int, float],
                 rng: np.random.Generator) -> Tuple[np.ndarray, List[np.ndarray]]:
     """Stacked diagonals and per-vertex signs (``+-1``) of a start (module docstring).
@@ -68,8 +87,7 @@ def start_state(system: CoupledPattern, driven: Dict[int, float],
         vertex = pattern.vertices[k]
         goal = {i: known[e] for i, e in enumerate(vertex.edges.tolist())
                 if e in known and (e in driven or e == via)}
-        seed = vertex.fold.sample(1, rng=rng)[0]
-        state = goal_state(vertex.fold, FoldAngleGoal(goal), seed, rng)[0] if goal else seed
+        state = _vertex_start(vertex.fold, goal, rng)
         betas[k] = state.diagonals
         signs[k] = np.where(state.signs == 0, 1, state.signs).astype(np.int8)
         for i, e in enumerate(vertex.edges.tolist()):

@@ -132,7 +132,13 @@ class _Goal:
         diagonals: a pinned ear at 0 or +-pi is singular, and would couple its square root
         into the fold angles of its neighbours if it were still moving.
         """
-        if len(self.pin_cols):
+        if self.fold.dof and np.unique(self.pin_cols).size == len(self.pin_cols) \
+                == self.fold.dof:                          # every diagonal pinned: no LP
+            x = np.empty(self.fold.dof)
+            x[self.pin_cols] = self.pin_vals
+            if not self.fold.stretch.contains(x):
+                return None
+        elif len(self.pin_cols):
             x = nearest_l1(self.a, self.b, x, self.pin_cols, self.pin_vals)
             if x is None:
                 return None
