@@ -145,3 +145,35 @@ def test_degrees_of_freedom_next_to_flat():
     hinge = crease_pattern(read_fold(fold_document(
         np.array([[0, 0], [1, 0], [1, 1], [0, 1]]), [[0, 1, 2], [0, 2, 3]], lambda u, v: 'V')))
     assert dof_at_flat(CoupledPattern(hinge)) == 1
+
+
+def test_miura_folds_from_flat_along_its_closed_form():
+    from fold_planner.patterns.pattern_path import fold_from_flat
+    gamma = np.radians(60.0)
+    pattern = crease_pattern(read_fold(miura(4, 4, gamma)))
+    edge = int(pattern.vertices[0].edges[1])
+    angle = 2.0 if pattern.doc.edges_assignment[edge] == 'V' else -2.0
+    path = fold_from_flat(CoupledPattern(pattern), {edge: angle}, step=0.05)
+    assert len(path) == 41 and not path[0].fold_angles.any()
+    rho = np.array([state.fold_angles[pattern.creases] for state in path])
+    assert np.all(np.diff(np.abs(rho), axis=0) >= -1e-12)          # folds monotonically
+    ends = pattern.doc.edges_vertices[pattern.creases] // 5
+    zigzag = ends[:, 0] != ends[:, 1]
+    for state in path[1::8] + path[-1:]:
+        r = _check_state(pattern, state, {})
+        straight = np.tan(np.abs(r[~zigzag]) / 2)
+        assert np.abs(straight - np.cos(gamma) * np.tan(np.abs(r[zigzag][0]) / 2)).max() < 1e-9
+    assert path[-1].fold_angles[edge] == pytest.approx(angle, abs=1e-9)
+
+
+def test_a_locked_pattern_has_no_path():
+    from fold_planner.errors import GoalUnreachableError
+    from fold_planner.patterns.pattern_path import fold_from_flat
+    rng = np.random.default_rng(8)
+    doc = miura(3, 3, letters=('U', 'U'))
+    for v in (5, 6, 9, 10):
+        doc['vertices_coords'][v] = list(np.add(doc['vertices_coords'][v],
+                                                rng.uniform(-0.08, 0.08, 2)))
+    pattern = crease_pattern(read_fold(doc))
+    with pytest.raises(GoalUnreachableError, match='driven: no configuration'):
+        fold_from_flat(CoupledPattern(pattern), {int(pattern.vertices[0].edges[0]): 0.5})

@@ -1,0 +1,92 @@
+"""Fold paths of a crease pattern from flat to fold-angle goals, by continuation.
+
+The driven creases go from 0 to their goals in equal steps of at most ``step`` rad; the
+first step is solved from scratch (:func:`~fold_planner.patterns.pattern_solve.solve_pattern`,
+which picks each vertex's stratum by its assignment), every later one from the previous
+state in the same strata (:meth:`CoupledPattern.solve`).  Every state of the path is
+checked, independently of how it was found: the equations hold (``IK_TOLERANCE``), the
+shared creases agree, the assignment is kept, no crease passes +-pi, and no crease turns by
+more than ``JUMP`` steps between two states (a jump would be another branch).  Face-face
+collisions of a multi-vertex pattern are not tested yet: this is a linkage path.
+"""
+
+from typing import Dict, List
+
+import numpy as np
+
+from fold_planner import budget
+from fold_planner.errors import NoPathError
+from fold_planner.patterns.coupled import CoupledPattern, PatternState
+from fold_planner.patterns.pattern_solve import solve_pattern
+from fold_planner.simplex.kinematics import wrap
+from fold_planner.tolerances import IK_TOLERANCE, TOLERANCE
+
+#: Largest step of a driven crease between two states, rad.
+STEP = 0.05
+#: A crease that turns by more than this many steps between two states has jumped.
+JUMP = 10.0
+
+
+def flat_state(system: CoupledPattern) -> PatternState:
+    """The flat pattern as a state: every vertex at its exact flat deformation."""
+    flats = [v.fold.flat() for v in system.pattern.vertices]
+    return PatternState(tuple(f.diagonals for f in flats), tuple(f.signs for f in flats),
+                        np.zeros(len(system.pattern.doc.edges_vertices)), 0.0)
+
+
+def _broken(system: CoupledPattern, state: PatternState, last: PatternState,
+            limit: float) -> str:
+    """Why ``state`` may not follow ``last`` on a path, or ''."""
+    pattern = system.pattern
+    rho = state.fold_angles[pattern.creases]
+    letters = pattern.doc.edges_assignment[pattern.creases]
+    if state.coupling_residual > IK_TOLERANCE:
+        return f'shared creases disagree by {state.coupling_residual:.3g} rad'
+    for letter, bad in (('M', rho > TOLERANCE), ('V', rho < -TOLERANCE)):
+        hit = np.flatnonzero(bad & (letters == letter))
+        if hit.size:
+            e = int(pattern.creases[hit[0]])
+            return f'edge {e} ({letter}) reaches {np.degrees(rho[hit[0]]):+.3f} deg'
+    before = last.fold_angles[pattern.creases]
+    turn = np.abs(wrap(rho - before))
+    if turn.max(initial=0.0) > limit:
+        e = int(pattern.creases[np.argmax(turn)])
+        return f'edge {e} turns by {turn.max():.3g} rad in one step (another branch)'
+    passed = np.abs(rho - before) > np.pi                  # a small turn across +-pi
+    if passed.any():
+        return f'edge {int(pattern.creases[np.argmax(passed)])} passes +-180 deg'
+    return ''
+
+
+def fold_from_flat(system: CoupledPattern, goal: Dict[int, float], step: float = STEP,
+                   rng=0) -> List[PatternState]:
+    """States from flat (first) to ``goal`` (FOLD edge -> rad, driven creases; last).
+
+    Raises
+    ------
+    GoalUnreachableError
+        The first step has no configuration (the pattern cannot start folding that way).
+    NoPathError
+        A later step cannot be reached in the same strata, or its state breaks a rule;
+        the message says where (share of the way) and why.
+    """
+    goal = {int(e): float(a) for e, a in goal.items()}
+    steps = max(1, int(np.ceil(max(abs(a) for a in goal.values()) / step))) if goal else 1
+    states = [flat_state(system)]
+    first = solve_pattern(system, {e: a / steps for e, a in goal.items()}, rng)
+    signs, x = first.signs, np.concatenate(first.diagonals) if first.diagonals else np.zeros(0)
+    for k in range(1, steps + 1):
+        budget.check()
+        driven = {e: a * k / steps for e, a in goal.items()}
+        if k > 1:
+            x, r = system.solve(x, signs, driven)
+            if np.max(np.abs(r), initial=0.0) > IK_TOLERANCE:
+                raise NoPathError(f'goal: the path stops at {k / steps:.0%} of the way: no '
+                                  f'configuration in the same strata (residual '
+                                  f'{np.max(np.abs(r)):.3g} rad)')
+        state = system.state(x, signs)
+        why = _broken(system, state, states[-1], JUMP * step)
+        if why:
+            raise NoPathError(f'goal: the path stops at {k / steps:.0%} of the way: {why}')
+        states.append(state)
+    return states
