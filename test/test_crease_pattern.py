@@ -177,3 +177,26 @@ def test_a_locked_pattern_has_no_path():
     pattern = crease_pattern(read_fold(doc))
     with pytest.raises(GoalUnreachableError, match='driven: no configuration'):
         fold_from_flat(CoupledPattern(pattern), {int(pattern.vertices[0].edges[0]): 0.5})
+
+
+def test_faces_may_not_penetrate_along_a_path():
+    """Three squares hinged in a row: folding both hinges alike, the outer squares meet at
+    120 deg (an equilateral prism) and cross beyond it."""
+    from fold_planner.errors import NoPathError
+    from fold_planner.patterns.face_collision import penetrations
+    from fold_planner.patterns.pattern_path import fold_from_flat
+    coords = np.array([[0, 0], [1, 0], [2, 0], [3, 0], [0, 1], [1, 1], [2, 1], [3, 1]])
+    doc = fold_document(coords, [[0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6]], lambda u, v: 'V')
+    pattern = crease_pattern(read_fold(doc))
+    system = CoupledPattern(pattern)
+    hinges = pattern.creases.tolist()
+    for degrees, hit in ((100, []), (119.9, []), (120.1, [[0, 2]]), (170, [[0, 2]])):
+        state = system.state(np.zeros(0), [], dict.fromkeys(hinges, np.radians(degrees)))
+        assert penetrations(pattern, _placed(pattern, state)[0]).tolist() == hit
+    path = fold_from_flat(system, dict.fromkeys(hinges, np.radians(110)))
+    assert len(path) == 40 and path[-1].fold_angles[hinges] == pytest.approx([1.9199] * 2,
+                                                                             abs=1e-4)
+    with pytest.raises(NoPathError, match='faces 0 and 2 penetrate'):
+        fold_from_flat(system, dict.fromkeys(hinges, np.radians(150)))
+    assert len(fold_from_flat(system, dict.fromkeys(hinges, np.radians(150)),
+                              physical=False)) == 54

@@ -6,8 +6,8 @@ which picks each vertex's stratum by its assignment), every later one from the p
 state in the same strata (:meth:`CoupledPattern.solve`).  Every state of the path is
 checked, independently of how it was found: the equations hold (``IK_TOLERANCE``), the
 shared creases agree, the assignment is kept, no crease passes +-pi, and no crease turns by
-more than ``JUMP`` steps between two states (a jump would be another branch).  Face-face
-collisions of a multi-vertex pattern are not tested yet: this is a linkage path.
+more than ``JUMP`` steps between two states (a jump would be another branch), and, for a
+physical path, no two faces penetrate.
 """
 
 from typing import Dict, List
@@ -15,8 +15,10 @@ from typing import Dict, List
 import numpy as np
 
 from fold_planner import budget
-from fold_planner.errors import NoPathError
+from fold_planner.errors import FoldInputError, NoPathError
 from fold_planner.patterns.coupled import CoupledPattern, PatternState
+from fold_planner.patterns.face_collision import first_penetration
+from fold_planner.patterns.pattern_kinematics import panel_poses, panel_tree, vertex_coords
 from fold_planner.patterns.pattern_solve import solve_pattern
 from fold_planner.simplex.kinematics import wrap
 from fold_planner.tolerances import IK_TOLERANCE, TOLERANCE
@@ -58,12 +60,25 @@ def _broken(system: CoupledPattern, state: PatternState, last: PatternState,
     return ''
 
 
+def _penetration(system: CoupledPattern, state: PatternState, tree) -> str:
+    """Which faces of ``state`` penetrate, or ''."""
+    rot, shift = panel_poses(system.pattern, state.fold_angles, tree)
+    hit = first_penetration(system.pattern, vertex_coords(system.pattern, rot, shift))
+    return f'faces {hit[0]} and {hit[1]} penetrate' if hit else ''
+
+
 def fold_from_flat(system: CoupledPattern, goal: Dict[int, float], step: float = STEP,
-                   rng=0) -> List[PatternState]:
+                   rng=0, physical: bool = True) -> List[PatternState]:
     """States from flat (first) to ``goal`` (FOLD edge -> rad, driven creases; last).
+
+    Driven hinges (creases with no interior vertex) are set, the rest solved; with
+    ``physical`` no two faces may penetrate at any state
+    (:mod:`~fold_planner.patterns.face_collision`).
 
     Raises
     ------
+    FoldInputError
+        A goal edge that is no crease.
     GoalUnreachableError
         The first step has no configuration (the pattern cannot start folding that way).
     NoPathError
@@ -71,22 +86,28 @@ def fold_from_flat(system: CoupledPattern, goal: Dict[int, float], step: float =
         the message says where (share of the way) and why.
     """
     goal = {int(e): float(a) for e, a in goal.items()}
+    free = set(system.hinges().tolist())
+    for e in goal:
+        if e not in free and e not in system.seen:
+            raise FoldInputError(f'goal: edge {e} is no crease of the pattern')
     steps = max(1, int(np.ceil(max(abs(a) for a in goal.values()) / step))) if goal else 1
-    states = [flat_state(system)]
-    first = solve_pattern(system, {e: a / steps for e, a in goal.items()}, rng)
+    driven = {e: a for e, a in goal.items() if e not in free}
+    states, tree = [flat_state(system)], panel_tree(system.pattern)
+    first = solve_pattern(system, {e: a / steps for e, a in driven.items()}, rng)
     signs, x = first.signs, np.concatenate(first.diagonals) if first.diagonals else np.zeros(0)
     for k in range(1, steps + 1):
         budget.check()
-        driven = {e: a * k / steps for e, a in goal.items()}
+        share = k / steps
         if k > 1:
-            x, r = system.solve(x, signs, driven)
+            x, r = system.solve(x, signs, {e: a * share for e, a in driven.items()})
             if np.max(np.abs(r), initial=0.0) > IK_TOLERANCE:
-                raise NoPathError(f'goal: the path stops at {k / steps:.0%} of the way: no '
+                raise NoPathError(f'goal: the path stops at {share:.0%} of the way: no '
                                   f'configuration in the same strata (residual '
                                   f'{np.max(np.abs(r)):.3g} rad)')
-        state = system.state(x, signs)
-        why = _broken(system, state, states[-1], JUMP * step)
+        state = system.state(x, signs, {e: a * share for e, a in goal.items() if e in free})
+        why = _broken(system, state, states[-1], JUMP * step) or (
+            _penetration(system, state, tree) if physical else '')
         if why:
-            raise NoPathError(f'goal: the path stops at {k / steps:.0%} of the way: {why}')
+            raise NoPathError(f'goal: the path stops at {share:.0%} of the way: {why}')
         states.append(state)
     return states

@@ -1,0 +1,105 @@
+"""Face-face penetration of a folded crease pattern (DFree of many vertices).
+
+Faces are split into triangles (a fan from their first corner: the generated and exported
+patterns' faces are convex; a face that is not is refused).  Two faces that share an edge
+are hinged there: they only meet through each other beyond +-pi, which paths exclude.
+Every other pair is tested triangle against triangle (Moeller's interval test): two
+triangles *penetrate* when each crosses the other's plane and their segments on the line of
+the two planes overlap by more than ``tol``.  Triangles in one plane (stacked layers of a
+flat-folded state) and triangles that only touch (at a shared vertex or along a line) do
+not penetrate.  A bounding-box test first keeps only pairs that can meet.
+"""
+
+from functools import lru_cache
+from typing import Optional, Tuple
+
+import numpy as np
+
+from fold_planner.patterns.crease_pattern import CreasePattern
+from fold_planner.patterns.fold_format import FoldFileError
+
+#: Relative to the pattern size: distances below this are contact, not penetration.
+CONTACT = 1e-9
+
+
+@lru_cache(maxsize=32)
+def _triangles(pattern: CreasePattern) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Triangles (T, 3) of vertex ids, their faces (T,), and the candidate pairs (k, 2) of
+    triangles of faces that share no edge."""
+    flat, normal = pattern.doc.flat_coords, pattern.doc.normal
+    tris, owner = [], []
+    for f, face in enumerate(pattern.doc.faces_vertices):
+        p = flat[face]
+        turns = np.cross(np.roll(p, -1, axis=0) - p, np.roll(p, -2, axis=0) - np.roll(p, -1,
+                                                                                      axis=0))
+        if np.any(turns @ normal < -CONTACT * np.ptp(flat, axis=0).max() ** 2):
+            raise FoldFileError(f'faces_vertices[{f}]: a face that is not convex (split it '
+                                'into convex faces with F edges)')
+        tris += [(face[0], face[k], face[k + 1]) for k in range(1, len(face) - 1)]
+        owner += [f] * (len(face) - 2)
+    tris, owner = np.array(tris, dtype=int), np.array(owner, dtype=int)
+    hinged = {tuple(sorted(map(int, pair))) for pair in pattern.doc.edges_faces if min(pair) >= 0}
+    i, j = np.triu_indices(len(tris), 1)
+    keep = np.array([owner[a] != owner[b] and tuple(sorted((owner[a], owner[b]))) not in hinged
+                     for a, b in zip(i, j)], dtype=bool)
+    return tris, owner, np.stack([i[keep], j[keep]], axis=1)
+
+
+def _crossing(a: np.ndarray, b: np.ndarray, tol: float) -> Tuple[np.ndarray, np.ndarray]:
+    """For triangles ``a`` (k, 3, 3) against the planes of ``b``: whether each crosses
+    (not all on one side beyond ``tol``, not all in the plane), and the signed distances
+    (k, 3) of ``a``'s corners from ``b``'s plane."""
+    n = np.cross(b[:, 1] - b[:, 0], b[:, 2] - b[:, 0])
+    n /= np.maximum(np.linalg.norm(n, axis=-1, keepdims=True), 1e-300)
+    d = np.einsum('kij,kj->ki', a - b[:, :1], n)
+    apart = np.all(d > tol, axis=1) | np.all(d < -tol, axis=1)
+    flat = np.all(np.abs(d) <= tol, axis=1)
+    return ~apart & ~flat, np.where(np.abs(d) <= tol, 0.0, d)
+
+
+def _interval(p: np.ndarray, d: np.ndarray, line: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    """Where triangles ``p`` (k, 3, 3) with corner distances ``d`` (k, 3) from a plane cut
+    it, as an interval of positions along ``line`` (k, 3)."""
+    lo, hi = np.full(len(p), np.inf), np.full(len(p), -np.inf)
+    for i, j in ((0, 1), (1, 2), (2, 0)):
+        di, dj = d[:, i], d[:, j]
+        cut = (di * dj < 0)
+        w = np.where(cut, di / np.where(cut, di - dj, 1.0), 0.0)
+        point = p[:, i] + w[:, None] * (p[:, j] - p[:, i])
+        t = np.einsum('kj,kj->k', point, line)
+        lo, hi = np.where(cut, np.minimum(lo, t), lo), np.where(cut, np.maximum(hi, t), hi)
+        on = di == 0.0
+        t = np.einsum('kj,kj->k', p[:, i], line)
+        lo, hi = np.where(on, np.minimum(lo, t), lo), np.where(on, np.maximum(hi, t), hi)
+    return lo, hi
+
+
+def penetrations(pattern: CreasePattern, coords: np.ndarray) -> np.ndarray:
+    """Pairs of faces that penetrate at vertex positions ``coords`` (V, 3), m: shape (k, 2)."""
+    tris, owner, pairs = _triangles(pattern)
+    x = np.asarray(coords, dtype=float)
+    tol = CONTACT * float(np.ptp(pattern.doc.flat_coords, axis=0).max())
+    p = x[tris]                                                       # (T, 3, 3)
+    low, high = p.min(axis=1), p.max(axis=1)
+    i, j = pairs[:, 0], pairs[:, 1]
+    near = np.all((low[i] <= high[j] + tol) & (low[j] <= high[i] + tol), axis=1)
+    i, j = i[near], j[near]
+    a, b = p[i], p[j]
+    cross_a, da = _crossing(a, b, tol)
+    cross_b, db = _crossing(b, a, tol)
+    both = cross_a & cross_b
+    a, b, da, db, i, j = a[both], b[both], da[both], db[both], i[both], j[both]
+    line = np.cross(np.cross(a[:, 1] - a[:, 0], a[:, 2] - a[:, 0]),
+                    np.cross(b[:, 1] - b[:, 0], b[:, 2] - b[:, 0]))
+    line /= np.maximum(np.linalg.norm(line, axis=-1, keepdims=True), 1e-300)
+    lo_a, hi_a = _interval(a, da, line)
+    lo_b, hi_b = _interval(b, db, line)
+    overlap = np.minimum(hi_a, hi_b) - np.maximum(lo_a, lo_b) > tol
+    faces = np.sort(np.stack([owner[i[overlap]], owner[j[overlap]]], axis=1), axis=1)
+    return np.unique(faces, axis=0) if len(faces) else faces.reshape(0, 2)
+
+
+def first_penetration(pattern: CreasePattern, coords: np.ndarray) -> Optional[Tuple[int, int]]:
+    """One pair of penetrating faces, or None."""
+    hits = penetrations(pattern, coords)
+    return (int(hits[0, 0]), int(hits[0, 1])) if len(hits) else None
