@@ -3,9 +3,10 @@
 ``info`` describes the interior vertices: for one, its creases (with their FOLD edges),
 sector angles, assignment and target fold angles; for several, each vertex and how the
 shared creases couple them (exact: ears of both vertices' trees; numerical: one equation
-each).  ``plan`` (one interior vertex so far)  ``plan`` plans a fold path from flat to the
-file's fold angles (``--goal target``), to flat, or to ``--goal-fold-angles-deg
-EDGE:ANGLE,...`` (FOLD edge indices), and writes the animation as a FOLD file.
+each).  ``plan`` plans a fold path from flat to the file's fold angles (``--goal
+target``), to flat, or to ``--goal-fold-angles-deg EDGE:ANGLE,...`` (FOLD edge indices),
+and writes the animation as a FOLD file; for several vertices by continuation in every
+vertex's DStretch (:mod:`fold_planner.patterns.pattern_motion`).
 """
 
 import json
@@ -18,7 +19,9 @@ from fold_planner.errors import FoldInputError
 from fold_planner.patterns import pattern_plan
 from fold_planner.patterns.coupled import CoupledPattern
 from fold_planner.patterns.crease_pattern import CreasePattern, crease_pattern
+from fold_planner.patterns.pattern_motion import motion_animation, plan_motion
 from fold_planner.patterns.pattern_solve import dof_at_flat
+from fold_planner.tolerances import REACHED
 from fold_planner.patterns.vertex_pattern import write_fold
 from fold_planner.planning.targets import FoldAngleGoal
 
@@ -51,12 +54,15 @@ def _run(args) -> str:
         if len(many.vertices) != 1:
             return _info_many(many, args.json)
         return _info(pattern_plan.load(doc, args.tree), args.json)
-    loaded = pattern_plan.load(doc, args.tree)
     if (args.goal is None) == (args.goal_fold_angles_deg is None):
         raise FoldInputError('goal: give exactly one of --goal target|flat or '
                              '--goal-fold-angles-deg EDGE:ANGLE,...')
     if not args.out:
         raise FoldInputError('--out: give the FOLD file to write the animation to')
+    many = crease_pattern(doc)
+    if len(many.vertices) != 1:
+        return _plan_many(many, args)
+    loaded = pattern_plan.load(doc, args.tree)
     if args.goal == 'flat':
         goal, wanted = 'flat', FoldAngleGoal(dict.fromkeys(range(loaded.fold.n), 0.0))
     else:
@@ -124,3 +130,30 @@ def _info_many(pattern: CreasePattern, as_json: bool) -> str:
     lines += [f"{v['vertex']:6d}  {v['n']:7d}  {v['assignment']:>10s}  {v['tree']}"
               for v in vertices]
     return '\n'.join(lines)
+
+
+def _plan_many(pattern: CreasePattern, args) -> str:
+    """``pattern plan`` of a pattern with zero or several interior vertices."""
+    doc = pattern.doc
+    if args.goal == 'flat':
+        goal = {}
+    elif args.goal == 'target':
+        given = [int(e) for e in pattern.creases if np.isfinite(doc.edges_fold_angle[e])]
+        if not given:
+            raise FoldInputError('goal: the file gives no edges_foldAngle for its creases (in '
+                                 'frame 0 or a foldedForm frame)')
+        goal = {e: float(doc.edges_fold_angle[e]) for e in given}
+    else:
+        goal = parse_fold_angles(args.goal_fold_angles_deg, '--goal-fold-angles-deg', True)
+    motion = plan_motion(pattern, goal, **motion_arguments(args))
+    write_fold(args.out, motion_animation(pattern, motion))
+    report = {'reached': motion.target_error <= REACHED,
+              'target_error_deg': float(np.degrees(motion.target_error)),
+              'points': len(motion.times), 'frames': len(motion.times),
+              'duration': motion.duration, 'interior_vertices': len(pattern.vertices)}
+    if args.json:
+        return json.dumps(report)
+    return '\n'.join([f"reached: {report['reached']} (largest target error "
+                      f"{report['target_error_deg']:.3g} deg)",
+                      f"trajectory: {report['points']} points, {report['duration']:.3f} s",
+                      f"wrote {args.out}: {report['frames']} frames"])

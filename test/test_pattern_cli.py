@@ -133,5 +133,42 @@ def test_info_of_a_pattern_with_many_vertices(tmp_path):
     assert table.returncode == 0 and table.stdout.startswith('9 interior vertices')
     single = run('pattern', 'info', write(tmp_path, fb.vertex_90x4('UVUV')), '--json')
     assert json.loads(single.stdout)['interior_vertices'] == 1
-    out = run('pattern', 'plan', path, '--goal', 'flat', '--out', str(tmp_path / 'o.fold'))
-    assert out.returncode == 2 and '9 interior vertices' in out.stderr
+
+
+def test_plan_of_many_vertices_writes_a_rigid_animation(tmp_path):
+    from pattern_makers import miura
+    from fold_planner.patterns import pattern_kinematics as pk
+    from fold_planner.patterns.crease_pattern import crease_pattern
+    source = miura(3, 4)
+    path = write(tmp_path, source, 'miura.fold')
+    pattern = crease_pattern(read_fold(path))
+    edge = int(pattern.vertices[0].edges[0])
+    sign = 1 if pattern.doc.edges_assignment[edge] == 'V' else -1
+    out = run('pattern', 'plan', path, '--goal-fold-angles-deg', f'{edge}:{sign * 100}',
+              '--max-velocity', '0.5', '--out', str(tmp_path / 'o.fold'), '--json')
+    assert out.returncode == 0, out.stderr
+    report = json.loads(out.stdout)
+    assert report['reached'] and report['interior_vertices'] == 6
+    with open(tmp_path / 'o.fold', encoding='utf-8') as stream:
+        frames = json.load(stream)['file_frames']
+    assert len(frames) == report['frames'] >= 2
+    times = [f['frame_fold_planner:time'] for f in frames]
+    assert np.all(np.diff(times) > 0) and times[-1] == pytest.approx(report['duration'])
+    flat = np.array(source['vertices_coords'])
+    angles = np.radians([f['edges_foldAngle'] for f in frames])
+    assert np.abs(np.diff(angles, axis=0)).max() <= 0.05 + 1e-12
+    for k in (1, len(frames) // 2, len(frames)):
+        doc = read_fold(str(tmp_path / 'o.fold'), frame=k)          # FOLD round trip
+        xyz = doc.vertices_coords
+        for face in source['faces_vertices']:
+            d3 = np.linalg.norm(xyz[face][:, None] - xyz[face][None], axis=-1)
+            d2 = np.linalg.norm(flat[face][:, None] - flat[face][None], axis=-1)
+            assert np.abs(d3 - d2).max() < 1e-9
+        measured = pk.measured_fold_angles(pattern, xyz)
+        assert np.abs(measured - doc.edges_fold_angle[pattern.creases]).max() < 1e-9
+    assert frames[-1]['edges_foldAngle'][edge] == pytest.approx(sign * 100, abs=1e-9)
+    wrong = run('pattern', 'plan', path, '--goal-fold-angles-deg', f'{edge}:{-sign * 100}',
+                '--out', str(tmp_path / 'x.fold'))
+    assert wrong.returncode == 2 and wrong.stderr.count('\n') == 1
+    still = run('pattern', 'plan', path, '--goal', 'flat', '--out', str(tmp_path / 'f.fold'))
+    assert still.returncode == 0 and 'reached: True' in still.stdout

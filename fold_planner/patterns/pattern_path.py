@@ -90,9 +90,11 @@ def fold_from_flat(system: CoupledPattern, goal: Dict[int, float], step: float =
     for e in goal:
         if e not in free and e not in system.seen:
             raise FoldInputError(f'goal: edge {e} is no crease of the pattern')
-    steps = max(1, int(np.ceil(max(abs(a) for a in goal.values()) / step))) if goal else 1
-    driven = {e: a for e, a in goal.items() if e not in free}
     states, tree = [flat_state(system)], panel_tree(system.pattern)
+    if not any(goal.values()):                           # flat meets it: no motion
+        return states
+    steps = max(1, int(np.ceil(max(abs(a) for a in goal.values()) / step)))
+    driven = {e: a for e, a in goal.items() if e not in free}
     first = solve_pattern(system, {e: a / steps for e, a in driven.items()}, rng)
     signs, x = first.signs, np.concatenate(first.diagonals) if first.diagonals else np.zeros(0)
     for k in range(1, steps + 1):
