@@ -322,7 +322,7 @@ def check_cli_json(kind: str, data: dict, alpha, request: dict) -> None:
     """The JSON of a successful ``stretch``, ``sample``, ``fk`` or ``plan`` (a request as
     :func:`check_plan` takes it), or ``pattern`` (with the animation ``out``) command."""
     if kind == 'pattern':
-        if data.get('interior_vertices', 1) != 1:                   # info, many vertices
+        if 'vertices' in data:                                      # info, many vertices
             assert len(data['vertices']) == data['interior_vertices'], data
             assert data['exact_couplings'] + data['numerical_couplings'] \
                 == len(data['shared_creases']), data
