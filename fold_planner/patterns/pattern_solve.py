@@ -60,7 +60,7 @@ def _vertex_start(fold: SingleVertexFold, goal: Dict[int, float],
     if not goal:
         return fold.sample(1, rng=rng)[0]
     creases = sorted(goal)
-    apart = all((b - a) % fold.n not in (1, fold.n - 1) for a, b in zip(creases, creases[1:]))
+    apart = not any((i + 1) % fold.n in goal for i in creases)   # no two adjacent, mod n
     chart = fold.with_tree(ear_tree(fold.n, creases)) if apart and fold.n > 3 else fold
     state = goal_state(chart, FoldAngleGoal(goal), chart.sample(1, rng=rng)[0], rng)[0]
     if chart is fold:
