@@ -21,9 +21,9 @@ from fold_planner.patterns.coupled import CoupledPattern
 from fold_planner.patterns.crease_pattern import CreasePattern, crease_pattern
 from fold_planner.patterns.pattern_motion import motion_animation, plan_motion
 from fold_planner.patterns.pattern_solve import dof_at_flat
-from fold_planner.tolerances import REACHED
 from fold_planner.patterns.vertex_pattern import write_fold
 from fold_planner.planning.targets import FoldAngleGoal
+from fold_planner.tolerances import REACHED
 
 
 def add_parser(sub) -> None:
