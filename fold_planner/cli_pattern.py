@@ -125,7 +125,8 @@ def _info_many(pattern: CreasePattern, as_json: bool) -> str:
     lines = [f"{info['interior_vertices']} interior vertices, {info['creases']} creases, "
              f"{len(pattern.shared)} shared: {info['exact_couplings']} exact couplings (ears "
              f"of both vertices' trees), {info['numerical_couplings']} numerical; "
-             f"{info['dof_at_flat']} degrees of freedom next to flat",
+             + (f"{info['dof_at_flat']} degrees of freedom next to flat"
+                if info['dof_at_flat'] is not None else 'no configuration found next to flat'),
              'vertex  creases  assignment  tree']
     lines += [f"{v['vertex']:6d}  {v['n']:7d}  {v['assignment']:>10s}  {v['tree']}"
               for v in vertices]

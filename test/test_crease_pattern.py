@@ -118,6 +118,19 @@ def test_holes_and_pieces_are_refused():
         crease_pattern(read_fold(two))
 
 
+def test_a_pinch_is_refused_and_hinges_are_not_solved():
+    bowtie = fold_document(np.array([[0, 0], [1, 0], [1, 1], [2, 1], [2, 2]]),
+                           [[0, 1, 2], [2, 3, 4]], lambda u, v: 'U')
+    with pytest.raises(FoldFileError, match='vertex 2 form separate fans'):
+        crease_pattern(read_fold(bowtie))
+    from fold_planner.errors import FoldInputError
+    doc = read_fold(fold_document(np.array([[0, 0], [1, 0], [1, 1], [0, 1]]),
+                                  [[0, 1, 2], [0, 2, 3]], lambda u, v: 'V'))
+    system = CoupledPattern(crease_pattern(doc))
+    with pytest.raises(FoldInputError, match='driven: edge .* is no crease at an interior'):
+        solve_pattern(system, {int(system.hinges()[0]): 0.2})
+
+
 def test_a_vertex_with_two_creases_is_refused_clearly():
     """A straight crease through an interior vertex (two collinear creases, F elsewhere)."""
     coords = np.array([[0, 0], [2, 0], [2, 2], [0, 2], [1, 1], [1, 0], [1, 2]])
@@ -141,7 +154,9 @@ def test_degrees_of_freedom_next_to_flat():
                                                       rng.uniform(-0.08, 0.08, 2)))
     locked = crease_pattern(read_fold(perturbed))
     assert len(locked.vertices) == 4
-    assert dof_at_flat(CoupledPattern(locked)) == 0
+    assert dof_at_flat(CoupledPattern(locked)) is None          # no configuration found
+    free = crease_pattern(read_fold(miura(3, 3, letters=('U', 'U'))))
+    assert dof_at_flat(CoupledPattern(free)) == 1
     hinge = crease_pattern(read_fold(fold_document(
         np.array([[0, 0], [1, 0], [1, 1], [0, 1]]), [[0, 1, 2], [0, 2, 3]], lambda u, v: 'V')))
     assert dof_at_flat(CoupledPattern(hinge)) == 1

@@ -18,7 +18,7 @@ must be a disk: connected, and ``V - E + F = 1`` (a hole would be a region with 
 """
 
 from dataclasses import dataclass
-from typing import Dict, List, Tuple
+from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -117,6 +117,26 @@ def _check_disk(doc: FoldDocument) -> None:
                f'V - E + F = {v - e + f}: it has {1 - (v - e + f)} hole(s)')
         raise FoldFileError(f'faces_vertices: the sheet is not a disk ({why}); cut patterns '
                             'with holes or several pieces into disks')
+    pinch = _pinched(doc)
+    if pinch is not None:
+        raise FoldFileError(f'faces_vertices: the sheet is not a disk: its faces at vertex '
+                            f'{pinch} form separate fans (a pinch: they meet at that point '
+                            'only)')
+
+
+def _pinched(doc: FoldDocument) -> Optional[int]:
+    """A vertex whose faces do not form one fan (joined through the edges at it), or None."""
+    slot = {(v, f): k for k, (v, f) in enumerate(
+        (v, f) for f, face in enumerate(doc.faces_vertices) for v in face)}
+    sets = DisjointSets(len(slot))
+    for (a, b), (left, right) in zip(doc.edges_vertices.tolist(), doc.edges_faces.tolist()):
+        if left >= 0 and right >= 0:
+            for p in (a, b):
+                sets.union(slot[p, left], slot[p, right])
+    fans: Dict[int, set] = {}
+    for (v, _), k in slot.items():
+        fans.setdefault(v, set()).add(sets.find(k))
+    return next((v for v, roots in fans.items() if len(roots) > 1), None)
 
 
 def _panels(doc: FoldDocument) -> np.ndarray:

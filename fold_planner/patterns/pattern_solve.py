@@ -11,16 +11,18 @@ draws its single-vertex seeds afresh; the answer is the first whose equations al
 ``IK_TOLERANCE``, or an honest outcome with the least residual found.
 """
 
-from typing import Dict, List, Tuple
+from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
 from fold_planner import budget
-from fold_planner.errors import GoalUnreachableError, PlanningError, SuperSingularError
+from fold_planner.errors import (FoldInputError, GoalUnreachableError, PlanningError,
+                                 SuperSingularError)
 from fold_planner.patterns.coupled import CoupledPattern, PatternState
 from fold_planner.patterns.crease_pattern import ear_tree
 from fold_planner.planning.goals import goal_state
 from fold_planner.planning.targets import FoldAngleGoal
+from fold_planner.simplex.sampling import random_signs
 from fold_planner.systems.vertex_fold import Deformations, SingleVertexFold
 from fold_planner.tolerances import IK_TOLERANCE
 
@@ -55,14 +57,14 @@ def _vertex_start(fold: SingleVertexFold, goal: Dict[int, float],
                   rng: np.random.Generator) -> Deformations:
     """A deformation of one vertex meeting ``goal`` (crease -> rad) that keeps its
     assignment: solved in a chart where the goal's creases are ears when they are pairwise
-    apart (their fold angles then pin ear diagonals: no iteration), read back in the
-    vertex's own tree."""
+    apart (their fold angles then pin ear diagonals: no iteration), from flat (the least
+    fold), read back in the vertex's own tree; flat when there is no goal."""
     if not goal:
-        return fold.sample(1, rng=rng)[0]
+        return fold.flat()
     creases = sorted(goal)
     apart = not any((i + 1) % fold.n in goal for i in creases)   # no two adjacent, mod n
     chart = fold.with_tree(ear_tree(fold.n, creases)) if apart and fold.n > 3 else fold
-    state = goal_state(chart, FoldAngleGoal(goal), chart.sample(1, rng=rng)[0], rng)[0]
+    state = goal_state(chart, FoldAngleGoal(goal), chart.flat(), rng)[0]
     if chart is fold:
         return state
     return fold.configuration(state.crease_directions, state.fold_angles)
@@ -89,7 +91,8 @@ def start_state(system: CoupledPattern, driven: Dict[int, float],
                 if e in known and (e in driven or e == via)}
         state = _vertex_start(vertex.fold, goal, rng)
         betas[k] = state.diagonals
-        signs[k] = np.where(state.signs == 0, 1, state.signs).astype(np.int8)
+        either = random_signs(rng, state.signs.shape)          # flat triangles: either way
+        signs[k] = np.where(state.signs == 0, either, state.signs).astype(np.int8)
         for i, e in enumerate(vertex.edges.tolist()):
             known.setdefault(e, float(state.fold_angles[i]))
     order = range(len(pattern.vertices))
@@ -109,6 +112,10 @@ def solve_pattern(system: CoupledPattern, driven: Dict[int, float], rng=0,
         residual found (rad) and, if every try failed at a vertex, why.
     """
     rng = np.random.default_rng(rng)
+    for e in driven:
+        if e not in system.seen:
+            raise FoldInputError(f'driven: edge {e} is no crease at an interior vertex (a '
+                                 'hinge between boundary vertices is set, not solved)')
     best, why = np.inf, None
     for _ in range(tries):
         try:
@@ -134,11 +141,12 @@ def solve_pattern(system: CoupledPattern, driven: Dict[int, float], rng=0,
 NEAR_FLAT = 1e-3
 
 
-def dof_at_flat(system: CoupledPattern, rng=0, creases: int = 3) -> int:
+def dof_at_flat(system: CoupledPattern, rng=0, creases: int = 3) -> Optional[int]:
     """Degrees of freedom next to the flat state: :meth:`CoupledPattern.freedom` of the
     first configuration found with one crease (the first crease of one of the first
-    ``creases`` vertices) at ``NEAR_FLAT`` rad on the side of its assignment; 0 when none
-    is reached (the pattern cannot move rigidly from flat)."""
+    ``creases`` vertices) at ``NEAR_FLAT`` rad on the side of its assignment; None when no
+    configuration is found (the pattern may be locked at flat, or the search missed: no
+    claim either way)."""
     pattern = system.pattern
     for vertex in pattern.vertices[:creases]:
         e = int(vertex.edges[0])
@@ -148,4 +156,4 @@ def dof_at_flat(system: CoupledPattern, rng=0, creases: int = 3) -> int:
         except GoalUnreachableError:
             continue
         return system.freedom(state)
-    return 0 if pattern.vertices else len(system.hinges())
+    return None if pattern.vertices else len(system.hinges())
