@@ -88,6 +88,14 @@ class FoldPlannerNode(Node):
 
     def __init__(self, **kwargs) -> None:
         super().__init__('fold_planner_node', **kwargs)
+        try:
+            self._start()
+        except BaseException:
+            self.destroy_node()        # before rclpy shuts down: never at interpreter exit
+            raise
+
+    def _start(self) -> None:
+        """Parameters, the fold, publishers, timer, services and actions."""
         parameters.declare(self)
         self._lock = threading.RLock()
         self.requests = Requests(self.get_logger())
