@@ -7,7 +7,6 @@ crease angles are timed rest to rest under per-crease velocity and acceleration 
 the planner's own profile (:func:`~fold_planner.planning.speed_profile.rest_to_rest`).
 """
 
-import copy
 from dataclasses import dataclass
 from typing import Any, Dict, List
 
@@ -17,6 +16,7 @@ from fold_planner.patterns.coupled import CoupledPattern, PatternState
 from fold_planner.patterns.crease_pattern import CreasePattern
 from fold_planner.patterns.pattern_kinematics import panel_poses, panel_tree, vertex_coords
 from fold_planner.patterns.pattern_path import fold_from_flat
+from fold_planner.patterns.vertex_pattern import animation_document
 from fold_planner.planning import timing
 from fold_planner.planning.speed_profile import rest_to_rest
 from fold_planner.simplex.kinematics import wrap
@@ -103,21 +103,11 @@ def plan_motion(pattern: CreasePattern, goal: Dict[int, float], max_velocity=1.0
 
 
 def motion_animation(pattern: CreasePattern, motion: PatternMotion) -> Dict[str, Any]:
-    """A FOLD 1.2 animation: frame 0 the flat pattern as read, then one ``foldedForm``
-    frame per point (``frame_inherit``, 3D ``vertices_coords``, ``edges_foldAngle`` in
-    degrees, 0 for edges that do not fold, ``frame_fold_planner:time`` in s)."""
-    doc = pattern.doc
-    first = copy.deepcopy(doc.frames[0])
-    extra: Dict[str, Any] = {}
-    if isinstance(first.get('frame_attributes'), list):
-        extra['frame_attributes'] = ['3D' if a == '2D' else a for a in first['frame_attributes']]
-    frames = []
-    for t, state, xyz in zip(motion.times, motion.states, motion.coords):
-        degrees = np.zeros(len(doc.edges_vertices))
-        degrees[pattern.creases] = np.degrees(state.fold_angles[pattern.creases])
-        frames.append({'frame_inherit': True, 'frame_parent': 0,
-                       'frame_classes': ['foldedForm'], **extra,
-                       'vertices_coords': xyz.tolist(), 'edges_foldAngle': degrees.tolist(),
-                       'frame_fold_planner:time': float(t)})
-    return {'file_spec': 1.2, 'file_creator': 'fold_planner',
-            'file_classes': ['singleModel', 'animation'], **first, 'file_frames': frames}
+    """A FOLD 1.2 animation (:func:`~fold_planner.patterns.vertex_pattern.animation_document`):
+    one frame per point, ``edges_foldAngle`` in degrees (0 for edges that do not fold),
+    ``frame_fold_planner:time`` in s."""
+    degrees = np.zeros((len(motion.states), len(pattern.doc.edges_vertices)))
+    degrees[:, pattern.creases] = np.degrees([s.fold_angles[pattern.creases]
+                                              for s in motion.states])
+    return animation_document(pattern.doc, motion.coords, degrees,
+                              [{'frame_fold_planner:time': float(t)} for t in motion.times])

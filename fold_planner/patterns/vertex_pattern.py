@@ -181,14 +181,24 @@ def animation(pattern: VertexPattern, doc: FoldDocument, panel_frames: Any, fold
     coords = pattern.origin + turned @ basis.T
     degrees = np.zeros((len(points), len(doc.edges_vertices)))
     degrees[:, pattern.crease_edges] = np.degrees(angles[points])
+    return animation_document(doc, coords, degrees,
+                              [{'frame_fold_planner:point': k} for k in points])
+
+
+def animation_document(doc: FoldDocument, coords: np.ndarray, degrees: np.ndarray,
+                       marks: List[Dict[str, Any]]) -> Dict[str, Any]:
+    """A FOLD 1.2 animation: frame 0 the document's frame 0 as read, then one frame per
+    row of ``coords`` (N, V, 3), m, and ``degrees`` (N, E) (``edges_foldAngle``):
+    ``frame_inherit`` from frame 0, class ``foldedForm``, ``frame_attributes`` 3D, and the
+    custom keys of ``marks[k]``."""
     first = copy.deepcopy(doc.frames[0])
     extra: Dict[str, Any] = {}
     if isinstance(first.get('frame_attributes'), list):
         extra['frame_attributes'] = ['3D' if a == '2D' else a for a in first['frame_attributes']]
     frames = [{'frame_inherit': True, 'frame_parent': 0, 'frame_classes': ['foldedForm'],
                **extra, 'vertices_coords': xyz.tolist(), 'edges_foldAngle': deg.tolist(),
-               'frame_fold_planner:point': k}
-              for k, xyz, deg in zip(points, coords, degrees)]
+               **mark}
+              for xyz, deg, mark in zip(coords, degrees, marks)]
     return {'file_spec': 1.2, 'file_creator': 'fold_planner',
             'file_classes': ['singleModel', 'animation'], **first, 'file_frames': frames}
 
