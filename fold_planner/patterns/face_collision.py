@@ -23,9 +23,15 @@ CONTACT = 1e-9
 
 
 @lru_cache(maxsize=32)
-def _triangles(pattern: CreasePattern) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Triangles (T, 3) of vertex ids, their faces (T,), and the candidate pairs (k, 2) of
-    triangles of faces that share no edge."""
+def face_triangles(pattern: CreasePattern) -> Tuple[np.ndarray, np.ndarray]:
+    """Triangles (T, 3) of vertex ids splitting every face (a fan from its first corner),
+    and their faces (T,).
+
+    Raises
+    ------
+    FoldFileError
+        A face that is not convex.
+    """
     flat, normal = pattern.doc.flat_coords, pattern.doc.normal
     tris, owner = [], []
     for f, face in enumerate(pattern.doc.faces_vertices):
@@ -37,11 +43,20 @@ def _triangles(pattern: CreasePattern) -> Tuple[np.ndarray, np.ndarray, np.ndarr
                                 'into convex faces with F edges)')
         tris += [(face[0], face[k], face[k + 1]) for k in range(1, len(face) - 1)]
         owner += [f] * (len(face) - 2)
-    tris, owner = np.array(tris, dtype=int), np.array(owner, dtype=int)
-    hinged = {tuple(sorted(map(int, pair))) for pair in pattern.doc.edges_faces if min(pair) >= 0}
+    return np.array(tris, dtype=int).reshape(-1, 3), np.array(owner, dtype=int)
+
+
+@lru_cache(maxsize=32)
+def _triangles(pattern: CreasePattern) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`face_triangles` and the candidate pairs (k, 2) of triangles of faces that
+    share no edge."""
+    tris, owner = face_triangles(pattern)
+    count = len(pattern.doc.faces_vertices)
+    pairs = pattern.doc.edges_faces[(pattern.doc.edges_faces >= 0).all(axis=1)]
+    hinged = pairs.min(axis=1) * count + pairs.max(axis=1)
     i, j = np.triu_indices(len(tris), 1)
-    keep = np.array([owner[a] != owner[b] and tuple(sorted((owner[a], owner[b]))) not in hinged
-                     for a, b in zip(i, j)], dtype=bool)
+    lo, hi = np.minimum(owner[i], owner[j]), np.maximum(owner[i], owner[j])
+    keep = (lo != hi) & ~np.isin(lo * count + hi, hinged)
     return tris, owner, np.stack([i[keep], j[keep]], axis=1)
 
 

@@ -2,13 +2,15 @@
 
 The path is :func:`~fold_planner.patterns.pattern_path.fold_from_flat` with steps small
 enough that no crease turns by more than ``resolution`` between two points (tried once at
-``resolution`` on the driven creases, then again scaled by the largest turn seen).  Its
-crease angles are timed rest to rest under per-crease velocity and acceleration limits by
-the planner's own profile (:func:`~fold_planner.planning.speed_profile.rest_to_rest`).
+``resolution`` on the driven creases, then again scaled by the largest turn seen).  A
+motion from a folded state first goes back to flat the way that state was reached (the
+reversed path of ``back``, every state of it checked when it was planned), at rest at flat.
+Its crease angles are timed rest to rest under per-crease velocity and acceleration limits
+by the planner's own profile (:func:`~fold_planner.planning.speed_profile.rest_to_rest`).
 """
 
 from dataclasses import dataclass
-from typing import Any, Dict, List
+from typing import Any, Dict, List, Sequence
 
 import numpy as np
 
@@ -19,6 +21,7 @@ from fold_planner.patterns.pattern_path import fold_from_flat
 from fold_planner.patterns.vertex_pattern import animation_document
 from fold_planner.planning import timing
 from fold_planner.planning.speed_profile import rest_to_rest
+from fold_planner.planning.timing import time_optimal_bound
 from fold_planner.simplex.kinematics import wrap
 
 #: Largest turn of any crease between two frames of an animation, rad.
@@ -42,6 +45,9 @@ class PatternMotion:
         Every vertex, m, the base panel (of face 0) held fixed.
     target_error : float
         rad, the largest miss of a goal crease at the end, measured.
+    time_optimal_bound : float
+        s, a lower bound on any motion along this path within the limits (per rest-to-rest
+        piece, the bang-bang time of the crease that moves furthest).
     """
 
     states: List[PatternState]
@@ -51,6 +57,7 @@ class PatternMotion:
     accelerations: np.ndarray
     coords: np.ndarray
     target_error: float
+    time_optimal_bound: float
 
     @property
     def duration(self) -> float:
@@ -58,22 +65,44 @@ class PatternMotion:
         return float(self.times[-1])
 
 
-def _path(system: CoupledPattern, goal: Dict[int, float], resolution: float, rng):
-    """A checked path whose creases turn by at most ``resolution`` per step."""
+def _path(system: CoupledPattern, goal: Dict[int, float], resolution: float, rng,
+          physical: bool):
+    """A checked path whose creases turn by at most ``resolution`` per step (faces kept
+    apart when ``physical``)."""
     largest = max((abs(a) for a in goal.values()), default=0.0)
     step = min(resolution, largest / (MIN_POINTS - 1)) if largest else resolution
-    states = fold_from_flat(system, goal, step, rng)
+    states = fold_from_flat(system, goal, step, rng, physical)
     rho = np.array([s.fold_angles[system.pattern.creases] for s in states])
     turn = float(np.abs(wrap(np.diff(rho, axis=0))).max(initial=0.0))
     if turn > resolution * (1 + 1e-9):
-        states = fold_from_flat(system, goal, step * resolution / turn, rng)
+        states = fold_from_flat(system, goal, step * resolution / turn, rng, physical)
     return states
+
+
+def _timed(pieces: List[List[PatternState]], creases: np.ndarray, vmax: np.ndarray,
+           amax: np.ndarray, resolution: float):
+    """States, times, positions, velocities, accelerations and the time-optimal bound of
+    consecutive paths (each at rest at its ends; a piece starts where the last ended)."""
+    states = [s for k, piece in enumerate(pieces) for s in (piece if k == 0 else piece[1:])]
+    q = np.unwrap(np.array([s.fold_angles[creases] for s in states]), axis=0)
+    counts = np.array([len(piece) for piece in pieces])
+    if counts.sum() - len(pieces) + 1 < MIN_POINTS:               # nothing moves: at rest
+        return states, np.arange(len(states), dtype=float), 0 * q, 0 * q, 0 * q, 0.0
+    rows = np.concatenate([np.arange(len(p)) + sum(len(r) - 1 for r in pieces[:k])
+                           for k, p in enumerate(pieces)])       # waypoints twice
+    v = np.concatenate([np.linspace(0.0, 1.0, c) for c in counts])
+    times, vel, acc = rest_to_rest(q[rows], v, counts, vmax, amax, 1e-3 * resolution)
+    keep = np.concatenate([[True], np.diff(rows) > 0])            # each waypoint once
+    bound = time_optimal_bound(q[rows], counts, vmax, amax)
+    return states, times[keep], q, vel[keep], acc[keep], bound
 
 
 def plan_motion(pattern: CreasePattern, goal: Dict[int, float], max_velocity=1.0,
                 max_acceleration=2.0, resolution: float = timing.RESOLUTION,
-                rng=0) -> PatternMotion:
-    """Fold ``pattern`` from flat to ``goal`` (FOLD edge -> rad) in time.
+                rng=0, back: Sequence[PatternState] = (), physical: bool = True) -> PatternMotion:
+    """Fold ``pattern`` from flat to ``goal`` (FOLD edge -> rad) in time; from the last state
+    of ``back`` (a path from flat, e.g. a former motion's states) back to flat first.  With
+    ``physical`` no two faces penetrate (the assignment and +-pi hold either way).
 
     Raises
     ------
@@ -87,19 +116,17 @@ def plan_motion(pattern: CreasePattern, goal: Dict[int, float], max_velocity=1.0
     amax = timing.limits(max_acceleration, len(creases), 'max_acceleration')
     resolution = min(timing.check_resolution(resolution), FRAME_STEP)
     system = CoupledPattern(pattern)
-    states = _path(system, goal, resolution, rng)
-    q = np.unwrap(np.array([s.fold_angles[creases] for s in states]), axis=0)
-    if len(states) < MIN_POINTS:                       # nothing moves: at rest
-        times, vel, acc = np.arange(len(states), dtype=float), 0 * q, 0 * q
-    else:
-        times, vel, acc = rest_to_rest(q, np.linspace(0.0, 1.0, len(q)),
-                                       np.array([len(q)]), vmax, amax, 1e-3 * resolution)
+    forward = _path(system, goal, resolution, rng, physical)
+    pieces = [list(back)[::-1]] if len(back) > 1 else []
+    if len(forward) > 1 or not pieces:
+        pieces.append(forward)
+    states, times, q, vel, acc, bound = _timed(pieces, creases, vmax, amax, resolution)
     tree = panel_tree(pattern)
     coords = np.array([vertex_coords(pattern, *panel_poses(pattern, s.fold_angles, tree))
                        for s in states])
     miss = max((abs(float(wrap(states[-1].fold_angles[e] - a))) for e, a in goal.items()),
                default=0.0)
-    return PatternMotion(states, times, q, vel, acc, coords, miss)
+    return PatternMotion(states, times, q, vel, acc, coords, miss, bound)
 
 
 def motion_animation(pattern: CreasePattern, motion: PatternMotion) -> Dict[str, Any]:

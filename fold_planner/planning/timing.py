@@ -267,8 +267,8 @@ def _bang_bang(distance: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> np.n
     return np.where(cruise, distance / vmax + vmax / amax, 2.0 * np.sqrt(distance / amax))
 
 
-def _time_optimal_bound(q: np.ndarray, counts: np.ndarray, vmax: np.ndarray,
-                        amax: np.ndarray) -> float:
+def time_optimal_bound(q: np.ndarray, counts: np.ndarray, vmax: np.ndarray,
+                       amax: np.ndarray) -> float:
     """Sum over segments of the rest-to-rest time of the crease that moves furthest, s.
 
     ``q`` (M, n) are the concatenated points of segments of ``counts`` (K,) points each.
@@ -374,7 +374,7 @@ def parametrise(fold, waypoints: np.ndarray, signs: np.ndarray, max_velocity: np
 
     times, vel, acc = rest_to_rest(q, np.concatenate(grids), counts, max_velocity,
                                    max_acceleration, _FLOOR * resolution)
-    bound = _time_optimal_bound(q, counts, max_velocity, max_acceleration)
+    bound = time_optimal_bound(q, counts, max_velocity, max_acceleration)
     # a waypoint ends one segment and starts the next: keep it once, at rest
     keep = np.ones(len(seg), dtype=bool)
     keep[np.cumsum(counts)[:-1]] = False

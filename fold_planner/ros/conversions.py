@@ -4,7 +4,7 @@ All angles are radians, lengths metres, as in REP 103.  Crease directions and pa
 are expressed in the base panel's frame, which the node publishes as ``frame_id``.
 """
 
-from typing import List, Sequence, Type, TypeVar
+from typing import List, Sequence, Tuple, Type, TypeVar
 
 from geometry_msgs.msg import Point, Pose, PoseArray, Vector3
 import numpy as np
@@ -160,6 +160,46 @@ def _poses(quaternions: List[List[float]]) -> List[Pose]:
         orientation.w = w
         out.append(pose)
     return out
+
+
+def rigid_poses(rot: np.ndarray, shift: np.ndarray) -> List[Pose]:
+    """Poses of rigid motions: rotations (k, 3, 3) and translations (k, 3), m."""
+    out = _poses(_quaternions(rot).tolist())
+    for pose, (x, y, z) in zip(out, shift.tolist()):
+        position = pose.position
+        position.x = x
+        position.y = y
+        position.z = z
+    return out
+
+
+def mesh_markers(coords: np.ndarray, triangles: np.ndarray, lines: np.ndarray,
+                 line_colours: Sequence[Tuple[float, float, float]], header: Header,
+                 namespace: str) -> MarkerArray:
+    """A surface as one TRIANGLE_LIST and its creases as one LINE_LIST, for RViz.
+
+    Parameters
+    ----------
+    coords : ndarray, shape (V, 3)
+        Vertices, m.
+    triangles : ndarray of int, shape (T, 3)
+        Vertex indices of the surface's triangles.
+    lines : ndarray of int, shape (L, 2)
+        Vertex indices of the creases, each drawn in ``line_colours[k]`` (r, g, b).
+    """
+    points = _xyz(Point, coords.tolist())
+    mesh = Marker(header=header, ns=namespace, id=0, type=Marker.TRIANGLE_LIST,
+                  action=Marker.ADD, points=[points[v] for v in triangles.ravel().tolist()],
+                  color=_COLOURS[0])
+    mesh.pose.orientation.w = 1.0
+    mesh.scale = Vector3(x=1.0, y=1.0, z=1.0)
+    colours = [ColorRGBA(r=r, g=g, b=b, a=1.0) for r, g, b in line_colours]
+    creases = Marker(header=header, ns=namespace, id=1, type=Marker.LINE_LIST,
+                     action=Marker.ADD, points=[points[v] for v in lines.ravel().tolist()],
+                     colors=[c for c in colours for _ in range(2)])
+    creases.pose.orientation.w = 1.0
+    creases.scale.x = 0.004
+    return MarkerArray(markers=[mesh, creases])
 
 
 def joint_state(names: Sequence[str], fold_angles: Sequence[float], header: Header) -> JointState:

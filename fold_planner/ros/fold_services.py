@@ -13,6 +13,7 @@ from rclpy.callback_groups import CallbackGroup
 
 from fold_planner import budget
 from fold_planner.errors import FoldInputError
+from fold_planner.ros.sheet import Sheet
 from fold_planner.systems.vertex_fold import Deformations, SingleVertexFold
 from fold_planner_interfaces.srv import (DescribeFold, ForwardKinematics, SampleDeformations,
                                          SetDeformation)
@@ -80,7 +81,13 @@ class FoldServices:
 
     def _describe(self, request, response) -> None:
         node = self._node
+        sheet = node.current.sheet
+        if len(request.fold.sector_angles) == 0 and sheet is not None:
+            self._describe_sheet(sheet, response)
+            return
         fold = node.fold_of(request.fold)
+        response.interior_vertices = 1
+        response.moves_from_flat = fold.developable and fold.dof > 0
         stretch = fold.stretch
         centre, radius = stretch.chebyshev_center
         response.n = fold.n
@@ -98,12 +105,38 @@ class FoldServices:
         response.strata = math.ldexp(1.0, fold.n - 2) if fold.n - 2 < 1024 else math.inf
         response.strata_log2 = fold.n - 2
 
+    @staticmethod
+    def _describe_sheet(sheet: Sheet, response) -> None:
+        """DescribeFold of the node's pattern of zero or several interior vertices."""
+        pattern = sheet.pattern
+        dof = sheet.dof
+        response.n = sheet.n
+        response.faces = sheet.faces
+        response.interior_vertices = len(pattern.vertices)
+        response.exact_couplings = pattern.exact_couplings
+        response.numerical_couplings = pattern.numerical_couplings
+        response.crease_edges = pattern.creases.tolist()
+        response.assignment = ''.join(pattern.doc.edges_assignment[pattern.creases])
+        response.degrees_of_freedom = dof or 0
+        response.moves_from_flat = bool(dof)
+        response.developable = True
+        response.flat_foldable = all(v.fold.flat_foldable for v in pattern.vertices)
+        response.tree = 'pattern'
+        response.message = (f'{len(pattern.vertices)} interior vertices, {sheet.n} creases, '
+                            f'{pattern.exact_couplings} exact and '
+                            f'{pattern.numerical_couplings} numerical couplings')
+
     def _set_deformation(self, request, response) -> None:
         node = self._node
         with self._lock:
             if node.paths.executing:
                 raise FoldInputError('set_deformation: a path is executing; cancel '
                                      'execute_path first')
+            if node.current.sheet is not None:
+                raise FoldInputError(
+                    "set_deformation: the node's pattern_file has "
+                    f'{len(node.current.sheet.pattern.vertices)} interior vertices; move it '
+                    'with plan_path / execute_path')
             fold = node.current.fold
             if request.sample:
                 deformation = self._draw(fold, 1, request.seed, request.method,

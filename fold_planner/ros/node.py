@@ -4,14 +4,13 @@ Run it with ``ros2 run fold_planner fold_planner_node`` (or ``make run`` here). 
 README for the topics, services and parameters.
 """
 
-from dataclasses import dataclass
 import gc
 import signal
 import sys
 import threading
-from typing import List, Optional, Tuple
+from typing import List, Optional, Tuple, Union
 
-from geometry_msgs.msg import Pose, PoseArray
+from geometry_msgs.msg import PoseArray
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
@@ -29,11 +28,14 @@ from fold_planner.errors import FoldInputError
 from fold_planner.planning.planner import default_joint_names
 from fold_planner.ros import conversions, parameters
 from fold_planner.ros.controller import ControllerOutput
+from fold_planner.ros.current import (Config, Current, in_base_frame, sheet_current,
+                                      vertex_current)
 from fold_planner.ros.executor import TimelyExecutor
 from fold_planner.ros.fold_services import FoldServices
 from fold_planner.ros.parameters import FOLD_PARAMETERS, Pattern, PARAMETERS, same_fold
 from fold_planner.ros.path_interface import PathInterface
 from fold_planner.ros.requests import ANSWER_TIMEOUT, Requests
+from fold_planner.ros.sheet import SheetPose
 from fold_planner.simplex import kinematics
 from fold_planner.systems.physical_states import physical_sample
 from fold_planner.systems.vertex_fold import Deformations, SingleVertexFold
@@ -52,35 +54,6 @@ _CHUNK_POSES = 8192
 GC_THRESHOLDS = (10_000, 10, 10)
 __all__ = ['EXECUTOR_THREADS', 'executor_for', 'FOLD_PARAMETERS', 'FoldPlannerNode', 'main',
            'PARAMETERS']
-
-
-@dataclass(frozen=True)
-class _Config:
-    """Parameters other than the fold's, as the node uses them."""
-
-    base_panel: int
-    frame_id: str
-    joint_names: Tuple[str, ...]
-    controller_joint_names: Tuple[str, ...]
-
-
-@dataclass(frozen=True)
-class _Current:
-    """The node's current deformation with its messages' content precomputed."""
-
-    fold: SingleVertexFold
-    config: _Config
-    deformation: Deformations
-    fold_angles: List[float]
-    poses: List[Pose]
-    markers: MarkerArray
-    pattern: Optional[Pattern]
-
-
-def _in_base_frame(deformations: Deformations, base_panel: int) -> np.ndarray:
-    """Crease directions (..., n, 3) in ``base_panel``'s frame (the solver gives panel 0's)."""
-    points = deformations.crease_directions
-    return points if base_panel == 0 else kinematics.to_base_frame(points, base_panel)
 
 
 class FoldPlannerNode(Node):
@@ -114,17 +87,25 @@ class FoldPlannerNode(Node):
                                         callback_group=publish_group)
         self.fold_services = FoldServices(self, service_group, self._lock)
         self.paths = PathInterface(self, service_group, self._lock)
-        fold = self._current.fold
-        source = f"pattern {values['pattern_file']}, " if values['pattern_file'] else ''
         self.get_logger().info(
-            f'fold of {fold.n} creases ({source}{fold.dof} dof, tree {fold.tree.spec}), '
-            f"publishing at {values['publish_rate']:g} Hz in frame "
-            f"'{self._current.config.frame_id}'")
+            f'{self._description(values)}, publishing at {values["publish_rate"]:g} Hz in '
+            f"frame '{self._current.config.frame_id}'")
+
+    def _description(self, values: dict) -> str:
+        """What the node folds, for its start-up line."""
+        current = self._current
+        if current.sheet is not None:
+            sheet = current.sheet
+            return (f"pattern {values['pattern_file']}: {len(sheet.pattern.vertices)} interior "
+                    f'vertices, {sheet.n} creases, {sheet.faces} faces')
+        fold = current.fold
+        source = f"pattern {values['pattern_file']}, " if values['pattern_file'] else ''
+        return f'fold of {fold.n} creases ({source}{fold.dof} dof, tree {fold.tree.spec})'
 
     # --- configuration ----------------------------------------------------------------
 
-    def _configure(self, values: dict, keep: Optional[_Current] = None,
-                   reload: bool = True) -> _Current:
+    def _configure(self, values: dict, keep: Optional[Current] = None,
+                   reload: bool = True) -> Current:
         """Validated fold, config and current deformation for parameter values.
 
         The pattern file is read again when ``reload``, else the one of ``keep`` is kept.
@@ -136,32 +117,39 @@ class FoldPlannerNode(Node):
             pattern = keep.pattern if not reload and keep is not None and keep.pattern \
                 is not None and keep.pattern.path == path else parameters.load_pattern(path)
         fold = parameters.fold_of(values, pattern)
+        if fold is None:
+            return self._configure_sheet(values, pattern, keep)
         if not 0 <= values['base_panel'] < fold.n:
             raise FoldInputError(f"base_panel: {values['base_panel']} is not a panel of this "
                                  f'{fold.n}-crease fold')
-        if not values['frame_id']:
-            raise FoldInputError('frame_id: must not be empty')
-        config = _Config(values['base_panel'], values['frame_id'],
-                         default_joint_names(fold.n, values['joint_name_prefix']),
-                         parameters.controller_names(values, fold.n))
-        if keep is not None and same_fold(keep.fold, fold):
+        config = self._config(values, default_joint_names(fold.n, values['joint_name_prefix']))
+        if keep is not None and keep.fold is not None and same_fold(keep.fold, fold):
             fold, deformation = keep.fold, keep.deformation
         elif pattern is not None:
             deformation = fold.flat()
         else:
             seed = values['seed']
             deformation = physical_sample(fold, rng=None if seed == -1 else seed)
-        return self._current_of(fold, config, deformation, pattern)
+        return vertex_current(fold, config, deformation, pattern)
 
     @staticmethod
-    def _current_of(fold: SingleVertexFold, config: _Config, deformation: Deformations,
-                    pattern: Optional[Pattern]) -> _Current:
-        points = _in_base_frame(deformation, config.base_panel)
-        header = Header(frame_id=config.frame_id)
-        return _Current(fold, config, deformation, deformation.fold_angles.tolist(),
-                        conversions.poses(kinematics.panel_frames(points)),
-                        conversions.panel_markers(points, fold.sector_angles, header, 'panels'),
-                        pattern)
+    def _config(values: dict, joint_names: Tuple[str, ...]) -> Config:
+        if not values['frame_id']:
+            raise FoldInputError('frame_id: must not be empty')
+        return Config(values['base_panel'], values['frame_id'], joint_names,
+                      parameters.controller_names(values, len(joint_names)))
+
+    def _configure_sheet(self, values: dict, pattern: Pattern,
+                         keep: Optional[Current]) -> Current:
+        """The current state of a sheet: kept when ``keep`` is of the same pattern, else
+        flat."""
+        sheet = pattern.sheet
+        if not 0 <= values['base_panel'] < sheet.faces:
+            raise FoldInputError(f"base_panel: {values['base_panel']} is not a face of this "
+                                 f'{sheet.faces}-face pattern')
+        config = self._config(values, sheet.joint_names(values['joint_name_prefix']))
+        same = keep is not None and keep.pattern is pattern
+        return sheet_current(pattern, config, keep.deformation if same else sheet.flat())
 
     def _on_set_parameters(self, changes) -> SetParametersResult:
         values = parameters.values_of(self)
@@ -187,7 +175,7 @@ class FoldPlannerNode(Node):
     # --- state ------------------------------------------------------------------------
 
     @property
-    def current(self) -> _Current:
+    def current(self) -> Current:
         """The current deformation, its fold and the node's config (an immutable snapshot)."""
         return self._current
 
@@ -196,14 +184,17 @@ class FoldPlannerNode(Node):
         publish it."""
         with self._lock:
             current = self._current
+            if isinstance(deformation, SheetPose):
+                self._current = sheet_current(current.pattern, current.config, deformation)
+                return
             fold = current.fold
             if not np.array_equal(deformation.fold.sector_angles, fold.sector_angles):
                 raise FoldInputError('deformation: not of the node\'s current fold')
             if deformation.fold is not fold:        # a plan's chart: the same vertex
                 deformation = fold.configuration(deformation.crease_directions,
                                                  deformation.fold_angles)
-            self._current = self._current_of(fold, current.config, deformation,
-                                             current.pattern)
+            self._current = vertex_current(fold, current.config, deformation,
+                                           current.pattern)
 
     @property
     def timer(self):
@@ -243,9 +234,14 @@ class FoldPlannerNode(Node):
         FoldSpec with sector angles has every crease free: not a pattern's own fold)."""
         own = self._current.fold
         if len(spec.sector_angles) == 0:
+            sheet = self._current.sheet
+            if sheet is not None:
+                raise FoldInputError(
+                    f"fold: the node's pattern_file has {len(sheet.pattern.vertices)} interior "
+                    'vertices; this service takes one-vertex folds: give sector_angles')
             return own
         fold = parameters.cached_fold(tuple(spec.sector_angles), conversions.tree_of(spec))
-        return own if same_fold(fold, own) else fold
+        return own if own is not None and same_fold(fold, own) else fold
 
     def _base_panel(self, fold: SingleVertexFold) -> int:
         base = self._current.config.base_panel
@@ -256,7 +252,7 @@ class FoldPlannerNode(Node):
 
     def messages(self, batch: Deformations) -> Tuple[List[Deformation], List[PoseArray]]:
         """Deformation messages and panel PoseArrays of a batch (leading dimension)."""
-        points = _in_base_frame(batch, self._base_panel(batch.fold))
+        points = in_base_frame(batch, self._base_panel(batch.fold))
         frames = kinematics.panel_frames(points)
         header = Header(stamp=self.get_clock().now().to_msg(),
                         frame_id=self._current.config.frame_id)
@@ -272,8 +268,18 @@ class FoldPlannerNode(Node):
             poses += conversions.pose_arrays(frames[chunk], header)
         return deformations, poses
 
-    def message(self, deformation: Deformations) -> Tuple[Deformation, PoseArray]:
-        """The Deformation message and panel PoseArray of one deformation."""
+    def message(self, deformation: Union[Deformations, SheetPose]
+                ) -> Tuple[Deformation, PoseArray]:
+        """The Deformation message and panel PoseArray of one deformation (of a sheet: its
+        fold angles only, and every face's pose)."""
+        if isinstance(deformation, SheetPose):
+            current = self._current
+            header = Header(stamp=self.get_clock().now().to_msg(),
+                            frame_id=current.config.frame_id)
+            return (Deformation(fold_angles=conversions.wrapped(deformation.fold_angles)
+                                .tolist()),
+                    PoseArray(header=header, poses=current.sheet.face_poses(
+                        deformation, current.config.base_panel)))
         deformations, poses = self.messages(deformation[None])
         return deformations[0], poses[0]
 

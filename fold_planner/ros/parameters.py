@@ -2,8 +2,10 @@
 
 The fold comes from ``pattern_file`` (a one-vertex FOLD file: its sector angles and
 assignment) when that is set, else from ``sector_angles`` (every crease free); either way
-over ``construction_tree``.  Folds are cached by sector angles, tree and assignment, at most
-``CACHED_FOLDS`` of them with ``CACHED_CREASES`` creases in all (a fold's memory is O(n)).
+over ``construction_tree``.  A ``pattern_file`` with zero or several interior vertices is
+served as a whole (:mod:`fold_planner.ros.sheet`); the node then has no one-vertex fold.
+Folds are cached by sector angles, tree and assignment, at most ``CACHED_FOLDS`` of them
+with ``CACHED_CREASES`` creases in all (a fold's memory is O(n)).
 """
 
 from collections import OrderedDict
@@ -20,9 +22,11 @@ from rclpy.parameter import Parameter
 from fold_planner import DEFAULT_SECTOR_ANGLES_DEG
 from fold_planner.errors import FoldInputError
 from fold_planner.patterns import pattern_plan
+from fold_planner.patterns.crease_pattern import crease_pattern
 from fold_planner.planning import timing
 from fold_planner.planning.planner import (DEFAULT_MAX_ACCELERATION, DEFAULT_MAX_VELOCITY,
                                            default_joint_names)
+from fold_planner.ros.sheet import Sheet
 from fold_planner.systems.vertex_fold import SingleVertexFold
 
 #: The node's parameters (``use_sim_time`` is rclpy's own).
@@ -65,17 +69,23 @@ def same_fold(a: SingleVertexFold, b: SingleVertexFold) -> bool:
 
 @dataclass(frozen=True)
 class Pattern:
-    """The loaded ``pattern_file``: its path as given and the pattern."""
+    """The loaded ``pattern_file``: its path as given, and the one-vertex pattern or the
+    sheet (the other is None)."""
 
     path: str
-    loaded: pattern_plan.LoadedPattern
+    loaded: Optional[pattern_plan.LoadedPattern]
+    sheet: Optional[Sheet] = None
 
 
 def load_pattern(path: str) -> Pattern:
-    """Read a one-vertex FOLD file; errors name the parameter and the file."""
+    """Read a FOLD file; errors name the parameter and the file."""
     full = os.path.expanduser(path)
     try:
-        loaded = pattern_plan.load(full)
+        doc = pattern_plan.read_document(full)
+        many = crease_pattern(doc)
+        if len(many.vertices) != 1:
+            return Pattern(path, None, Sheet(many))
+        loaded = pattern_plan.load(doc)
     except ValueError as err:
         text = str(err)
         raise FoldInputError(f'pattern_file: {text}' if text.startswith(full)
@@ -85,12 +95,14 @@ def load_pattern(path: str) -> Pattern:
     return Pattern(path, loaded)
 
 
-def fold_of(values: dict, pattern: Optional[Pattern]) -> SingleVertexFold:
-    """The node's fold for parameter ``values``: the pattern's when given, else the
-    ``sector_angles`` one, over ``construction_tree``."""
+def fold_of(values: dict, pattern: Optional[Pattern]) -> Optional[SingleVertexFold]:
+    """The node's fold for parameter ``values``: the pattern's when given (None for a
+    sheet), else the ``sector_angles`` one, over ``construction_tree``."""
     tree = values['construction_tree']
     if pattern is None:
         return cached_fold(tuple(values['sector_angles']), tree)
+    if pattern.sheet is not None:
+        return None
     fold = pattern.loaded.fold
     return cached_fold(tuple(fold.sector_angles.tolist()), tree, fold.assignment)
 
@@ -124,8 +136,9 @@ def declare(node) -> None:
                            _descriptor('Sector angles of the fold, rad, each in (0, pi); '
                                        'ignored while pattern_file is set'))
     node.declare_parameter('pattern_file', '', _descriptor(
-        'One-vertex FOLD file: the fold is its vertex (sector angles and assignment; '
-        'sector_angles is ignored) and starts flat; empty: use sector_angles'))
+        'FOLD file, starting flat. One interior vertex: the fold is that vertex (sector '
+        'angles and assignment; sector_angles is ignored). Zero or several: the node serves '
+        'the whole pattern (a joint per crease, a pose per face). Empty: use sector_angles'))
     node.declare_parameter('construction_tree', 'fan:0', _descriptor(
         "Construction tree: 'fan:K' or triangles 'i,j,k;i,j,k;...'"))
     node.declare_parameter('base_panel', 0, _descriptor(

@@ -26,6 +26,7 @@ from fold_planner.errors import FoldInputError
 from fold_planner.planning import planner, timing
 from fold_planner.ros import conversions
 from fold_planner.ros.playback import CHECK_PERIOD, ExecutionTime
+from fold_planner.ros.sheet import SheetPose
 from fold_planner.systems.vertex_fold import Deformations, SingleVertexFold
 from fold_planner_interfaces.action import ExecutePath
 from fold_planner_interfaces.msg import FoldGoal
@@ -112,35 +113,56 @@ class PathInterface:
     def _plan(self, fold: SingleVertexFold, start, request,
               header: Header) -> Tuple[planner.Plan, JointTrajectory]:
         """Plan a PlanPath request or ExecutePath goal (its goal, method, limits and
-        resolution; empty fields take the node's defaults): the plan and its message."""
+        resolution; empty fields take the node's defaults): the plan and its message.  A
+        ``SheetPose`` start plans for the node's sheet."""
         node = self._node
-        result = planner.plan(
-            fold, start, self._goal(fold, request.goal), method=request.method or 'auto',
-            max_velocity=list(request.max_velocity)
-            or node.get_parameter('max_velocity').value,
-            max_acceleration=list(request.max_acceleration)
-            or node.get_parameter('max_acceleration').value,
-            resolution=request.resolution or timing.RESOLUTION,
-            joint_names=node.joint_names(fold), physical=not request.linkage)
+        limits = dict(max_velocity=list(request.max_velocity)
+                      or node.get_parameter('max_velocity').value,
+                      max_acceleration=list(request.max_acceleration)
+                      or node.get_parameter('max_acceleration').value,
+                      resolution=request.resolution or timing.RESOLUTION,
+                      physical=not request.linkage)
+        if isinstance(start, SheetPose):
+            sheet = node.current.sheet
+            result = sheet.plan(start, sheet.goal(request.goal), node.joint_names(fold),
+                                **limits)
+        else:
+            result = planner.plan(fold, start, self._goal(fold, request.goal),
+                                  method=request.method or 'auto',
+                                  joint_names=node.joint_names(fold), **limits)
         header.frame_id = node.current.config.frame_id
         return result, conversions.trajectory_msg(result.trajectory, header)
 
-    def _plan_path(self, request, response) -> None:
+    def _start(self, request):
+        """The fold and start of a PlanPath request (empty: the node's fold, and its
+        current state)."""
         node = self._node
+        current = node.current
+        given = len(request.start.signs) or len(request.start.diagonals)
+        if len(request.fold.sector_angles) == 0 and current.sheet is not None:
+            if given:
+                raise FoldInputError("start: the node's pattern plans from its current state: "
+                                     'leave start empty')
+            return None, current.deformation
         fold = node.fold_of(request.fold)
         if len(request.start.signs) == 0:
-            current = node.current
             if fold is not current.fold:
                 raise FoldInputError("start: empty start means the node's current deformation, "
                                      "which belongs to the node's fold (leave fold empty); "
                                      'give a start for this fold')
-            start = current.deformation
-        else:
-            start = list(request.start.diagonals), list(request.start.signs)
+            return fold, current.deformation
+        return fold, (list(request.start.diagonals), list(request.start.signs))
+
+    def _plan_path(self, request, response) -> None:
+        node = self._node
+        fold, start = self._start(request)
         # stamp 0: a JointTrajectory that starts when it is received
         result, response.trajectory = self._plan(fold, start, request, Header())
         self._trajectory_pub.publish(response.trajectory)
-        response.waypoints, _ = node.messages(result.waypoint_states)
+        if fold is None:
+            response.waypoints = [node.message(result.start)[0], node.message(result.goal)[0]]
+        else:
+            response.waypoints, _ = node.messages(result.waypoint_states)
         response.segments = conversions.segment_msgs(result.segments)
         response.duration = result.trajectory.duration
         response.time_optimal_bound = result.trajectory.time_optimal_bound
