@@ -16,12 +16,13 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 import scipy.sparse
+import scipy.sparse.linalg
 
 from fold_planner.errors import FoldInputError
 from fold_planner.patterns.crease_pattern import CreasePattern
-from fold_planner.planning.fold_jacobian import least_squares
-from fold_planner.simplex.kinematics import CreaseAngles, wrap
-
+from fold_planner.patterns.stacked_angles import StackedAngles
+from fold_planner.planning.fold_jacobian import least_squares, ON_FACE
+from fold_planner.simplex.kinematics import wrap
 from fold_planner.systems.vertex_fold import Deformations
 
 
@@ -48,6 +49,11 @@ class PatternState:
     coupling_residual: float
 
 
+#: Gauss-Newton steps of a solve before the constrained solver takes over, the residual
+#: (rad) they must reach, and the damping of their normal equations (relative to their
+#: largest diagonal entry: directions the equations do not see stay put).
+NEWTON_ITERATIONS, NEWTON_TOLERANCE, NEWTON_DAMPING = 8, 1e-13, 1e-12
+
 #: Relative size of a singular value of the equations' Jacobian that counts for its rank:
 #: next to flat (fold angles of 1e-3 rad) a true null direction shows as about 1e-10.
 RANK = 1e-6
@@ -69,6 +75,7 @@ class CoupledPattern:
         for k, v in enumerate(pattern.vertices):
             for i, e in enumerate(v.edges.tolist()):
                 self.seen.setdefault(e, []).append((k, i))
+        self._stacked: Dict[frozenset, StackedAngles] = {}
 
     def split(self, x: np.ndarray) -> List[np.ndarray]:
         """Per-vertex diagonals from the stacked vector ``x``."""
@@ -93,68 +100,115 @@ class CoupledPattern:
             targets.append(angle)
         return terms, np.array(targets)
 
+    def _angles(self, wanted: frozenset) -> StackedAngles:
+        """The stacked fold angles of ``wanted`` (vertex, crease) pairs (kept per set)."""
+        angles = self._stacked.get(wanted)
+        if angles is None:
+            angles = StackedAngles([v.fold for v in self.pattern.vertices], sorted(wanted))
+            self._stacked[wanted] = angles
+        return angles
+
     def residual_function(self, signs: Sequence[np.ndarray], driven: Dict[int, float]):
         """``x -> (r, J)`` of the equations at stacked diagonals ``x`` with ``signs``."""
         terms, targets = self._rows(driven)
-        rows = len(targets)
-        per_vertex: Dict[int, List[Tuple[int, int, float]]] = {}
-        for row, k, i, c in terms:
-            per_vertex.setdefault(k, []).append((row, i, c))
-        parts = []
-        for k, items in per_vertex.items():
-            fold = self.pattern.vertices[k].fold
-            creases = sorted({i for _, i, _ in items})
-            place = {i: q for q, i in enumerate(creases)}
-            coefficient, row, col = zip(*((c, r, place[i]) for r, i, c in items))
-            pick = scipy.sparse.csr_matrix((coefficient, (row, col)), shape=(rows, len(creases)))
-            parts.append((k, CreaseAngles(fold, creases), pick))
+        angles = self._angles(frozenset((k, i) for _, k, i, _ in terms))
+        coefficient, row, col = zip(*((c, r, angles.index[(k, i)]) for r, k, i, c in terms)) \
+            if terms else ((), (), ())
+        pick = scipy.sparse.csr_matrix((coefficient, (row, col)),
+                                       shape=(len(targets), angles.rows))
+        stacked = np.concatenate(signs) if len(signs) else np.zeros(0)
 
         def residual(x: np.ndarray) -> Tuple[np.ndarray, scipy.sparse.csr_matrix]:
-            value = np.zeros(rows)
-            blocks = [scipy.sparse.csr_matrix((rows, int(d))) for d in np.diff(self.offsets)]
-            for k, angles, pick in parts:
-                beta = x[self.offsets[k]:self.offsets[k + 1]]
-                rho, jac = angles.linearise(beta, signs[k])
-                value += pick @ rho
-                blocks[k] = pick @ jac
-            jac = scipy.sparse.hstack(blocks, format='csr') if blocks else \
-                scipy.sparse.csr_matrix((rows, 0))
-            return wrap(value - targets), jac
+            rho, jac = angles.linearise(x, stacked)
+            return wrap(pick @ rho - targets), (pick @ jac).tocsr()
         return residual
 
     def solve(self, start: np.ndarray, signs: Sequence[np.ndarray],
-              driven: Optional[Dict[int, float]] = None) -> Tuple[np.ndarray, np.ndarray]:
+              driven: Optional[Dict[int, float]] = None,
+              guess: Optional[np.ndarray] = None) -> Tuple[np.ndarray, np.ndarray]:
         """Stacked diagonals meeting the couplings and ``driven`` (FOLD edge -> rad) from
         ``start`` in the strata ``signs``: ``(x, r)`` with ``r`` the equations' residuals
-        (rad) at the end, which may be a local least-squares minimum."""
+        (rad) at the end, which may be a local least-squares minimum.
+
+        From ``guess`` (a predicted point, e.g. extrapolated along a path) or ``start``,
+        Gauss-Newton steps that stay inside every DStretch are tried first
+        (:meth:`_newton`); the constrained solver of the package finishes when they do not
+        converge."""
         driven = {} if driven is None else dict(driven)
         for e in driven:
             if e not in self.seen:
                 raise FoldInputError(f'driven: edge {e} is no crease at an interior vertex')
         residual = self.residual_function(signs, driven)
-        return least_squares(residual, np.asarray(start, dtype=float), self.a, self.b,
-                             self.centre)
+        start = np.asarray(start, dtype=float)
+        for point in ([] if guess is None else [guess]) + [start]:
+            x, r = self._newton(residual, np.asarray(point, dtype=float))
+            if r is not None:
+                return x, r
+        return least_squares(residual, start, self.a, self.b, self.centre)
+
+    def _newton(self, residual, x: np.ndarray):
+        """Gauss-Newton (:func:`_gauss_newton_step`) from ``x`` while every iterate is inside every
+        DStretch (all triangles regular): ``(x, r)`` once converged to ``NEWTON_TOLERANCE``,
+        else ``(x, None)``."""
+        if not len(x) or np.min(self.b - self.a @ x, initial=np.inf) <= ON_FACE:
+            return x, None
+        r, jac = residual(x)
+        for _ in range(NEWTON_ITERATIONS):
+            if np.max(np.abs(r), initial=0.0) <= NEWTON_TOLERANCE:
+                return x, r
+            x = x + _gauss_newton_step(jac, r)
+            if not np.all(np.isfinite(x)):
+                return x, None
+            if np.min(self.b - self.a @ x, initial=np.inf) <= ON_FACE:
+                return x, None
+            r, jac = residual(x)
+        return x, (r if np.max(np.abs(r), initial=0.0) <= NEWTON_TOLERANCE else None)
 
     def state(self, x: np.ndarray, signs: Sequence[np.ndarray],
               hinges: Optional[Dict[int, float]] = None) -> PatternState:
         """The configuration of stacked diagonals ``x`` and ``signs``: every vertex's fold
         angles by its own forward kinematics, the coupling residual measured."""
-        rho = np.zeros(len(self.pattern.doc.edges_vertices))
-        for e, angle in (hinges or {}).items():
-            rho[e] = angle
-        seen_from: Dict[int, List[float]] = {}
-        betas = self.split(np.asarray(x, dtype=float))
-        for k, v in enumerate(self.pattern.vertices):
-            angles = Deformations(v.fold, betas[k], np.asarray(signs[k])).fold_angles
-            for i, e in enumerate(v.edges.tolist()):
-                seen_from.setdefault(e, []).append(float(angles[i]))
-        worst = 0.0
-        for e, values in seen_from.items():
-            rho[e] = values[0]
-            if len(values) == 2:
-                worst = max(worst, abs(float(wrap(values[0] - values[1]))))
-        return PatternState(tuple(betas), tuple(np.asarray(s, dtype=np.int8) for s in signs),
-                            rho, worst)
+        return self.states(np.asarray(x, dtype=float)[None], signs, [hinges or {}])[0]
+
+    def states(self, xs: np.ndarray, signs: Sequence[np.ndarray],
+               hinges: Sequence[Dict[int, float]]) -> List[PatternState]:
+        """:meth:`state` of every row of ``xs`` (N, D), all in the strata ``signs``, with
+        the hinge angles ``hinges[n]`` (FOLD edge -> rad): one batched forward kinematics
+        per vertex."""
+        count = len(xs)
+        angles = [Deformations(v.fold, xs[:, a:b], np.tile(np.asarray(signs[k]), (count, 1)))
+                  .fold_angles for k, (v, a, b) in enumerate(zip(
+                      self.pattern.vertices, self.offsets[:-1], self.offsets[1:]))]
+        return self._states(xs, signs, hinges, lambda k, i: angles[k][:, i])
+
+    def quick_state(self, x: np.ndarray, signs: Sequence[np.ndarray],
+                    hinges: Optional[Dict[int, float]] = None) -> PatternState:
+        """:meth:`state` with the fold angles of the solver's own formulas (the corner
+        angles of the tree triangles, :class:`StackedAngles`): no placement in 3D.  Signs
+        must not be 0."""
+        everything = frozenset((k, i) for k, v in enumerate(self.pattern.vertices)
+                               for i in range(v.fold.n))
+        stacked = self._angles(everything)
+        rho = stacked.fold_angles(np.asarray(x, dtype=float), np.concatenate(signs)
+                                  if len(signs) else np.zeros(0))
+        return self._states(np.asarray(x, dtype=float)[None], signs, [hinges or {}],
+                            lambda k, i: rho[None, stacked.index[(k, i)]])[0]
+
+    def _states(self, xs: np.ndarray, signs: Sequence[np.ndarray],
+                hinges: Sequence[Dict[int, float]], angle) -> List[PatternState]:
+        """States from ``angle(vertex, crease) -> (N,)`` fold angles, rad."""
+        rho = np.zeros((len(xs), len(self.pattern.doc.edges_vertices)))
+        worst = np.zeros(len(xs))
+        for e, seen in self.seen.items():
+            rho[:, e] = angle(*seen[0])
+            if len(seen) == 2:
+                worst = np.maximum(worst, np.abs(wrap(rho[:, e] - angle(*seen[1]))))
+        for row, given in zip(rho, hinges):
+            for e, value in given.items():
+                row[e] = value
+        strata = tuple(np.asarray(s, dtype=np.int8) for s in signs)
+        return [PatternState(tuple(self.split(x)), strata, r, float(w))
+                for x, r, w in zip(xs, rho, worst)]
 
     def hinges(self) -> np.ndarray:
         """Creases with no interior vertex at either end (they fold freely), FOLD edges."""
@@ -172,3 +226,17 @@ class CoupledPattern:
             values = np.linalg.svd(jac, compute_uv=False)
             rank = int(np.sum(values > RANK * values[0])) if values[0] > 0 else 0
         return int(len(x)) - rank + len(self.hinges())
+
+
+def _gauss_newton_step(jac: scipy.sparse.csr_matrix, r: np.ndarray) -> np.ndarray:
+    """The step (d,) of the sparse normal equations ``(J^T J + mu I) s = -J^T r`` by sparse
+    LU (no BLAS threads), ``mu`` ``NEWTON_DAMPING`` of the largest diagonal entry; NaN when
+    the factorisation fails."""
+    normal = (jac.T @ jac).tocsc()
+    mu = NEWTON_DAMPING * max(float(normal.diagonal().max(initial=0.0)), 1e-300)
+    try:
+        lu = scipy.sparse.linalg.splu((normal + mu * scipy.sparse.identity(
+            normal.shape[0], format='csc')).tocsc())
+    except RuntimeError:
+        return np.full(jac.shape[1], np.nan)
+    return lu.solve(-(jac.T @ r))

@@ -1,8 +1,8 @@
 """Timed fold motions of crease patterns with many vertices, and their FOLD animations.
 
 The path is :func:`~fold_planner.patterns.pattern_path.fold_from_flat` with steps small
-enough that no crease turns by more than ``resolution`` between two points (tried once at
-``resolution`` on the driven creases, then again scaled by the largest turn seen).  A
+enough that no crease turns by more than ``resolution`` between two points (tried once
+``COARSE`` times coarser on the driven creases, then again scaled by the largest turn seen).  A
 motion from a folded state first goes back to flat the way that state was reached (the
 reversed path of ``back``, every state of it checked when it was planned), at rest at flat.
 Its crease angles are timed rest to rest under per-crease velocity and acceleration limits
@@ -17,7 +17,8 @@ import numpy as np
 from fold_planner.patterns.coupled import CoupledPattern, PatternState
 from fold_planner.patterns.crease_pattern import CreasePattern
 from fold_planner.patterns.pattern_kinematics import panel_poses, panel_tree, vertex_coords
-from fold_planner.patterns.pattern_path import fold_from_flat
+from fold_planner.errors import NoPathError
+from fold_planner.patterns.pattern_path import fold_from_flat, penetration
 from fold_planner.patterns.vertex_pattern import animation_document
 from fold_planner.planning import timing
 from fold_planner.planning.speed_profile import rest_to_rest
@@ -28,6 +29,9 @@ from fold_planner.simplex.kinematics import wrap
 FRAME_STEP = 0.05
 #: Fewest points of a timed path (the profile's rest-to-rest segment needs 5).
 MIN_POINTS = 5
+#: The first path is planned this many times coarser than ``resolution``; the largest turn
+#: of any crease along it then sets the step of the final one.
+COARSE = 4.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -70,12 +74,20 @@ def _path(system: CoupledPattern, goal: Dict[int, float], resolution: float, rng
     """A checked path whose creases turn by at most ``resolution`` per step (faces kept
     apart when ``physical``)."""
     largest = max((abs(a) for a in goal.values()), default=0.0)
-    step = min(resolution, largest / (MIN_POINTS - 1)) if largest else resolution
-    states = fold_from_flat(system, goal, step, rng, physical)
+    fine = min(resolution, largest / (MIN_POINTS - 1)) if largest else resolution
+    step = min(COARSE * resolution, largest / (MIN_POINTS - 1)) if largest else resolution
+    try:
+        states = fold_from_flat(system, goal, step, rng, physical=False)
+    except NoPathError:                              # perhaps too coarse: at the fine step
+        step = fine
+        states = fold_from_flat(system, goal, step, rng, physical=False)
     rho = np.array([s.fold_angles[system.pattern.creases] for s in states])
     turn = float(np.abs(wrap(np.diff(rho, axis=0))).max(initial=0.0))
     if turn > resolution * (1 + 1e-9):
-        states = fold_from_flat(system, goal, step * resolution / turn, rng, physical)
+        return fold_from_flat(system, goal, step * resolution / turn, rng, physical, states)
+    why = penetration(system, states) if physical else ''
+    if why:
+        raise NoPathError(f'goal: {why}')
     return states
 
 
@@ -122,8 +134,8 @@ def plan_motion(pattern: CreasePattern, goal: Dict[int, float], max_velocity=1.0
         pieces.append(forward)
     states, times, q, vel, acc, bound = _timed(pieces, creases, vmax, amax, resolution)
     tree = panel_tree(pattern)
-    coords = np.array([vertex_coords(pattern, *panel_poses(pattern, s.fold_angles, tree))
-                       for s in states])
+    coords = vertex_coords(pattern, *panel_poses(pattern, np.array([s.fold_angles
+                                                                    for s in states]), tree))
     miss = max((abs(float(wrap(states[-1].fold_angles[e] - a))) for e, a in goal.items()),
                default=0.0)
     return PatternMotion(states, times, q, vel, acc, coords, miss, bound)

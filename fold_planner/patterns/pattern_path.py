@@ -10,7 +10,7 @@ more than ``JUMP`` steps between two states (a jump would be another branch), an
 physical path, no two faces penetrate.
 """
 
-from typing import Dict, List
+from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -27,6 +27,8 @@ from fold_planner.tolerances import IK_TOLERANCE, TOLERANCE
 STEP = 0.05
 #: A crease that turns by more than this many steps between two states has jumped.
 JUMP = 10.0
+#: Largest difference of the solver's fold angles and the measured ones on a path, rad.
+AGREE = 1e-9
 
 
 def flat_state(system: CoupledPattern) -> PatternState:
@@ -60,20 +62,40 @@ def _broken(system: CoupledPattern, state: PatternState, last: PatternState,
     return ''
 
 
-def _penetration(system: CoupledPattern, state: PatternState, tree) -> str:
-    """Which faces of ``state`` penetrate, or ''."""
-    rot, shift = panel_poses(system.pattern, state.fold_angles, tree)
-    hit = first_penetration(system.pattern, vertex_coords(system.pattern, rot, shift))
-    return f'faces {hit[0]} and {hit[1]} penetrate' if hit else ''
+def penetration(system: CoupledPattern, states: List[PatternState]) -> str:
+    """Where the path of ``states`` first has two faces penetrating, or ''."""
+    pattern = system.pattern
+    rot, shift = panel_poses(pattern, np.array([s.fold_angles for s in states]),
+                             panel_tree(pattern))
+    for k, coords in enumerate(vertex_coords(pattern, rot, shift)):
+        hit = first_penetration(pattern, coords)
+        if hit:
+            return (f'the path stops at {k / (len(states) - 1):.0%} of the way: faces '
+                    f'{hit[0]} and {hit[1]} penetrate')
+    return ''
+
+
+def _first(system: CoupledPattern, driven: Dict[int, float], rng,
+           like: Optional[List[PatternState]]) -> Tuple[np.ndarray, Tuple[np.ndarray, ...]]:
+    """Stacked diagonals and signs of the first step: from the first folded state of
+    ``like`` in its strata when that converges, else :func:`solve_pattern` afresh."""
+    if like is not None and len(like) > 1:
+        x, r = system.solve(np.concatenate(like[1].diagonals), like[1].signs, driven)
+        if np.max(np.abs(r), initial=0.0) <= IK_TOLERANCE:
+            return x, like[1].signs
+    first = solve_pattern(system, driven, rng)
+    return np.concatenate(first.diagonals) if first.diagonals else np.zeros(0), first.signs
 
 
 def fold_from_flat(system: CoupledPattern, goal: Dict[int, float], step: float = STEP,
-                   rng=0, physical: bool = True) -> List[PatternState]:
+                   rng=0, physical: bool = True,
+                   like: Optional[List[PatternState]] = None) -> List[PatternState]:
     """States from flat (first) to ``goal`` (FOLD edge -> rad, driven creases; last).
 
     Driven hinges (creases with no interior vertex) are set, the rest solved; with
     ``physical`` no two faces may penetrate at any state
-    (:mod:`~fold_planner.patterns.face_collision`).
+    (:mod:`~fold_planner.patterns.face_collision`).  ``like``: another path to this goal
+    (e.g. a coarser one), whose strata this one keeps when it can.
 
     Raises
     ------
@@ -90,26 +112,49 @@ def fold_from_flat(system: CoupledPattern, goal: Dict[int, float], step: float =
     for e in goal:
         if e not in free and e not in system.seen:
             raise FoldInputError(f'goal: edge {e} is no crease of the pattern')
-    states, tree = [flat_state(system)], panel_tree(system.pattern)
+    states = [flat_state(system)]
     if not any(goal.values()):                           # flat meets it: no motion
         return states
     steps = max(1, int(np.ceil(max(abs(a) for a in goal.values()) / step)))
     driven = {e: a for e, a in goal.items() if e not in free}
-    first = solve_pattern(system, {e: a / steps for e, a in driven.items()}, rng)
-    signs, x = first.signs, np.concatenate(first.diagonals) if first.diagonals else np.zeros(0)
+    x, signs = _first(system, {e: a / steps for e, a in driven.items()}, rng, like)
+    before = x
     for k in range(1, steps + 1):
         budget.check()
         share = k / steps
         if k > 1:
-            x, r = system.solve(x, signs, {e: a * share for e, a in driven.items()})
+            guess, before = 2 * x - before, x          # predicted: on along the last step
+            x, r = system.solve(x, signs, {e: a * share for e, a in driven.items()}, guess)
             if np.max(np.abs(r), initial=0.0) > IK_TOLERANCE:
                 raise NoPathError(f'goal: the path stops at {share:.0%} of the way: no '
                                   f'configuration in the same strata (residual '
                                   f'{np.max(np.abs(r)):.3g} rad)')
-        state = system.state(x, signs, {e: a * share for e, a in goal.items() if e in free})
-        why = _broken(system, state, states[-1], JUMP * step) or (
-            _penetration(system, state, tree) if physical else '')
+        state = system.quick_state(x, signs, {e: a * share for e, a in goal.items()
+                                              if e in free})
+        why = _broken(system, state, states[-1], JUMP * step)
         if why:
             raise NoPathError(f'goal: the path stops at {share:.0%} of the way: {why}')
         states.append(state)
+    states = states[:1] + _measured(system, states[1:])
+    why = penetration(system, states) if physical else ''
+    if why:
+        raise NoPathError(f'goal: {why}')
     return states
+
+
+def _measured(system: CoupledPattern, states: List[PatternState]) -> List[PatternState]:
+    """``states`` (one stratum) with their fold angles measured by every vertex's own
+    forward kinematics, batched: they must agree with the solver's to ``AGREE`` rad and
+    close the shared creases to ``IK_TOLERANCE`` (else a bug, not an outcome)."""
+    xs = np.array([np.concatenate(s.diagonals) if s.diagonals else np.zeros(0)
+                   for s in states])
+    hinges = [{int(e): float(s.fold_angles[e]) for e in system.hinges()} for s in states]
+    measured = system.states(xs, states[0].signs, hinges)
+    creases = system.pattern.creases
+    for quick, sure in zip(states, measured):
+        gap = np.abs(wrap(quick.fold_angles[creases] - sure.fold_angles[creases]))
+        if gap.max(initial=0.0) > AGREE or sure.coupling_residual > IK_TOLERANCE:
+            raise RuntimeError(f'fold_from_flat: the measured fold angles differ from the '
+                               f"solver's by {gap.max():.3g} rad (coupling residual "
+                               f'{sure.coupling_residual:.3g} rad)')
+    return measured

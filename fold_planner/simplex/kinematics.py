@@ -234,12 +234,22 @@ class CreaseAngles:
         self._diag = slot_edges >= self.n
         self._slot_cols = slot_edges - self.n
 
+    def table(self) -> dict:
+        """The incidence table, for stacking many vertices: ``edges`` (T, 3) tree edges of
+        the triangles used; per incidence (K,) ``local`` (its triangle among them), ``pos``
+        (its corner), ``tri`` (its tree triangle), ``row`` (its crease among the outputs);
+        ``starts`` (m,) where each output's incidences begin; ``diag`` and ``cols`` (K, 3)
+        which sides of the incidence's triangle are diagonals, and which."""
+        return {'edges': self._edges, 'local': self._local, 'pos': self._pos,
+                'tri': self._tri, 'row': self._row, 'starts': self._starts,
+                'diag': self._diag, 'cols': self._slot_cols}
+
     def _lengths(self, beta: np.ndarray) -> np.ndarray:
         """Sides of the triangles, shape (..., T, 3): (i, j), (j, k), (i, k), rad."""
         return self.fold.stretch.lengths(beta)[..., self._edges]
 
     @staticmethod
-    def _angles(sides: np.ndarray) -> np.ndarray:
+    def corner_angles(sides: np.ndarray) -> np.ndarray:
         """Interior angles at ``i``, ``j``, ``k`` of triangles with these sides, rad.
 
         The half-angle formula of :func:`~fold_planner.geometry.spherical.apex_angle` for the
@@ -253,7 +263,7 @@ class CreaseAngles:
         return 2.0 * np.arctan2(np.sqrt(num), np.sqrt(sin[..., 3:] * sin[..., :3]))
 
     @staticmethod
-    def _partials(sides: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    def corner_partials(sides: np.ndarray, angles: np.ndarray) -> np.ndarray:
         """``dA_q / d(side s)`` of triangles, shape (T, 3, 3), 0 at singular ones."""
         sin_side, sin_angle = np.sin(sides), np.sin(angles)
         opposite = sin_side[:, _OPPOSITE_SIDE]                       # (T, 3) per angle
@@ -282,12 +292,12 @@ class CreaseAngles:
         -------
         ndarray, shape (..., m)
         """
-        angles = self._angles(self._lengths(beta))[..., self._local, self._pos]
+        angles = self.corner_angles(self._lengths(beta))[..., self._local, self._pos]
         return wrap(np.pi - self._by_crease(np.asarray(signs)[..., self._tri] * angles))
 
     def triangle_angles(self, beta: np.ndarray) -> np.ndarray:
         """Angle at its crease of each incidence (:meth:`incidences`), shape (..., K), rad."""
-        return self._angles(self._lengths(beta))[..., self._local, self._pos]
+        return self.corner_angles(self._lengths(beta))[..., self._local, self._pos]
 
     def incidences(self):
         """Per incidence ``(row in creases, tree triangle)``: two int arrays of shape (K,)."""
@@ -311,10 +321,10 @@ class CreaseAngles:
             one-sided and infinite; they are returned as 0.
         """
         sides = self._lengths(beta)
-        angles = self._angles(sides)
+        angles = self.corner_angles(sides)
         signs = np.asarray(signs, dtype=float)[self._tri]
         rho = wrap(np.pi - self._by_crease(signs * angles[self._local, self._pos]))
-        partial = self._partials(sides, angles)[self._local, self._pos]     # (K, 3)
+        partial = self.corner_partials(sides, angles)[self._local, self._pos]     # (K, 3)
         rows = np.broadcast_to(self._row[:, None], partial.shape)[self._diag]
         jac = scipy.sparse.csr_matrix(
             ((-signs[:, None] * partial)[self._diag], (rows, self._slot_cols[self._diag])),
@@ -331,7 +341,7 @@ class CreaseAngles:
         of shape (n - 3, n - 3), 1 / rad.
         """
         sides = self._lengths(beta)
-        partial = self._partials(sides, self._angles(sides))
+        partial = self.corner_partials(sides, self.corner_angles(sides))
         half = sides @ _HALF_SLACKS + _HALF_OFFSET
         second = np.zeros(partial.shape + (3,))                    # (T, q, s, s')
         for slot in range(3):
@@ -340,7 +350,7 @@ class CreaseAngles:
             probe = np.where(room[0], _PROBE, np.where(room[1], -_PROBE, 0.0))
             moved = sides.copy()
             moved[:, slot] += probe
-            change = self._partials(moved, self._angles(moved)) - partial
+            change = self.corner_partials(moved, self.corner_angles(moved)) - partial
             second[..., slot] = change / np.where(probe == 0.0, 1.0, probe)[:, None, None]
         second = 0.5 * (second + np.swapaxes(second, -1, -2))
         weight = -np.asarray(weights, dtype=float)[self._row] * np.asarray(signs)[self._tri]

@@ -1,0 +1,116 @@
+"""Fold angles of chosen creases of many single-vertex folds at once, with their sparse
+Jacobian in the stacked diagonals.
+
+The per-vertex incidence tables of :class:`~fold_planner.simplex.kinematics.CreaseAngles`
+(which tree triangles meet each wanted crease, at which corner, through which edges) are
+concatenated once, so that one evaluation is a single numpy pass over the triangles of every
+vertex: the same formulas, and the same values, as each vertex's own ``linearise``, without
+a Python loop over the vertices.
+"""
+
+from typing import Dict, Sequence, Tuple
+
+import numpy as np
+import scipy.sparse
+
+from fold_planner.simplex.kinematics import CreaseAngles, wrap
+from fold_planner.systems.vertex_fold import SingleVertexFold
+
+__all__ = ['StackedAngles']
+
+
+class StackedAngles:
+    """Fold angles of ``wanted`` creases of ``folds`` from stacked diagonals and signs.
+
+    Parameters
+    ----------
+    folds : sequence of SingleVertexFold
+        The vertices; vertex ``k`` has diagonals ``x[dofs[k]:dofs[k + 1]]`` of the stacked
+        vector and signs ``s[tris[k]:tris[k + 1]]``, in this order.
+    wanted : sequence of (vertex, crease)
+        The creases whose fold angles are wanted.
+
+    Attributes
+    ----------
+    index : dict
+        ``(vertex, crease) -> row`` of the outputs.
+    """
+
+    def __init__(self, folds: Sequence[SingleVertexFold],
+                 wanted: Sequence[Tuple[int, int]]) -> None:
+        by_vertex: Dict[int, list] = {}
+        for k, i in wanted:
+            by_vertex.setdefault(int(k), []).append(int(i))
+        dofs = np.concatenate([[0], np.cumsum([f.dof for f in folds])]).astype(int)
+        tris = np.concatenate([[0], np.cumsum([f.n - 2 for f in folds])]).astype(int)
+        edges = np.concatenate([[0], np.cumsum([2 * f.n - 3 for f in folds])]).astype(int)
+        self.dof = int(dofs[-1])
+        self.index: Dict[Tuple[int, int], int] = {}
+        parts = []
+        for k in sorted(by_vertex):
+            creases = sorted(set(by_vertex[k]))
+            angles = CreaseAngles(folds[k], creases)
+            parts.append((k, angles))
+            self.index.update({(k, i): len(self.index) + q for q, i in enumerate(creases)})
+        self._template = np.concatenate([np.concatenate([f.stretch.sides,
+                                                         np.zeros(f.dof)]) for f in folds]) \
+            if folds else np.zeros(0)
+        self._free = np.concatenate([edges[k] + folds[k].n + np.arange(folds[k].dof)
+                                     for k in range(len(folds))]).astype(int) \
+            if folds else np.zeros(0, dtype=int)
+        self._concatenate(parts, dofs, tris, edges)
+
+    def _concatenate(self, parts, dofs: np.ndarray, tris: np.ndarray,
+                     edges: np.ndarray) -> None:
+        """The global incidence tables of every vertex's ``CreaseAngles`` arrays."""
+        rows = triangles = incidences = 0
+        table: Dict[str, list] = {name: [] for name in (
+            'edges', 'local', 'pos', 'tri', 'row', 'starts', 'diag', 'cols')}
+        for k, angles in parts:
+            own = angles.table()
+            shift = {'edges': edges[k], 'local': triangles, 'tri': tris[k], 'row': rows,
+                     'starts': incidences, 'cols': dofs[k]}
+            for name, value in own.items():
+                table[name].append(value + shift[name] if name in shift else value)
+            rows += len(angles.creases)
+            triangles += len(own['edges'])
+            incidences += len(own['row'])
+        empty = {'edges': np.zeros((0, 3), int), 'diag': np.zeros((0, 3), bool),
+                 'cols': np.zeros((0, 3), int)}
+        for name, chunks in table.items():
+            value = np.concatenate(chunks) if chunks else empty.get(name, np.zeros(0, int))
+            setattr(self, '_' + name, value)
+        self.rows = rows
+
+    def _sides(self, x: np.ndarray) -> np.ndarray:
+        """Sides of every wanted triangle, (T, 3), rad."""
+        lengths = self._template.copy()
+        lengths[self._free] = x
+        return lengths[self._edges]
+
+    def fold_angles(self, x: np.ndarray, signs: np.ndarray) -> np.ndarray:
+        """Fold angles (rows,) rad in ``(-pi, pi]`` at stacked diagonals and signs."""
+        sides = self._sides(np.asarray(x, dtype=float))
+        return self._total(CreaseAngles.corner_angles(sides), signs)[0]
+
+    def _total(self, angles: np.ndarray, signs: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+        """Fold angles from the triangles' corner angles (T, 3), and the incidences' signs."""
+        sign = np.asarray(signs, dtype=float)[self._tri]
+        total = np.add.reduceat(sign * angles[self._local, self._pos], self._starts) \
+            if self.rows else np.zeros(0)
+        return wrap(np.pi - total), sign
+
+    def linearise(self, x: np.ndarray, signs: np.ndarray
+                  ) -> Tuple[np.ndarray, scipy.sparse.csr_matrix]:
+        """Fold angles (rows,) rad in ``(-pi, pi]`` and their Jacobian (rows, dof) in the
+        stacked diagonals ``x`` (dof,) with stacked ``signs``; derivatives through singular
+        triangles are 0, as in :meth:`CreaseAngles.linearise`."""
+        sides = self._sides(np.asarray(x, dtype=float))
+        angles = CreaseAngles.corner_angles(sides)
+        rho, sign = self._total(angles, signs)
+        partial = CreaseAngles.corner_partials(sides, angles)[self._local, self._pos]   # (K, 3)
+        rows = np.broadcast_to(self._row[:, None], partial.shape)[self._diag]
+        jac = scipy.sparse.csr_matrix(((-sign[:, None] * partial)[self._diag],
+                                       (rows, self._cols[self._diag])),
+                                      shape=(self.rows, self.dof))
+        return rho, jac
