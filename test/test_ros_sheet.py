@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from fold_planner.patterns.crease_pattern import crease_pattern
@@ -66,8 +67,10 @@ def test_the_node_serves_a_miura_ori_and_folds_it_to_a_goal_and_back(sheet):
     path, pattern = sheet
     ns = f'/sheet{next(_RUNS)}'
     node_name = ns + '/fold_planner_node/'
-    with running_node(ns, pattern_file=path, publish_rate=50.0) as (node, probe):
+    with running_node(ns, pattern_file=path, publish_rate=50.0,
+                      controller_topic=ns + '/controller') as (node, probe):
         joints = probe.subscribe(JointState, ns + '/joint_states')
+        sent = probe.subscribe(JointTrajectory, ns + '/controller')
         poses = probe.subscribe(PoseArray, node_name + 'panel_poses')
         markers = probe.subscribe(MarkerArray, node_name + 'markers')
         res = probe.call(DescribeFold, node_name + 'describe_fold', DescribeFold.Request())
@@ -94,6 +97,9 @@ def test_the_node_serves_a_miura_ori_and_folds_it_to_a_goal_and_back(sheet):
         response = probe.result(handle)
         assert response.status == GoalStatus.STATUS_SUCCEEDED, response.result.message
         final = np.array(response.result.final.fold_angles)
+        probe.wait_for(lambda: sent)
+        assert list(sent[-1].joint_names) == [f'crease_{e}' for e in pattern.creases]
+        assert np.allclose(sent[-1].points[-1].positions, final)
         probe.wait_for(lambda: np.allclose(joints[-1].position, final, atol=1e-12))
         count = len(poses)
         probe.wait_for(lambda: len(poses) > count + 1)       # published at rest at the goal
@@ -122,7 +128,11 @@ def test_one_vertex_services_refuse_the_sheet_by_field_and_the_node_stays_up(she
                 (FoldGoal(type=FoldGoal.TYPE_TARGET), Deformation(), 'goal.type'),
                 (FoldGoal(type=FoldGoal.TYPE_FLAT), Deformation(signs=[1, 1]), 'start'),
                 (FoldGoal(type=FoldGoal.TYPE_FOLD_ANGLES, creases=[10 ** 6],
-                          fold_angles=[0.5]), Deformation(), 'goal')):
+                          fold_angles=[0.5]), Deformation(), 'goal'),
+                (FoldGoal(type=FoldGoal.TYPE_FOLD_ANGLES, creases=[int(pattern.creases[0])],
+                          fold_angles=[float('inf')]), Deformation(), 'goal.fold_angles[0]'),
+                (FoldGoal(type=FoldGoal.TYPE_FOLD_ANGLES, creases=[int(pattern.creases[0])],
+                          fold_angles=[4.0]), Deformation(), 'goal.fold_angles[0]')):
             res = probe.call(PlanPath, name + 'plan_path',
                              PlanPath.Request(goal=goal, start=start))
             assert not res.success and res.message.startswith(field), res.message

@@ -91,22 +91,37 @@ def _path(system: CoupledPattern, goal: Dict[int, float], resolution: float, rng
     return states
 
 
+def _timed_piece(q: np.ndarray, vmax: np.ndarray, amax: np.ndarray, resolution: float):
+    """Times, velocities, accelerations and the time-optimal bound of one path (M, C) from
+    rest to rest: the planner's profile, or, for fewer than ``MIN_POINTS`` points, one
+    bang-bang move per step (at rest at every point)."""
+    counts = np.array([len(q)])
+    if len(q) >= MIN_POINTS:
+        times, vel, acc = rest_to_rest(q, np.linspace(0.0, 1.0, len(q)), counts, vmax, amax,
+                                       1e-3 * resolution)
+    else:
+        moves = [time_optimal_bound(q[k:k + 2], np.array([2]), vmax, amax)
+                 for k in range(len(q) - 1)]
+        times, vel, acc = np.concatenate([[0.0], np.cumsum(moves)]), 0 * q, 0 * q
+    return times, vel, acc, time_optimal_bound(q, counts, vmax, amax)
+
+
 def _timed(pieces: List[List[PatternState]], creases: np.ndarray, vmax: np.ndarray,
            amax: np.ndarray, resolution: float):
     """States, times, positions, velocities, accelerations and the time-optimal bound of
-    consecutive paths (each at rest at its ends; a piece starts where the last ended)."""
+    consecutive paths, each at rest at its ends (a piece starts where the last ended: that
+    point is kept once)."""
     states = [s for k, piece in enumerate(pieces) for s in (piece if k == 0 else piece[1:])]
     q = np.unwrap(np.array([s.fold_angles[creases] for s in states]), axis=0)
-    counts = np.array([len(piece) for piece in pieces])
-    if counts.sum() - len(pieces) + 1 < MIN_POINTS:               # nothing moves: at rest
-        return states, np.arange(len(states), dtype=float), 0 * q, 0 * q, 0 * q, 0.0
-    rows = np.concatenate([np.arange(len(p)) + sum(len(r) - 1 for r in pieces[:k])
-                           for k, p in enumerate(pieces)])       # waypoints twice
-    v = np.concatenate([np.linspace(0.0, 1.0, c) for c in counts])
-    times, vel, acc = rest_to_rest(q[rows], v, counts, vmax, amax, 1e-3 * resolution)
-    keep = np.concatenate([[True], np.diff(rows) > 0])            # each waypoint once
-    bound = time_optimal_bound(q[rows], counts, vmax, amax)
-    return states, times[keep], q, vel[keep], acc[keep], bound
+    times, vel, acc, bound, at = [np.zeros(1)], [0 * q[:1]], [0 * q[:1]], 0.0, 0
+    for piece in (p for p in pieces if len(p) > 1):
+        t, v, a, b = _timed_piece(q[at:at + len(piece)], vmax, amax, resolution)
+        times.append(times[-1][-1] + t[1:])
+        vel.append(v[1:])
+        acc.append(a[1:])
+        bound += b
+        at += len(piece) - 1
+    return states, np.concatenate(times), q, np.concatenate(vel), np.concatenate(acc), bound
 
 
 def plan_motion(pattern: CreasePattern, goal: Dict[int, float], max_velocity=1.0,
@@ -128,6 +143,10 @@ def plan_motion(pattern: CreasePattern, goal: Dict[int, float], max_velocity=1.0
     amax = timing.limits(max_acceleration, len(creases), 'max_acceleration')
     resolution = min(timing.check_resolution(resolution), FRAME_STEP)
     system = CoupledPattern(pattern)
+    why = penetration(system, list(back)[::-1], 'the way back to flat') \
+        if physical and len(back) > 1 else ''
+    if why:                      # planned as a linkage: the way back is not physical
+        raise NoPathError(f'goal: {why}')
     forward = _path(system, goal, resolution, rng, physical)
     pieces = [list(back)[::-1]] if len(back) > 1 else []
     if len(forward) > 1 or not pieces:

@@ -62,15 +62,17 @@ def _broken(system: CoupledPattern, state: PatternState, last: PatternState,
     return ''
 
 
-def penetration(system: CoupledPattern, states: List[PatternState]) -> str:
-    """Where the path of ``states`` first has two faces penetrating, or ''."""
+def penetration(system: CoupledPattern, states: List[PatternState],
+                what: str = 'the path') -> str:
+    """Where the path of ``states`` (called ``what``) first has two faces penetrating, or
+    ''."""
     pattern = system.pattern
     rot, shift = panel_poses(pattern, np.array([s.fold_angles for s in states]),
                              panel_tree(pattern))
     for k, coords in enumerate(vertex_coords(pattern, rot, shift)):
         hit = first_penetration(pattern, coords)
         if hit:
-            return (f'the path stops at {k / (len(states) - 1):.0%} of the way: faces '
+            return (f'{what} stops at {k / max(len(states) - 1, 1):.0%} of the way: faces '
                     f'{hit[0]} and {hit[1]} penetrate')
     return ''
 
@@ -80,7 +82,11 @@ def _first(system: CoupledPattern, driven: Dict[int, float], rng,
     """Stacked diagonals and signs of the first step: from the first folded state of
     ``like`` in its strata when that converges, else :func:`solve_pattern` afresh."""
     if like is not None and len(like) > 1:
-        x, r = system.solve(np.concatenate(like[1].diagonals), like[1].signs, driven)
+        x0, x1 = (np.concatenate(s.diagonals) for s in like[:2])
+        known = {e: like[1].fold_angles[e] for e in driven}
+        share = min(1.0, max((a / known[e] for e, a in driven.items() if known[e]),
+                             default=1.0))
+        x, r = system.solve(x1, like[1].signs, driven, x0 + share * (x1 - x0))
         if np.max(np.abs(r), initial=0.0) <= IK_TOLERANCE:
             return x, like[1].signs
     first = solve_pattern(system, driven, rng)

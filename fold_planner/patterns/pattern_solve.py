@@ -133,8 +133,8 @@ def solve_pattern(system: CoupledPattern, driven: Dict[int, float], rng=0,
         best = min(best, miss)
     detail = f'the least residual found is {best:.3g} rad' if np.isfinite(best) else \
         f'no start: {why}'
-    raise GoalUnreachableError(f'driven: no configuration meets the goal and closes every '
-                               f'vertex in {tries} tries ({detail})')
+    raise GoalUnreachableError(f'goal: no configuration meets it and closes every vertex '
+                               f'in {tries} tries ({detail})')
 
 
 #: rad: how far from flat :func:`dof_at_flat` drives a crease.

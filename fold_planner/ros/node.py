@@ -137,7 +137,7 @@ class FoldPlannerNode(Node):
         if not values['frame_id']:
             raise FoldInputError('frame_id: must not be empty')
         return Config(values['base_panel'], values['frame_id'], joint_names,
-                      parameters.controller_names(values, len(joint_names)))
+                      parameters.controller_names(values, joint_names))
 
     def _configure_sheet(self, values: dict, pattern: Pattern,
                          keep: Optional[Current]) -> Current:
@@ -185,6 +185,8 @@ class FoldPlannerNode(Node):
         with self._lock:
             current = self._current
             if isinstance(deformation, SheetPose):
+                if current.sheet is None or deformation.pattern is not current.sheet.pattern:
+                    raise FoldInputError("deformation: not of the node's current pattern")
                 self._current = sheet_current(current.pattern, current.config, deformation)
                 return
             fold = current.fold

@@ -24,8 +24,7 @@ from fold_planner.errors import FoldInputError
 from fold_planner.patterns import pattern_plan
 from fold_planner.patterns.crease_pattern import crease_pattern
 from fold_planner.planning import timing
-from fold_planner.planning.planner import (DEFAULT_MAX_ACCELERATION, DEFAULT_MAX_VELOCITY,
-                                           default_joint_names)
+from fold_planner.planning.planner import DEFAULT_MAX_ACCELERATION, DEFAULT_MAX_VELOCITY
 from fold_planner.ros.sheet import Sheet
 from fold_planner.systems.vertex_fold import SingleVertexFold
 
@@ -107,12 +106,13 @@ def fold_of(values: dict, pattern: Optional[Pattern]) -> Optional[SingleVertexFo
     return cached_fold(tuple(fold.sector_angles.tolist()), tree, fold.assignment)
 
 
-def controller_names(values: dict, n: int) -> Tuple[str, ...]:
-    """Joint names of the controller output: ``controller_joint_names`` (exactly ``n``,
-    crease i -> name i), or the node's own names when empty."""
+def controller_names(values: dict, own: Tuple[str, ...]) -> Tuple[str, ...]:
+    """Joint names of the controller output: ``controller_joint_names`` (exactly one per
+    joint, joint i -> name i), or the node's ``own`` joint names when empty."""
     names = tuple(values['controller_joint_names'] or ())
+    n = len(own)
     if not names:
-        return default_joint_names(n, values['joint_name_prefix'])
+        return own
     if len(names) != n:
         raise FoldInputError(f'controller_joint_names: {len(names)} names for the {n} creases '
                              f'of the fold; give exactly {n} (crease i -> name i) or none')

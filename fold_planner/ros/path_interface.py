@@ -25,6 +25,7 @@ from fold_planner import budget
 from fold_planner.errors import FoldInputError
 from fold_planner.planning import planner, timing
 from fold_planner.ros import conversions
+from fold_planner.ros.current import Current
 from fold_planner.ros.playback import CHECK_PERIOD, ExecutionTime
 from fold_planner.ros.sheet import SheetPose
 from fold_planner.systems.vertex_fold import Deformations, SingleVertexFold
@@ -110,11 +111,12 @@ class PathInterface:
                                  "pattern_file's): leave fold empty")
         return current.pattern.loaded.target()
 
-    def _plan(self, fold: SingleVertexFold, start, request,
+    def _plan(self, current: Current, fold: SingleVertexFold, start, request,
               header: Header) -> Tuple[planner.Plan, JointTrajectory]:
         """Plan a PlanPath request or ExecutePath goal (its goal, method, limits and
         resolution; empty fields take the node's defaults): the plan and its message.  A
-        ``SheetPose`` start plans for the node's sheet."""
+        ``SheetPose`` start plans for the sheet of ``current`` (the node's state when the
+        request came)."""
         node = self._node
         limits = dict(max_velocity=list(request.max_velocity)
                       or node.get_parameter('max_velocity').value,
@@ -123,21 +125,20 @@ class PathInterface:
                       resolution=request.resolution or timing.RESOLUTION,
                       physical=not request.linkage)
         if isinstance(start, SheetPose):
-            sheet = node.current.sheet
-            result = sheet.plan(start, sheet.goal(request.goal), node.joint_names(fold),
+            sheet = current.sheet
+            result = sheet.plan(start, sheet.goal(request.goal), current.config.joint_names,
                                 **limits)
         else:
             result = planner.plan(fold, start, self._goal(fold, request.goal),
                                   method=request.method or 'auto',
                                   joint_names=node.joint_names(fold), **limits)
-        header.frame_id = node.current.config.frame_id
+        header.frame_id = current.config.frame_id
         return result, conversions.trajectory_msg(result.trajectory, header)
 
-    def _start(self, request):
+    def _start(self, current: Current, request):
         """The fold and start of a PlanPath request (empty: the node's fold, and its
         current state)."""
         node = self._node
-        current = node.current
         given = len(request.start.signs) or len(request.start.diagonals)
         if len(request.fold.sector_angles) == 0 and current.sheet is not None:
             if given:
@@ -155,9 +156,10 @@ class PathInterface:
 
     def _plan_path(self, request, response) -> None:
         node = self._node
-        fold, start = self._start(request)
+        current = node.current
+        fold, start = self._start(current, request)
         # stamp 0: a JointTrajectory that starts when it is received
-        result, response.trajectory = self._plan(fold, start, request, Header())
+        result, response.trajectory = self._plan(current, fold, start, request, Header())
         self._trajectory_pub.publish(response.trajectory)
         if fold is None:
             response.waypoints = [node.message(result.start)[0], node.message(result.goal)[0]]
@@ -279,7 +281,7 @@ class PathInterface:
             return stopped
         try:
             result, message = node.requests.run('execute_path', lambda: self._plan(
-                current.fold, current.deformation, goal_handle.request, Header()))
+                current, current.fold, current.deformation, goal_handle.request, Header()))
         except budget.WorkStopped:                  # canceled, shut down or over budget
             stopped = self._stopped(goal_handle, 0.0, 0.0, current.deformation)
             if stopped is None:

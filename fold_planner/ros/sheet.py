@@ -45,6 +45,8 @@ class SheetPose:
 
     Attributes
     ----------
+    pattern : CreasePattern
+        Whose configuration it is.
     path : tuple of PatternState
         From the flat state to this one (the last); a path back to flat reversed.
     fold_angles : ndarray, shape (C,)
@@ -53,6 +55,7 @@ class SheetPose:
         Every panel's pose with panel 0 fixed (``pattern_kinematics.panel_poses``), m.
     """
 
+    pattern: CreasePattern
     path: Tuple[PatternState, ...]
     fold_angles: np.ndarray
     rot: np.ndarray
@@ -127,7 +130,8 @@ class Sheet:
         """The pose at the end of ``path`` (from flat)."""
         rho = path[-1].fold_angles
         rot, shift = panel_poses(self.pattern, rho, self.tree)
-        return SheetPose(tuple(path), rho[self.pattern.creases].copy(), rot, shift)
+        return SheetPose(self.pattern, tuple(path), rho[self.pattern.creases].copy(), rot,
+                         shift)
 
     def flat(self) -> SheetPose:
         """The flat sheet."""
@@ -145,6 +149,10 @@ class Sheet:
                                      'its creases (in frame 0 or a foldedForm frame)')
             return {e: float(doc.edges_fold_angle[e]) for e in given}
         if msg.type == FoldGoal.TYPE_FOLD_ANGLES:
+            for k, angle in enumerate(msg.fold_angles):
+                if not abs(angle) <= np.pi:
+                    raise FoldInputError(f'goal.fold_angles[{k}]: {angle} is not in '
+                                         '[-pi, pi] rad')
             goal = conversions.goal_of(msg)
             return {int(e): float(a) for e, a in goal.fold_angles.items()}
         raise FoldInputError(f"goal.type: {msg.type!r} is not one of 'flat', 'target', "

@@ -1,0 +1,85 @@
+"""The many-vertex solver's building blocks against independent references, and timed
+motions from folded states (the node's plans from its current state)."""
+
+import numpy as np
+import pytest
+import scipy.sparse
+
+from pattern_makers import miura
+from fold_planner.patterns.coupled import CoupledPattern
+from fold_planner.patterns.crease_pattern import crease_pattern
+from fold_planner.patterns.fold_format import read_fold
+from fold_planner.patterns.pattern_motion import MIN_POINTS, plan_motion
+from fold_planner.patterns.stacked_angles import StackedAngles
+from fold_planner.simplex.kinematics import CreaseAngles, wrap
+from fold_planner.tolerances import IK_TOLERANCE
+
+
+@pytest.fixture(scope='module')
+def miura_3x3():
+    return crease_pattern(read_fold(miura(3, 3, gamma=np.radians(65))))
+
+
+@pytest.fixture(scope='module')
+def folded(miura_3x3):
+    """A motion from flat to 80 deg on a valley crease."""
+    edge = int(next(e for e in miura_3x3.creases if miura_3x3.doc.edges_assignment[e] == 'V'))
+    return edge, plan_motion(miura_3x3, {edge: np.radians(80)})
+
+
+def test_stacked_angles_equal_every_vertex_own_linearisation(miura_3x3):
+    rng = np.random.default_rng(5)
+    folds = [v.fold for v in miura_3x3.vertices]
+    wanted = [(k, i) for k, f in enumerate(folds) for i in range(f.n) if rng.random() < 0.7]
+    stacked = StackedAngles(folds, wanted)
+    for _ in range(5):
+        betas = [f.sample(1, rng=rng).diagonals[0] for f in folds]
+        signs = [rng.choice([-1, 1], size=f.n - 2) for f in folds]
+        rho, jac = stacked.linearise(np.concatenate(betas), np.concatenate(signs))
+        assert np.allclose(stacked.fold_angles(np.concatenate(betas), np.concatenate(signs)),
+                           rho, atol=0.0)
+        offsets = np.cumsum([0] + [f.dof for f in folds])
+        for k, f in enumerate(folds):
+            creases = sorted(i for kk, i in wanted if kk == k)
+            if not creases:
+                continue
+            own_rho, own_jac = CreaseAngles(f, creases).linearise(betas[k], signs[k])
+            rows = [stacked.index[(k, i)] for i in creases]
+            assert np.allclose(rho[rows], own_rho, atol=1e-15)
+            block = scipy.sparse.csr_matrix(jac)[rows][:, offsets[k]:offsets[k + 1]]
+            assert np.allclose(block.toarray(), own_jac.toarray(), atol=1e-12)
+            others = np.delete(np.arange(jac.shape[1]), np.arange(offsets[k], offsets[k + 1]))
+            assert not scipy.sparse.csr_matrix(jac)[rows][:, others].count_nonzero()
+
+
+def test_the_solver_angles_of_a_state_equal_its_forward_kinematics(miura_3x3, folded):
+    system = CoupledPattern(miura_3x3)
+    for state in folded[1].states[1::7]:
+        x = np.concatenate(state.diagonals)
+        quick = system.quick_state(x, state.signs)
+        sure = system.state(x, state.signs)
+        assert np.abs(wrap(quick.fold_angles - sure.fold_angles)).max() < 1e-12
+        assert sure.coupling_residual <= IK_TOLERANCE
+
+
+@pytest.mark.parametrize('kept', [2, 3, MIN_POINTS, None])
+def test_motions_from_a_folded_state_go_back_the_way_it_came(miura_3x3, folded, kept):
+    """From the state at point ``kept - 1`` of a motion (the node's state after a cancel),
+    back to flat at rest, then to another goal; short pieces are timed too."""
+    edge, motion = folded
+    back = motion.states[:kept] if kept else motion.states
+    other = int(next(e for e in miura_3x3.creases if miura_3x3.doc.edges_assignment[e] == 'M'))
+    for goal in ({}, {other: np.radians(-50)}):
+        again = plan_motion(miura_3x3, goal, back=back, max_velocity=2.0,
+                            max_acceleration=4.0)
+        assert np.all(np.diff(again.times) > 0)
+        assert again.duration >= again.time_optimal_bound > 0
+        assert np.allclose(again.positions[0], back[-1].fold_angles[miura_3x3.creases])
+        flat = len(back) - 1                       # at rest at flat, then on
+        assert np.allclose(again.positions[flat], 0.0)
+        assert np.allclose(again.velocities[[0, flat, -1]], 0.0)
+        if goal:
+            assert again.target_error < 1e-9
+        else:
+            assert len(again.states) == len(back)
+        assert np.abs(np.diff(again.positions, axis=0)).max() <= 0.05 * (1 + 1e-9)
