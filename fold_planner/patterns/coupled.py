@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
+import scipy.linalg
 import scipy.sparse
 import scipy.sparse.linalg
 
@@ -53,6 +54,8 @@ class PatternState:
 #: (rad) they must reach, and the damping of their normal equations (relative to their
 #: largest diagonal entry: directions the equations do not see stay put).
 NEWTON_ITERATIONS, NEWTON_TOLERANCE, NEWTON_DAMPING = 8, 1e-13, 1e-12
+#: Most unknowns whose Gauss-Newton steps are dense (sparse matrices cost more below it).
+DENSE_NEWTON = 64
 
 #: Relative size of a singular value of the equations' Jacobian that counts for its rank:
 #: next to flat (fold angles of 1e-3 rad) a true null direction shows as about 1e-10.
@@ -108,8 +111,10 @@ class CoupledPattern:
             self._stacked[wanted] = angles
         return angles
 
-    def residual_function(self, signs: Sequence[np.ndarray], driven: Dict[int, float]):
-        """``x -> (r, J)`` of the equations at stacked diagonals ``x`` with ``signs``."""
+    def residual_function(self, signs: Sequence[np.ndarray], driven: Dict[int, float],
+                          dense: bool = False):
+        """``x -> (r, J)`` of the equations at stacked diagonals ``x`` with ``signs`` (J
+        scipy.sparse, or an ndarray when ``dense``)."""
         terms, targets = self._rows(driven)
         angles = self._angles(frozenset((k, i) for _, k, i, _ in terms))
         coefficient, row, col = zip(*((c, r, angles.index[(k, i)]) for r, k, i, c in terms)) \
@@ -117,10 +122,12 @@ class CoupledPattern:
         pick = scipy.sparse.csr_matrix((coefficient, (row, col)),
                                        shape=(len(targets), angles.rows))
         stacked = np.concatenate(signs) if len(signs) else np.zeros(0)
+        if dense:
+            pick = pick.toarray()
 
         def residual(x: np.ndarray) -> Tuple[np.ndarray, scipy.sparse.csr_matrix]:
-            rho, jac = angles.linearise(x, stacked)
-            return wrap(pick @ rho - targets), (pick @ jac).tocsr()
+            rho, jac = angles.linearise(x, stacked, dense)
+            return wrap(pick @ rho - targets), pick @ jac if dense else (pick @ jac).tocsr()
         return residual
 
     def solve(self, start: np.ndarray, signs: Sequence[np.ndarray],
@@ -138,13 +145,14 @@ class CoupledPattern:
         for e in driven:
             if e not in self.seen:
                 raise FoldInputError(f'driven: edge {e} is no crease at an interior vertex')
-        residual = self.residual_function(signs, driven)
         start = np.asarray(start, dtype=float)
+        quick = self.residual_function(signs, driven, dense=len(start) <= DENSE_NEWTON)
         for point in ([] if guess is None else [guess]) + [start]:
-            x, r = self._newton(residual, np.asarray(point, dtype=float))
+            x, r = self._newton(quick, np.asarray(point, dtype=float))
             if r is not None:
                 return x, r
-        return least_squares(residual, start, self.a, self.b, self.centre)
+        return least_squares(self.residual_function(signs, driven), start, self.a, self.b,
+                             self.centre)
 
     def _newton(self, residual, x: np.ndarray):
         """Gauss-Newton (:func:`_gauss_newton_step`) from ``x`` while every iterate is inside every
@@ -228,10 +236,18 @@ class CoupledPattern:
         return int(len(x)) - rank + len(self.hinges())
 
 
-def _gauss_newton_step(jac: scipy.sparse.csr_matrix, r: np.ndarray) -> np.ndarray:
-    """The step (d,) of the sparse normal equations ``(J^T J + mu I) s = -J^T r`` by sparse
-    LU (no BLAS threads), ``mu`` ``NEWTON_DAMPING`` of the largest diagonal entry; NaN when
-    the factorisation fails."""
+def _gauss_newton_step(jac, r: np.ndarray) -> np.ndarray:
+    """The step (d,) of the normal equations ``(J^T J + mu I) s = -J^T r``, ``mu``
+    ``NEWTON_DAMPING`` of their largest diagonal entry: dense for an ndarray ``J``, else by
+    sparse LU; NaN when the factorisation fails."""
+    if isinstance(jac, np.ndarray):
+        normal = jac.T @ jac
+        mu = NEWTON_DAMPING * max(float(np.diag(normal).max(initial=0.0)), 1e-300)
+        try:
+            return scipy.linalg.solve(normal + mu * np.eye(len(normal)), -(jac.T @ r),
+                                      assume_a='pos', check_finite=False)
+        except (np.linalg.LinAlgError, ValueError):
+            return np.full(jac.shape[1], np.nan)
     normal = (jac.T @ jac).tocsc()
     mu = NEWTON_DAMPING * max(float(normal.diagonal().max(initial=0.0)), 1e-300)
     try:

@@ -84,12 +84,18 @@ def start_state(system: CoupledPattern, driven: Dict[int, float],
     known = dict(driven)
     betas: Dict[int, np.ndarray] = {}
     signs: Dict[int, np.ndarray] = {}
+    solved: Dict[tuple, Deformations] = {}      # a tessellation repeats its vertices
     for k, via in _order(system, first):
         budget.check()
         vertex = pattern.vertices[k]
         goal = {i: known[e] for i, e in enumerate(vertex.edges.tolist())
                 if e in known and (e in driven or e == via)}
-        state = _vertex_start(vertex.fold, goal, rng)
+        fold = vertex.fold
+        key = (fold.sector_angles.tobytes(), fold.assignment, fold.tree.spec,
+               tuple(sorted(goal.items())))
+        if key not in solved:
+            solved[key] = _vertex_start(fold, goal, rng)
+        state = solved[key]
         betas[k] = state.diagonals
         either = random_signs(rng, state.signs.shape)          # flat triangles: either way
         signs[k] = np.where(state.signs == 0, either, state.signs).astype(np.int8)

@@ -100,17 +100,19 @@ class StackedAngles:
             if self.rows else np.zeros(0)
         return wrap(np.pi - total), sign
 
-    def linearise(self, x: np.ndarray, signs: np.ndarray
-                  ) -> Tuple[np.ndarray, scipy.sparse.csr_matrix]:
+    def linearise(self, x: np.ndarray, signs: np.ndarray, dense: bool = False):
         """Fold angles (rows,) rad in ``(-pi, pi]`` and their Jacobian (rows, dof) in the
-        stacked diagonals ``x`` (dof,) with stacked ``signs``; derivatives through singular
-        triangles are 0, as in :meth:`CreaseAngles.linearise`."""
+        stacked diagonals ``x`` (dof,) with stacked ``signs`` (a scipy.sparse.csr_matrix,
+        or an ndarray when ``dense``); derivatives through singular triangles are 0, as in
+        :meth:`CreaseAngles.linearise`."""
         sides = self._sides(np.asarray(x, dtype=float))
         angles = CreaseAngles.corner_angles(sides)
         rho, sign = self._total(angles, signs)
         partial = CreaseAngles.corner_partials(sides, angles)[self._local, self._pos]   # (K, 3)
         rows = np.broadcast_to(self._row[:, None], partial.shape)[self._diag]
-        jac = scipy.sparse.csr_matrix(((-sign[:, None] * partial)[self._diag],
-                                       (rows, self._cols[self._diag])),
-                                      shape=(self.rows, self.dof))
-        return rho, jac
+        values, cols = (-sign[:, None] * partial)[self._diag], self._cols[self._diag]
+        if dense:
+            jac = np.zeros((self.rows, self.dof))
+            np.add.at(jac, (rows, cols), values)
+            return rho, jac
+        return rho, scipy.sparse.csr_matrix((values, (rows, cols)), shape=(self.rows, self.dof))

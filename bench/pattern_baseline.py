@@ -1,0 +1,122 @@
+"""The joint-angle baseline for crease patterns, written the way public rigid-origami solvers
+work: one unknown fold angle per crease, loop closure at every interior vertex in the
+Belcastro-Hull form ``prod_i R_x(rho_i) R_z(alpha_i) = I`` (three equations per vertex: the
+skew part of the product, which a rotation by pi also zeroes), a sparse Jacobian, damped
+Newton steps by LSMR.  It reports what it finds honestly: the full closure ``|M - I|``,
+whether the assignment holds, and whether the three-equation closure was a false one.
+"""
+
+from typing import Dict
+
+import numpy as np
+import scipy.sparse
+import scipy.sparse.linalg
+
+from fold_planner.patterns.crease_pattern import CreasePattern
+
+_KX = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+
+
+def _rx(angle: np.ndarray) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    out = np.zeros(angle.shape + (3, 3))
+    out[..., 0, 0] = 1.0
+    out[..., 1, 1], out[..., 1, 2], out[..., 2, 1], out[..., 2, 2] = c, -s, s, c
+    return out
+
+
+def _rz(angle: np.ndarray) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    out = np.zeros(angle.shape + (3, 3))
+    out[..., 2, 2] = 1.0
+    out[..., 0, 0], out[..., 0, 1], out[..., 1, 0], out[..., 1, 1] = c, -s, s, c
+    return out
+
+
+class JointAngleSolver:
+    """Damped Newton on the crease angles of ``pattern`` (vertices grouped by degree, every
+    group evaluated in one numpy pass)."""
+
+    def __init__(self, pattern: CreasePattern) -> None:
+        self.pattern = pattern
+        self.column = {int(e): k for k, e in enumerate(pattern.creases)}
+        self.groups = {}
+        for v in pattern.vertices:
+            self.groups.setdefault(v.fold.n, []).append(v)
+        self.layout = {n: (np.array([[self.column[int(e)] for e in v.edges] for v in vs]),
+                           np.array([v.fold.sector_angles for v in vs]))
+                       for n, vs in self.groups.items()}
+
+    def products(self, rho: np.ndarray, n: int):
+        """Per vertex of degree n: the loop product M (V, 3, 3) and dM/drho_i (V, n, 3, 3)."""
+        cols, alpha = self.layout[n]
+        steps = _rx(rho[cols]) @ _rz(alpha)                        # (V, n, 3, 3)
+        prefix = [np.broadcast_to(np.eye(3), steps.shape[:1] + (3, 3))]
+        for i in range(n):
+            prefix.append(prefix[-1] @ steps[:, i])
+        suffix = [np.broadcast_to(np.eye(3), steps.shape[:1] + (3, 3))]
+        for i in reversed(range(n)):
+            suffix.insert(0, steps[:, i] @ suffix[0])
+        turn = _rx(rho[cols]) @ _KX @ _rz(alpha)                    # d step_i / d rho_i
+        deriv = np.stack([prefix[i] @ turn[:, i] @ suffix[i + 1] for i in range(n)], axis=1)
+        return prefix[-1], deriv
+
+    def residual(self, rho: np.ndarray, free: np.ndarray):
+        """Skew parts of every loop product (3 per vertex) and their Jacobian in ``free``."""
+        values, rows, cols, data, at = [], [], [], [], 0
+        where = np.full(len(rho), -1)
+        where[free] = np.arange(len(free))
+        for n in self.layout:
+            m, dm = self.products(rho, n)
+            skew = np.stack([m[:, 2, 1] - m[:, 1, 2], m[:, 0, 2] - m[:, 2, 0],
+                             m[:, 1, 0] - m[:, 0, 1]], axis=-1) / 2          # (V, 3)
+            dskew = np.stack([dm[..., 2, 1] - dm[..., 1, 2], dm[..., 0, 2] - dm[..., 2, 0],
+                              dm[..., 1, 0] - dm[..., 0, 1]], axis=-1) / 2   # (V, n, 3)
+            count = len(m)
+            values.append(skew.ravel())
+            c = where[self.layout[n][0]]                                     # (V, n)
+            r = at + 3 * np.arange(count)[:, None, None] + np.arange(3)[None, None, :]
+            keep = np.broadcast_to((c >= 0)[..., None], dskew.shape)
+            rows.append(np.broadcast_to(r, dskew.shape)[keep])
+            cols.append(np.broadcast_to(c[..., None], dskew.shape)[keep])
+            data.append(dskew[keep])
+            at += 3 * count
+        jac = scipy.sparse.csr_matrix((np.concatenate(data), (np.concatenate(rows),
+                                                              np.concatenate(cols))),
+                                      shape=(at, len(free)))
+        return np.concatenate(values), jac
+
+    def closure(self, rho: np.ndarray) -> float:
+        """Largest ``|M - I|`` entry over the vertices (the true closure)."""
+        return max((float(np.abs(self.products(rho, n)[0] - np.eye(3)).max())
+                    for n in self.layout), default=0.0)
+
+    def solve(self, driven: Dict[int, float], tolerance: float = 1e-10,
+              iterations: int = 200, start: np.ndarray = None) -> Dict[str, object]:
+        """Newton from ``start`` (default: flat) with the driven creases (FOLD edge -> rad)
+        held: the crease angles and what they are worth."""
+        rho = np.zeros(len(self.column)) if start is None else np.array(start, dtype=float)
+        fixed = np.array([self.column[e] for e in driven], dtype=int)
+        rho[fixed] = list(driven.values())
+        free = np.setdiff1d(np.arange(len(rho)), fixed)
+        damping = 1e-3
+        r, jac = self.residual(rho, free)
+        done = 0
+        for done in range(1, iterations + 1):
+            if np.abs(r).max(initial=0.0) <= tolerance:
+                break
+            step = scipy.sparse.linalg.lsmr(jac, -r, damp=damping, atol=1e-14, btol=1e-14)[0]
+            trial = rho.copy()
+            trial[free] += step
+            r_new, jac_new = self.residual(trial, free)
+            if r_new @ r_new < r @ r:
+                rho, r, jac, damping = trial, r_new, jac_new, max(damping * 0.3, 1e-12)
+            else:
+                damping *= 10.0
+        letters = self.pattern.doc.edges_assignment[self.pattern.creases]
+        kept = bool(np.all(rho[letters == 'M'] <= 1e-9) and np.all(rho[letters == 'V'] >= -1e-9))
+        true = self.closure(rho)
+        return {'fold_angles': rho, 'iterations': done, 'equations': len(r),
+                'skew_residual': float(np.abs(r).max(initial=0.0)), 'closure': true,
+                'false_closure': bool(np.abs(r).max(initial=0.0) <= tolerance < true),
+                'assignment_kept': kept}

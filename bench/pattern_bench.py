@@ -1,0 +1,140 @@
+"""Crease patterns with many vertices against the joint-angle baseline, same run.
+
+* **Solve**: time to a configuration closed at every vertex with one driven crease at
+  1 rad (Miura-ori 11x11; the waterbomb-like 10x10), ours (:func:`solve_pattern`: every
+  vertex in its DStretch, closure exact by construction, the shared creases solved)
+  against :class:`pattern_baseline.JointAngleSolver` (Newton on the crease angles to a
+  closure of 1e-10).  Both are checked independently: the closure of the panels placed
+  from the fold angles (``pattern_kinematics.closure_residual``, m) and the assignment.
+* **Plan**: flat to 120 deg on one valley crease of a 10x10 Miura-ori
+  (:func:`plan_motion`: assignment, +-pi, penetration checked, timed) against the
+  baseline's continuation (the driven crease in the same steps, Newton from the last
+  point), which checks nothing.
+"""
+
+import time
+from typing import Dict
+
+import numpy as np
+
+from pattern_baseline import JointAngleSolver
+from fold_planner.errors import PlanningError
+from fold_planner.patterns import pattern_kinematics as pk
+from fold_planner.patterns.coupled import CoupledPattern
+from fold_planner.patterns.crease_pattern import crease_pattern
+from fold_planner.patterns.fold_format import read_fold
+from fold_planner.patterns.generators import miura, waterbomb
+from fold_planner.patterns.pattern_motion import plan_motion
+from fold_planner.patterns.pattern_solve import solve_pattern
+
+#: name, generator, arguments.
+PATTERNS = (('Miura-ori 11x11', miura, (11, 11)), ('waterbomb-like 10x10', waterbomb, (10, 10)))
+DRIVEN = 1.0
+
+
+def _valley(pattern) -> int:
+    return int(next(e for e in pattern.creases if pattern.doc.edges_assignment[e] == 'V'))
+
+
+def _checked(pattern, fold_angles: np.ndarray) -> Dict[str, object]:
+    """Closure of the placed panels (m) and the assignment of fold angles by FOLD edge."""
+    tree = pk.panel_tree(pattern)
+    rot, shift = pk.panel_poses(pattern, fold_angles, tree)
+    rho = fold_angles[pattern.creases]
+    letters = pattern.doc.edges_assignment[pattern.creases]
+    return {'closure_m': float(pk.closure_residual(pattern, fold_angles, tree, rot, shift)),
+            'assignment_kept': bool(np.all(rho[letters == 'M'] <= 1e-9)
+                                    and np.all(rho[letters == 'V'] >= -1e-9))}
+
+
+def _solve(pattern) -> Dict[str, object]:
+    """Ours and the baseline on one pattern."""
+    edge = _valley(pattern)
+    start = time.perf_counter()
+    try:
+        state = solve_pattern(CoupledPattern(pattern), {edge: DRIVEN})
+        ours = {'seconds': time.perf_counter() - start, 'solved': True,
+                **_checked(pattern, state.fold_angles)}
+    except PlanningError as err:
+        ours = {'seconds': time.perf_counter() - start, 'solved': False, 'why': str(err)}
+    baseline = JointAngleSolver(pattern)
+    start = time.perf_counter()
+    out = baseline.solve({edge: DRIVEN})
+    seconds = time.perf_counter() - start
+    rho = np.zeros(len(pattern.doc.edges_vertices))
+    rho[pattern.creases] = out['fold_angles']
+    theirs = {'seconds': seconds, 'solved': out['skew_residual'] <= 1e-10,
+              'iterations': out['iterations'], 'false_closure': out['false_closure'],
+              **_checked(pattern, rho)}
+    return {'vertices': len(pattern.vertices), 'creases': len(pattern.creases),
+            'equations_baseline': out['equations'],
+            'exact_couplings': pattern.exact_couplings,
+            'numerical_couplings': pattern.numerical_couplings, 'ours': ours,
+            'baseline': theirs}
+
+
+def _plan(rows: int) -> Dict[str, object]:
+    """Flat to 120 deg on a Miura-ori, ours and the baseline's continuation."""
+    pattern = crease_pattern(read_fold(miura(rows, rows)))
+    edge, goal = _valley(pattern), np.radians(120.0)
+    start = time.perf_counter()
+    motion = plan_motion(pattern, {edge: goal})
+    ours = time.perf_counter() - start
+    baseline = JointAngleSolver(pattern)
+    steps = len(motion.states) - 1
+    start = time.perf_counter()
+    rho, worst = None, 0.0
+    for k in range(1, steps + 1):
+        out = baseline.solve({edge: goal * k / steps}, start=rho)
+        rho, worst = out['fold_angles'], max(worst, out['skew_residual'])
+    theirs = time.perf_counter() - start
+    final = np.zeros(len(pattern.doc.edges_vertices))
+    final[pattern.creases] = rho
+    return {'rows': rows, 'points': len(motion.states), 'ours_s': ours,
+            'target_error': motion.target_error, 'duration_s': motion.duration,
+            'baseline_s': theirs, 'baseline_worst_residual': worst,
+            'baseline_end': _checked(pattern, final)}
+
+
+def run() -> Dict[str, object]:
+    """Every figure (seconds, m); prints progress."""
+    small = crease_pattern(read_fold(miura(2, 2)))
+    solve_pattern(CoupledPattern(small), {_valley(small): 0.3})       # warm the caches
+    results: Dict[str, object] = {}
+    for name, make, args in PATTERNS:
+        results[name] = _solve(crease_pattern(read_fold(make(*args))))
+        print(f'patterns: {name} done', flush=True)
+    results['plan Miura-ori 10x10'] = _plan(10)
+    print('patterns: plan done', flush=True)
+    return results
+
+
+def _cell(side: Dict[str, object]) -> str:
+    if not side['solved']:
+        return f"{side['seconds'] * 1e3:.0f} ms, not solved"
+    return (f"{side['seconds'] * 1e3:.0f} ms, closure {side['closure_m']:.1e} m, "
+            f"assignment {'kept' if side['assignment_kept'] else 'broken'}")
+
+
+def table(results: Dict[str, object]) -> str:
+    """Markdown tables of :func:`run`."""
+    lines = ['| pattern | vertices / creases | couplings exact / numerical | ours | '
+             'joint-angle Newton | baseline / ours |', '|---|---|---|---|---|---|']
+    for name, _, _ in PATTERNS:
+        r = results[name]
+        ratio = r['baseline']['seconds'] / r['ours']['seconds']
+        lines.append(f"| {name} | {r['vertices']} / {r['creases']} | {r['exact_couplings']} / "
+                     f"{r['numerical_couplings']} | {_cell(r['ours'])} | "
+                     f"{_cell(r['baseline'])} | {ratio:.2f}x |")
+    p = results['plan Miura-ori 10x10']
+    lines += ['', '| plan | points | ours (checked, timed) | baseline continuation | '
+              'baseline / ours |', '|---|---|---|---|---|',
+              f"| Miura-ori {p['rows']}x{p['rows']}, flat to 120 deg | {p['points']} | "
+              f"{p['ours_s']:.2f} s | {p['baseline_s']:.2f} s, assignment at the end "
+              f"{'kept' if p['baseline_end']['assignment_kept'] else 'broken'} | "
+              f"{p['baseline_s'] / p['ours_s']:.2f}x |"]
+    return '\n'.join(lines)
+
+
+if __name__ == '__main__':
+    print(table(run()))
