@@ -190,7 +190,7 @@ def test_a_locked_pattern_has_no_path():
         doc['vertices_coords'][v] = list(np.add(doc['vertices_coords'][v],
                                                 rng.uniform(-0.08, 0.08, 2)))
     pattern = crease_pattern(read_fold(doc))
-    with pytest.raises(GoalUnreachableError, match='driven: no configuration'):
+    with pytest.raises(GoalUnreachableError, match='goal: no configuration'):
         fold_from_flat(CoupledPattern(pattern), {int(pattern.vertices[0].edges[0]): 0.5})
 
 
