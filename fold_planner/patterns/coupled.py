@@ -79,6 +79,12 @@ class CoupledPattern:
             for i, e in enumerate(v.edges.tolist()):
                 self.seen.setdefault(e, []).append((k, i))
         self._stacked: Dict[frozenset, StackedAngles] = {}
+        self._every = [(k, i) for k, v in enumerate(pattern.vertices) for i in range(v.fold.n)]
+        at = {pair: q for q, pair in enumerate(self._every)}    # (vertex, crease) -> column
+        self._edges = np.array(list(self.seen), dtype=int)
+        self._first = np.array([at[seen[0]] for seen in self.seen.values()], dtype=int)
+        both = [seen for seen in self.seen.values() if len(seen) == 2]
+        self._ends = np.array([[at[a], at[b]] for a, b in both], dtype=int).reshape(-1, 2)
 
     def split(self, x: np.ndarray) -> List[np.ndarray]:
         """Per-vertex diagonals from the stacked vector ``x``."""
@@ -142,17 +148,28 @@ class CoupledPattern:
         (:meth:`_newton`); the constrained solver of the package finishes when they do not
         converge."""
         driven = {} if driven is None else dict(driven)
+        start = np.asarray(start, dtype=float)
+        x, r = self.newton(start, signs, driven, guess)
+        if r is not None:
+            return x, r
+        return least_squares(self.residual_function(signs, driven), start, self.a, self.b,
+                             self.centre)
+
+    def newton(self, start: np.ndarray, signs: Sequence[np.ndarray], driven: Dict[int, float],
+               guess: Optional[np.ndarray] = None) -> Tuple[np.ndarray, Optional[np.ndarray]]:
+        """Gauss-Newton alone (:meth:`_newton`) from ``guess``, then from ``start``:
+        ``(x, r)``, ``r`` None when neither converged."""
         for e in driven:
             if e not in self.seen:
                 raise FoldInputError(f'driven: edge {e} is no crease at an interior vertex')
         start = np.asarray(start, dtype=float)
         quick = self.residual_function(signs, driven, dense=len(start) <= DENSE_NEWTON)
+        x, r = start, None
         for point in ([] if guess is None else [guess]) + [start]:
             x, r = self._newton(quick, np.asarray(point, dtype=float))
             if r is not None:
-                return x, r
-        return least_squares(self.residual_function(signs, driven), start, self.a, self.b,
-                             self.centre)
+                break
+        return x, r
 
     def _newton(self, residual, x: np.ndarray):
         """Gauss-Newton (:func:`_gauss_newton_step`) from ``x`` while every iterate is inside every
@@ -187,30 +204,28 @@ class CoupledPattern:
         angles = [Deformations(v.fold, xs[:, a:b], np.tile(np.asarray(signs[k]), (count, 1)))
                   .fold_angles for k, (v, a, b) in enumerate(zip(
                       self.pattern.vertices, self.offsets[:-1], self.offsets[1:]))]
-        return self._states(xs, signs, hinges, lambda k, i: angles[k][:, i])
+        values = np.concatenate(angles, axis=1) if angles else np.zeros((count, 0))
+        return self._states(xs, signs, hinges, values)
 
     def quick_state(self, x: np.ndarray, signs: Sequence[np.ndarray],
                     hinges: Optional[Dict[int, float]] = None) -> PatternState:
         """:meth:`state` with the fold angles of the solver's own formulas (the corner
         angles of the tree triangles, :class:`StackedAngles`): no placement in 3D.  Signs
         must not be 0."""
-        everything = frozenset((k, i) for k, v in enumerate(self.pattern.vertices)
-                               for i in range(v.fold.n))
-        stacked = self._angles(everything)
+        stacked = self._angles(frozenset(self._every))
         rho = stacked.fold_angles(np.asarray(x, dtype=float), np.concatenate(signs)
                                   if len(signs) else np.zeros(0))
+        order = [stacked.index[pair] for pair in self._every]
         return self._states(np.asarray(x, dtype=float)[None], signs, [hinges or {}],
-                            lambda k, i: rho[None, stacked.index[(k, i)]])[0]
+                            rho[None, order])[0]
 
     def _states(self, xs: np.ndarray, signs: Sequence[np.ndarray],
-                hinges: Sequence[Dict[int, float]], angle) -> List[PatternState]:
-        """States from ``angle(vertex, crease) -> (N,)`` fold angles, rad."""
+                hinges: Sequence[Dict[int, float]], values: np.ndarray) -> List[PatternState]:
+        """States from the fold angles (N, sum of n) of every vertex's creases in turn."""
         rho = np.zeros((len(xs), len(self.pattern.doc.edges_vertices)))
-        worst = np.zeros(len(xs))
-        for e, seen in self.seen.items():
-            rho[:, e] = angle(*seen[0])
-            if len(seen) == 2:
-                worst = np.maximum(worst, np.abs(wrap(rho[:, e] - angle(*seen[1]))))
+        rho[:, self._edges] = values[:, self._first]
+        worst = np.abs(wrap(values[:, self._ends[:, 0]] - values[:, self._ends[:, 1]])) \
+            .max(axis=1, initial=0.0)
         for row, given in zip(rho, hinges):
             for e, value in given.items():
                 row[e] = value

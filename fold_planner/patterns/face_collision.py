@@ -20,6 +20,8 @@ from fold_planner.patterns.fold_format import FoldFileError
 
 #: Relative to the pattern size: distances below this are contact, not penetration.
 CONTACT = 1e-9
+#: States tested together by :func:`first_penetrating` (memory: BATCH x candidate pairs).
+BATCH = 32
 
 
 @lru_cache(maxsize=32)
@@ -89,21 +91,23 @@ def _interval(p: np.ndarray, d: np.ndarray, line: np.ndarray) -> Tuple[np.ndarra
     return lo, hi
 
 
-def penetrations(pattern: CreasePattern, coords: np.ndarray) -> np.ndarray:
-    """Pairs of faces that penetrate at vertex positions ``coords`` (V, 3), m: shape (k, 2)."""
+def _hits(pattern: CreasePattern, coords: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    """Penetrating triangle pairs of a batch of vertex positions (N, V, 3), m: the state
+    index (k,) and the two faces (k, 2) of each."""
     tris, owner, pairs = _triangles(pattern)
     x = np.asarray(coords, dtype=float)
     tol = CONTACT * float(np.ptp(pattern.doc.flat_coords, axis=0).max())
-    p = x[tris]                                                       # (T, 3, 3)
-    low, high = p.min(axis=1), p.max(axis=1)
+    p = x[:, tris]                                                    # (N, T, 3, 3)
+    low, high = p.min(axis=2), p.max(axis=2)
     i, j = pairs[:, 0], pairs[:, 1]
-    near = np.all((low[i] <= high[j] + tol) & (low[j] <= high[i] + tol), axis=1)
-    i, j = i[near], j[near]
-    a, b = p[i], p[j]
+    state, pair = np.nonzero(np.all((low[:, i] <= high[:, j] + tol)
+                                    & (low[:, j] <= high[:, i] + tol), axis=2))
+    i, j = i[pair], j[pair]
+    a, b = p[state, i], p[state, j]
     cross_a, da = _crossing(a, b, tol)
     cross_b, db = _crossing(b, a, tol)
     both = cross_a & cross_b
-    a, b, da, db, i, j = a[both], b[both], da[both], db[both], i[both], j[both]
+    a, b, da, db, i, j, state = (v[both] for v in (a, b, da, db, i, j, state))
     line = np.cross(np.cross(a[:, 1] - a[:, 0], a[:, 2] - a[:, 0]),
                     np.cross(b[:, 1] - b[:, 0], b[:, 2] - b[:, 0]))
     line /= np.maximum(np.linalg.norm(line, axis=-1, keepdims=True), 1e-300)
@@ -111,10 +115,22 @@ def penetrations(pattern: CreasePattern, coords: np.ndarray) -> np.ndarray:
     lo_b, hi_b = _interval(b, db, line)
     overlap = np.minimum(hi_a, hi_b) - np.maximum(lo_a, lo_b) > tol
     faces = np.sort(np.stack([owner[i[overlap]], owner[j[overlap]]], axis=1), axis=1)
-    return np.unique(faces, axis=0) if len(faces) else faces.reshape(0, 2)
+    return state[overlap], faces.reshape(-1, 2)
 
 
-def first_penetration(pattern: CreasePattern, coords: np.ndarray) -> Optional[Tuple[int, int]]:
-    """One pair of penetrating faces, or None."""
-    hits = penetrations(pattern, coords)
-    return (int(hits[0, 0]), int(hits[0, 1])) if len(hits) else None
+def penetrations(pattern: CreasePattern, coords: np.ndarray) -> np.ndarray:
+    """Pairs of faces that penetrate at vertex positions ``coords`` (V, 3), m: shape (k, 2)."""
+    faces = _hits(pattern, np.asarray(coords, dtype=float)[None])[1]
+    return np.unique(faces, axis=0) if len(faces) else faces
+
+
+def first_penetrating(pattern: CreasePattern, coords: np.ndarray
+                      ) -> Optional[Tuple[int, Tuple[int, int]]]:
+    """The first state of a batch (N, V, 3) where two faces penetrate, and one such pair of
+    faces; None when no state has any.  States are tested ``BATCH`` at a time."""
+    for start in range(0, len(coords), BATCH):
+        state, faces = _hits(pattern, coords[start:start + BATCH])
+        if len(state):
+            k = int(np.argmin(state))
+            return start + int(state[k]), (int(faces[k, 0]), int(faces[k, 1]))
+    return None

@@ -17,7 +17,7 @@ import numpy as np
 from fold_planner import budget
 from fold_planner.errors import FoldInputError, NoPathError
 from fold_planner.patterns.coupled import CoupledPattern, PatternState
-from fold_planner.patterns.face_collision import first_penetration
+from fold_planner.patterns.face_collision import first_penetrating
 from fold_planner.patterns.pattern_kinematics import panel_poses, panel_tree, vertex_coords
 from fold_planner.patterns.pattern_solve import solve_pattern
 from fold_planner.simplex.kinematics import wrap
@@ -69,25 +69,26 @@ def penetration(system: CoupledPattern, states: List[PatternState],
     pattern = system.pattern
     rot, shift = panel_poses(pattern, np.array([s.fold_angles for s in states]),
                              panel_tree(pattern))
-    for k, coords in enumerate(vertex_coords(pattern, rot, shift)):
-        hit = first_penetration(pattern, coords)
-        if hit:
-            return (f'{what} stops at {k / max(len(states) - 1, 1):.0%} of the way: faces '
-                    f'{hit[0]} and {hit[1]} penetrate')
-    return ''
+    hit = first_penetrating(pattern, vertex_coords(pattern, rot, shift))
+    if hit is None:
+        return ''
+    k, (f, g) = hit
+    return (f'{what} stops at {k / max(len(states) - 1, 1):.0%} of the way: faces {f} and '
+            f'{g} penetrate')
 
 
 def _first(system: CoupledPattern, driven: Dict[int, float], rng,
            like: Optional[List[PatternState]]) -> Tuple[np.ndarray, Tuple[np.ndarray, ...]]:
-    """Stacked diagonals and signs of the first step: from the first folded state of
-    ``like`` in its strata when that converges, else :func:`solve_pattern` afresh."""
+    """Stacked diagonals and signs of the first step: by Gauss-Newton from the first folded
+    state of ``like`` in its strata when that converges (diagonals move with the square of
+    the fold near flat), else :func:`solve_pattern` afresh."""
     if like is not None and len(like) > 1:
         x0, x1 = (np.concatenate(s.diagonals) for s in like[:2])
         known = {e: like[1].fold_angles[e] for e in driven}
         share = min(1.0, max((a / known[e] for e, a in driven.items() if known[e]),
                              default=1.0))
-        x, r = system.solve(x1, like[1].signs, driven, x0 + share * (x1 - x0))
-        if np.max(np.abs(r), initial=0.0) <= IK_TOLERANCE:
+        x, r = system.newton(x1, like[1].signs, driven, x0 + share ** 2 * (x1 - x0))
+        if r is not None:
             return x, like[1].signs
     first = solve_pattern(system, driven, rng)
     return np.concatenate(first.diagonals) if first.diagonals else np.zeros(0), first.signs
