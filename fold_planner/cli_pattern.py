@@ -44,6 +44,8 @@ def add_parser(sub) -> None:
                       help="target fold angles of FOLD edges, deg: 'EDGE:ANGLE,...'")
     add_motion_arguments(plan)
     plan.add_argument('--out', help='the animation, a FOLD file (required)')
+    plan.add_argument('--png', help='also draw the crease pattern and a few frames of the '
+                      'folding to this PNG file (needs matplotlib)')
     pattern.set_defaults(handler=_run)
 
 
@@ -71,7 +73,7 @@ def _run(args) -> str:
         goal = wanted
     result = pattern_plan.plan_pattern(loaded, goal, **motion_arguments(args))
     keep = pattern_plan.frame_points(result.trajectory.positions)
-    write_fold(args.out, pattern_plan.fold_animation(loaded, result, keep))
+    _write(args, pattern_plan.fold_animation(loaded, result, keep))
     report = pattern_plan.summary(loaded, result, wanted, len(keep))
     if args.json:
         return json.dumps(report)
@@ -81,6 +83,14 @@ def _run(args) -> str:
                       f"(time-optimal bound {report['time_optimal_bound']:.3f} s), charts "
                       f"{', '.join(report['charts'])}",
                       f"wrote {args.out}: {report['frames']} frames"])
+
+
+def _write(args, animation: dict) -> None:
+    """Write the animation to ``--out``, and its picture to ``--png`` when asked."""
+    write_fold(args.out, animation)
+    if args.png:
+        from fold_planner.patterns.picture import draw
+        draw(animation, args.png)
 
 
 def _info(loaded, as_json: bool) -> str:
@@ -147,7 +157,7 @@ def _plan_many(pattern: CreasePattern, args) -> str:
     else:
         goal = parse_fold_angles(args.goal_fold_angles_deg, '--goal-fold-angles-deg', True)
     motion = plan_motion(pattern, goal, **motion_arguments(args))
-    write_fold(args.out, motion_animation(pattern, motion))
+    _write(args, motion_animation(pattern, motion))
     report = {'reached': motion.target_error <= REACHED,
               'target_error_deg': float(np.degrees(motion.target_error)),
               'points': len(motion.times), 'frames': len(motion.times),

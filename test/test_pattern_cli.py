@@ -172,3 +172,26 @@ def test_plan_of_many_vertices_writes_a_rigid_animation(tmp_path):
     assert wrong.returncode == 2 and wrong.stderr.count('\n') == 1
     still = run('pattern', 'plan', path, '--goal', 'flat', '--out', str(tmp_path / 'f.fold'))
     assert still.returncode == 0 and 'reached: True' in still.stdout
+
+
+def test_plan_draws_a_picture_when_asked(tmp_path):
+    from pattern_makers import miura
+    path = write(tmp_path, miura(2, 3), 'miura.fold')
+    from fold_planner.patterns.crease_pattern import crease_pattern
+    pattern = crease_pattern(read_fold(path))
+    edge = int(next(e for e in pattern.creases if pattern.doc.edges_assignment[e] == 'V'))
+    picture = tmp_path / 'fold.png'
+    out = run('pattern', 'plan', path, '--goal-fold-angles-deg', f'{edge}:90',
+              '--out', str(tmp_path / 'o.fold'), '--png', str(picture))
+    assert out.returncode == 0, out.stderr
+    from PIL import Image
+    with Image.open(picture) as image:
+        assert image.format == 'PNG' and image.size[0] > 2 * image.size[1] > 200
+        pixels = np.asarray(image.convert('RGB'), dtype=int)
+    red = (pixels[..., 0] > 180) & (pixels[..., 1] < 90) & (pixels[..., 2] < 90)
+    blue = (pixels[..., 2] > 150) & (pixels[..., 0] < 80)
+    assert red.sum() > 50 and blue.sum() > 50          # mountains and valleys drawn
+    bad = run('pattern', 'plan', path, '--goal-fold-angles-deg', f'{edge}:90',
+              '--out', str(tmp_path / 'o.fold'), '--png', str(tmp_path / 'no' / 'x.png'))
+    lines = bad.stderr.strip().splitlines()
+    assert bad.returncode == 2 and len(lines) == 1 and lines[0].startswith('error: --png:')
