@@ -17,6 +17,7 @@ from typing import Dict
 
 import numpy as np
 
+from common import seconds as median_seconds
 from pattern_baseline import JointAngleSolver
 from fold_planner.errors import PlanningError
 from fold_planner.patterns import pattern_kinematics as pk
@@ -27,8 +28,9 @@ from fold_planner.patterns.generators import miura, waterbomb
 from fold_planner.patterns.pattern_motion import plan_motion
 from fold_planner.patterns.pattern_solve import solve_pattern
 
-#: name, generator, arguments.
-PATTERNS = (('Miura-ori 11x11', miura, (11, 11)), ('waterbomb-like 10x10', waterbomb, (10, 10)))
+#: name, generator, arguments, timed runs.
+PATTERNS = (('Miura-ori 11x11', miura, (11, 11), 3),
+            ('waterbomb-like 10x10', waterbomb, (10, 10), 1))
 DRIVEN = 1.0
 
 
@@ -47,20 +49,24 @@ def _checked(pattern, fold_angles: np.ndarray) -> Dict[str, object]:
                                     and np.all(rho[letters == 'V'] >= -1e-9))}
 
 
-def _solve(pattern) -> Dict[str, object]:
-    """Ours and the baseline on one pattern."""
-    edge = _valley(pattern)
-    start = time.perf_counter()
+def _ours(pattern, edge: int):
+    """Our solve from scratch (the coupled system built too): the state, or the error."""
     try:
-        state = solve_pattern(CoupledPattern(pattern), {edge: DRIVEN})
-        ours = {'seconds': time.perf_counter() - start, 'solved': True,
-                **_checked(pattern, state.fold_angles)}
+        return solve_pattern(CoupledPattern(pattern), {edge: DRIVEN})
     except PlanningError as err:
-        ours = {'seconds': time.perf_counter() - start, 'solved': False, 'why': str(err)}
-    baseline = JointAngleSolver(pattern)
-    start = time.perf_counter()
-    out = baseline.solve({edge: DRIVEN})
-    seconds = time.perf_counter() - start
+        return err
+
+
+def _solve(pattern, repeat: int) -> Dict[str, object]:
+    """Ours and the baseline on one pattern, each from scratch, median of ``repeat``."""
+    edge = _valley(pattern)
+    found = _ours(pattern, edge)
+    seconds = median_seconds(lambda: _ours(pattern, edge), repeat)
+    ours = {'seconds': seconds, 'solved': False, 'why': str(found)} \
+        if isinstance(found, PlanningError) else \
+        {'seconds': seconds, 'solved': True, **_checked(pattern, found.fold_angles)}
+    out = JointAngleSolver(pattern).solve({edge: DRIVEN})
+    seconds = median_seconds(lambda: JointAngleSolver(pattern).solve({edge: DRIVEN}), repeat)
     rho = np.zeros(len(pattern.doc.edges_vertices))
     rho[pattern.creases] = out['fold_angles']
     theirs = {'seconds': seconds, 'solved': out['skew_residual'] <= 1e-10,
@@ -101,8 +107,8 @@ def run() -> Dict[str, object]:
     small = crease_pattern(read_fold(miura(2, 2)))
     solve_pattern(CoupledPattern(small), {_valley(small): 0.3})       # warm the caches
     results: Dict[str, object] = {}
-    for name, make, args in PATTERNS:
-        results[name] = _solve(crease_pattern(read_fold(make(*args))))
+    for name, make, args, repeat in PATTERNS:
+        results[name] = _solve(crease_pattern(read_fold(make(*args))), repeat)
         print(f'patterns: {name} done', flush=True)
     results['plan Miura-ori 10x10'] = _plan(10)
     print('patterns: plan done', flush=True)
@@ -120,7 +126,7 @@ def table(results: Dict[str, object]) -> str:
     """Markdown tables of :func:`run`."""
     lines = ['| pattern | vertices / creases | couplings exact / numerical | ours | '
              'joint-angle Newton | baseline / ours |', '|---|---|---|---|---|---|']
-    for name, _, _ in PATTERNS:
+    for name, *_ in PATTERNS:
         r = results[name]
         ratio = r['baseline']['seconds'] / r['ours']['seconds']
         lines.append(f"| {name} | {r['vertices']} / {r['creases']} | {r['exact_couplings']} / "

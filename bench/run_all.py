@@ -15,7 +15,10 @@ Every figure is a ratio to its baseline with the absolute times beside it:
 * the node across processes (``ros_bench.py``);
 * the engine's compiled kernels against numpy and the LP sampler at n = 1000, with their
   start-up (``engine_bench.py``), and its systems: Approach One against Approach Two, planar
-  and spatial loops (``systems_bench.py``).
+  and spatial loops (``systems_bench.py``);
+* crease patterns with many vertices against a joint-angle Newton solver: closed
+  configurations of a Miura-ori 11x11 and a waterbomb-like 10x10, and a flat-to-120-deg plan
+  of a 10x10 Miura-ori (``pattern_bench.py``).
 """
 
 import json
@@ -32,6 +35,7 @@ from fold_planner import SingleVertexFold
 import base_bench
 import engine_bench
 import ik_bench
+import pattern_bench
 import plan_bench
 import ros_bench
 import scale_bench
@@ -101,6 +105,8 @@ def main() -> None:
     systems = systems_bench.run(rng)
     print('\n' + systems_bench.table(systems))
     print('\n' + systems_bench.framework_table(systems['framework']))
+    patterns = pattern_bench.run()
+    print('\n' + pattern_bench.table(patterns))
     print('node benchmarks (a fresh process)', flush=True)
     out = subprocess.run([sys.executable, str(pathlib.Path(__file__).with_name('ros_bench.py'))],
                          check=True, stdout=subprocess.PIPE, text=True).stdout
@@ -110,7 +116,7 @@ def main() -> None:
     print(f"PlanPath round trip against the n = 6 joint-angle baseline: "
           f"{baseline / node['plan_path_n6']['median_s']:.0f}x faster")
     results = {'solver': rows, 'planning': paths, 'bases': bases, 'ik': ik, 'scale': scale,
-               'engine': engine, 'systems': systems, 'node': node}
+               'engine': engine, 'systems': systems, 'patterns': patterns, 'node': node}
     RESULTS.write_text(json.dumps(results, indent=2))
     print(f'\nJSON: {RESULTS}')
     print(json.dumps(results))

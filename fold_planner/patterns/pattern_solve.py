@@ -28,6 +28,9 @@ from fold_planner.tolerances import IK_TOLERANCE
 
 #: Fresh starts tried before a goal is reported unreachable.
 TRIES = 8
+#: Decimals (rad) to which a vertex's start goal is the same as one already solved: the
+#: start is then reused (the coupled solve corrects the difference).
+START_DIGITS = 9
 
 
 def _order(system: CoupledPattern, first: List[int]) -> List[Tuple[int, int]]:
@@ -92,7 +95,7 @@ def start_state(system: CoupledPattern, driven: Dict[int, float],
                 if e in known and (e in driven or e == via)}
         fold = vertex.fold
         key = (fold.sector_angles.tobytes(), fold.assignment, fold.tree.spec,
-               tuple(sorted(goal.items())))
+               tuple(sorted((i, round(a, START_DIGITS)) for i, a in goal.items())))
         if key not in solved:
             solved[key] = _vertex_start(fold, goal, rng)
         state = solved[key]
