@@ -19,7 +19,9 @@ from fold_planner.errors import FoldInputError
 from fold_planner.patterns import pattern_plan
 from fold_planner.patterns.coupled import CoupledPattern
 from fold_planner.patterns.crease_pattern import CreasePattern, crease_pattern
+from fold_planner.patterns import pattern_kinematics as pk
 from fold_planner.patterns.pattern_motion import motion_animation, plan_motion
+from fold_planner.patterns.pattern_sample import sample_pattern
 from fold_planner.patterns.pattern_solve import dof_at_flat
 from fold_planner.patterns.vertex_pattern import write_fold
 from fold_planner.planning.targets import FoldAngleGoal
@@ -31,12 +33,16 @@ def add_parser(sub) -> None:
     pattern = sub.add_parser('pattern', help='one-vertex FOLD crease patterns')
     kinds = pattern.add_subparsers(dest='pattern_command', required=True,
                                    parser_class=type(pattern))
-    for name, text in (('info', 'describe the interior vertex of a FOLD file'),
+    for name, text in (('info', 'describe the interior vertices of a FOLD file'),
+                       ('sample', 'draw valid configurations (assignment kept, no penetration)'),
                        ('plan', 'plan a fold path from flat and write it as a FOLD file')):
         cmd = kinds.add_parser(name, help=text)
-        cmd.add_argument('file', help='a FOLD file (spec 1.1 or 1.2) with one interior vertex')
+        cmd.add_argument('file', help='a FOLD file (spec 1.1 or 1.2)')
         cmd.add_argument('--tree', default='fan:0', help="construction tree of the vertex")
         cmd.add_argument('--json', action='store_true', help='machine-readable output (rad)')
+    sample = kinds.choices['sample']
+    sample.add_argument('--count', type=int, default=1, help='configurations to draw')
+    sample.add_argument('--seed', type=int, default=None, help='seed (>= 0; default fresh)')
     plan = kinds.choices['plan']
     plan.add_argument('--goal', choices=('target', 'flat'), default=None,
                       help="'target': the file's edges_foldAngle; 'flat'")
@@ -51,6 +57,8 @@ def add_parser(sub) -> None:
 
 def _run(args) -> str:
     doc = pattern_plan.read_document(args.file)
+    if args.pattern_command == 'sample':
+        return _sample(crease_pattern(doc), args)
     if args.pattern_command == 'info':
         many = crease_pattern(doc)
         if len(many.vertices) != 1:
@@ -83,6 +91,29 @@ def _run(args) -> str:
                       f"(time-optimal bound {report['time_optimal_bound']:.3f} s), charts "
                       f"{', '.join(report['charts'])}",
                       f"wrote {args.out}: {report['frames']} frames"])
+
+
+def _sample(pattern: CreasePattern, args) -> str:
+    """``pattern sample``: valid configurations, fold angles by crease (FOLD edge order of
+    ``crease_edges``) and their measured closure (m) and coupling residual (rad)."""
+    if args.seed is not None and args.seed < 0:
+        raise FoldInputError(f'--seed: {args.seed} must be >= 0')
+    states = sample_pattern(pattern, args.count, args.seed)
+    tree = pk.panel_tree(pattern)
+    samples = [{'fold_angles': s.fold_angles[pattern.creases].tolist(),
+                'coupling_residual': s.coupling_residual,
+                'closure_m': float(pk.closure_residual(
+                    pattern, s.fold_angles, tree, *pk.panel_poses(pattern, s.fold_angles, tree)))}
+               for s in states]
+    report = {'interior_vertices': len(pattern.vertices), 'requested': args.count,
+              'crease_edges': pattern.creases.tolist(), 'samples': samples}
+    if args.json:
+        return json.dumps(report)
+    lines = [f'{len(samples)} of {args.count} configurations (assignment kept, no '
+             'penetration); fold angles (deg) by FOLD edge ' + ','.join(
+                 str(e) for e in pattern.creases)]
+    lines += [' '.join(f'{a:+.1f}' for a in np.degrees(s['fold_angles'])) for s in samples]
+    return '\n'.join(lines)
 
 
 def _write(args, animation: dict) -> None:

@@ -195,3 +195,41 @@ def test_plan_draws_a_picture_when_asked(tmp_path):
               '--out', str(tmp_path / 'o.fold'), '--png', str(tmp_path / 'no' / 'x.png'))
     lines = bad.stderr.strip().splitlines()
     assert bad.returncode == 2 and len(lines) == 1 and lines[0].startswith('error: --png:')
+
+
+def test_sample_draws_valid_configurations_of_many_vertices(tmp_path):
+    from pattern_makers import miura
+    from scipy.spatial.transform import Rotation
+    from fold_planner.patterns import pattern_kinematics as pk
+    from fold_planner.patterns.crease_pattern import crease_pattern
+    from fold_planner.patterns.face_collision import penetrations
+    gamma = np.radians(70)
+    path = write(tmp_path, miura(3, 3, gamma=gamma), 'miura.fold')
+    pattern = crease_pattern(read_fold(path))
+    out = run('pattern', 'sample', path, '--count', '4', '--seed', '2', '--json')
+    assert out.returncode == 0, out.stderr
+    report = json.loads(out.stdout)
+    assert report['crease_edges'] == pattern.creases.tolist() and len(report['samples']) == 4
+    letters = pattern.doc.edges_assignment[pattern.creases]
+    tree = pk.panel_tree(pattern)
+    for sample in report['samples']:
+        rho = np.zeros(len(pattern.doc.edges_vertices))
+        rho[pattern.creases] = sample['fold_angles']
+        rot, shift = pk.panel_poses(pattern, rho, tree)
+        # every face placed by its own pose puts each vertex where its other faces do
+        where = {}
+        for f, face in enumerate(pattern.doc.faces_vertices):
+            p = pattern.panels[f]
+            for v in face:
+                x = rot[p] @ pattern.doc.flat_coords[v] + shift[p]
+                assert np.linalg.norm(where.setdefault(v, x) - x) < 1e-9
+        coords = np.array([where[v] for v in range(len(where))])
+        assert np.abs(pk.measured_fold_angles(pattern, coords)
+                      - rho[pattern.creases]).max() < 1e-9
+        assert np.all(rho[pattern.creases][letters == 'M'] <= 1e-12)
+        assert np.all(rho[pattern.creases][letters == 'V'] >= -1e-12)
+        assert not len(penetrations(pattern, coords))
+        assert Rotation.from_matrix(rot).magnitude().max() > 0.05        # not flat
+    bad = run('pattern', 'sample', path, '--count', '0')
+    lines = bad.stderr.strip().splitlines()
+    assert bad.returncode == 2 and len(lines) == 1 and lines[0].startswith('error: --count:')

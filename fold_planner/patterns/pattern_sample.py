@@ -1,0 +1,81 @@
+"""Random valid configurations of a crease pattern with many vertices.
+
+Each draw picks a crease at an interior vertex and a fold angle for it on the side of its
+assignment (uniform in ``(0, MAX_DRAW)`` rad in size), and solves the pattern for it
+(:func:`~fold_planner.patterns.pattern_solve.solve_pattern`); hinges between boundary
+vertices get a random angle of their own.  A draw is kept only when it keeps the assignment
+at every crease and no two faces penetrate.  The draws are valid, not uniform over the
+configuration space.
+"""
+
+from typing import List
+
+import numpy as np
+
+from fold_planner import budget
+from fold_planner.errors import FoldInputError, PlanningError
+from fold_planner.patterns.coupled import CoupledPattern, PatternState
+from fold_planner.patterns.crease_pattern import CreasePattern
+from fold_planner.patterns.face_collision import first_penetrating
+from fold_planner.patterns.pattern_kinematics import panel_poses, panel_tree, vertex_coords
+from fold_planner.patterns.pattern_solve import solve_pattern
+from fold_planner.tolerances import TOLERANCE
+
+#: Largest fold angle drawn for the driven crease, rad.
+MAX_DRAW = 0.9 * np.pi
+#: Draws per requested sample before giving up.
+DRAWS = 8
+#: Most samples of one call.
+MAX_SAMPLES = 1000
+
+
+def _side(letter: str, rng: np.random.Generator) -> float:
+    return -1.0 if letter == 'M' else 1.0 if letter == 'V' else float(rng.choice([-1, 1]))
+
+
+def _valid(system: CoupledPattern, state: PatternState, tree) -> bool:
+    """The assignment at every crease and no penetration."""
+    pattern = system.pattern
+    rho = state.fold_angles[pattern.creases]
+    letters = pattern.doc.edges_assignment[pattern.creases]
+    if np.any(rho[letters == 'M'] > TOLERANCE) or np.any(rho[letters == 'V'] < -TOLERANCE):
+        return False
+    coords = vertex_coords(pattern, *panel_poses(pattern, state.fold_angles[None], tree))
+    return first_penetrating(pattern, coords) is None
+
+
+def sample_pattern(pattern: CreasePattern, count: int, rng=None) -> List[PatternState]:
+    """Up to ``count`` valid configurations (fewer when ``DRAWS`` draws per sample do not
+    find them); ``rng`` seeds the draws.
+
+    Raises
+    ------
+    FoldInputError
+        ``count`` outside 1 .. ``MAX_SAMPLES``.
+    """
+    if not 1 <= count <= MAX_SAMPLES:
+        raise FoldInputError(f'--count: {count} must be in [1, {MAX_SAMPLES}]')
+    rng = np.random.default_rng(rng)
+    system, tree = CoupledPattern(pattern), panel_tree(pattern)
+    letters = pattern.doc.edges_assignment
+    inner = sorted(system.seen)
+    out: List[PatternState] = []
+    for _ in range(count * DRAWS):
+        if len(out) == count:
+            break
+        budget.check()
+        hinges = {int(e): _side(letters[e], rng) * rng.uniform(0.0, MAX_DRAW)
+                  for e in system.hinges()}
+        if inner:
+            e = int(rng.choice(inner))
+            try:
+                found = solve_pattern(system, {e: _side(letters[e], rng)
+                                               * rng.uniform(0.0, MAX_DRAW)}, rng, tries=2)
+            except PlanningError:
+                continue
+            state = system.state(np.concatenate(found.diagonals), found.signs, hinges)
+        else:
+            state = system.state(np.zeros(0), [], hinges)
+        if _valid(system, state, tree):
+            out.append(state)
+    return out
