@@ -54,6 +54,8 @@ class PatternState:
 #: (rad) they must reach, and the damping of their normal equations (relative to their
 #: largest diagonal entry: directions the equations do not see stay put).
 NEWTON_ITERATIONS, NEWTON_TOLERANCE, NEWTON_DAMPING = 8, 1e-13, 1e-12
+#: Residual (rad) below which Gauss-Newton that stops improving has met rounding: done.
+NEWTON_FLOOR = 1e-11
 #: Most unknowns whose Gauss-Newton steps are dense (sparse matrices cost more below it).
 DENSE_NEWTON = 64
 
@@ -172,22 +174,24 @@ class CoupledPattern:
         return x, r
 
     def _newton(self, residual, x: np.ndarray):
-        """Gauss-Newton (:func:`_gauss_newton_step`) from ``x`` while every iterate is inside every
-        DStretch (all triangles regular): ``(x, r)`` once converged to ``NEWTON_TOLERANCE``,
-        else ``(x, None)``."""
+        """Gauss-Newton (:func:`_gauss_newton_step`) from ``x`` while every iterate is inside
+        every DStretch (all triangles regular): ``(x, r)`` once converged (to
+        ``NEWTON_TOLERANCE``, or stalled at rounding below ``NEWTON_FLOOR``), else
+        ``(x, None)``."""
         if not len(x) or np.min(self.b - self.a @ x, initial=np.inf) <= ON_FACE:
             return x, None
         r, jac = residual(x)
+        size = before = np.max(np.abs(r), initial=0.0)
         for _ in range(NEWTON_ITERATIONS):
-            if np.max(np.abs(r), initial=0.0) <= NEWTON_TOLERANCE:
+            if size <= NEWTON_TOLERANCE or (size <= NEWTON_FLOOR and size > 0.5 * before):
                 return x, r
             x = x + _gauss_newton_step(jac, r)
-            if not np.all(np.isfinite(x)):
-                return x, None
-            if np.min(self.b - self.a @ x, initial=np.inf) <= ON_FACE:
+            if not np.all(np.isfinite(x)) or np.min(self.b - self.a @ x,
+                                                    initial=np.inf) <= ON_FACE:
                 return x, None
             r, jac = residual(x)
-        return x, (r if np.max(np.abs(r), initial=0.0) <= NEWTON_TOLERANCE else None)
+            before, size = size, np.max(np.abs(r), initial=0.0)
+        return x, (r if size <= NEWTON_FLOOR else None)
 
     def state(self, x: np.ndarray, signs: Sequence[np.ndarray],
               hinges: Optional[Dict[int, float]] = None) -> PatternState:

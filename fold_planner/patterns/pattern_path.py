@@ -77,6 +77,14 @@ def penetration(system: CoupledPattern, states: List[PatternState],
             f'{g} penetrate')
 
 
+def _predicted(solved: List[np.ndarray]) -> np.ndarray:
+    """The next point of a path in equal steps, extrapolated from its last (up to three)
+    points: quadratic, linear, or the last point."""
+    if len(solved) >= 3:
+        return 3 * solved[-1] - 3 * solved[-2] + solved[-3]
+    return 2 * solved[-1] - solved[-2] if len(solved) == 2 else solved[-1]
+
+
 def _first(system: CoupledPattern, driven: Dict[int, float], rng,
            like: Optional[List[PatternState]]) -> Tuple[np.ndarray, Tuple[np.ndarray, ...]]:
     """Stacked diagonals and signs of the first step: by Gauss-Newton from the first folded
@@ -125,13 +133,14 @@ def fold_from_flat(system: CoupledPattern, goal: Dict[int, float], step: float =
     steps = max(1, int(np.ceil(max(abs(a) for a in goal.values()) / step)))
     driven = {e: a for e, a in goal.items() if e not in free}
     x, signs = _first(system, {e: a / steps for e, a in driven.items()}, rng, like)
-    before = x
+    solved = [x]
     for k in range(1, steps + 1):
         budget.check()
         share = k / steps
         if k > 1:
-            guess, before = 2 * x - before, x          # predicted: on along the last step
-            x, r = system.solve(x, signs, {e: a * share for e, a in driven.items()}, guess)
+            x, r = system.solve(x, signs, {e: a * share for e, a in driven.items()},
+                                _predicted(solved))
+            solved = solved[-2:] + [x]
             if np.max(np.abs(r), initial=0.0) > IK_TOLERANCE:
                 raise NoPathError(f'goal: the path stops at {share:.0%} of the way: no '
                                   f'configuration in the same strata (residual '
