@@ -3,9 +3,11 @@
 * **Solve**: time to a configuration closed at every vertex with one driven crease at
   1 rad (Miura-ori 11x11; the waterbomb-like 10x10), ours (:func:`solve_pattern`: every
   vertex in its DStretch, closure exact by construction, the shared creases solved)
-  against :class:`pattern_baseline.JointAngleSolver` (Newton on the crease angles to a
-  closure of 1e-10).  Both are checked independently: the closure of the panels placed
-  from the fold angles (``pattern_kinematics.closure_residual``, m) and the assignment.
+  against the fold-angle solver
+  :class:`~fold_planner.patterns.joint_angles.JointAngleSolver` (Newton on the crease
+  angles to a closure of 1e-10).  Both are checked independently: the closure of the
+  panels placed from the fold angles (``pattern_kinematics.closure_residual``, m) and the
+  assignment.
 * **Plan**: flat to 120 deg on one valley crease of a 10x10 Miura-ori
   (:func:`plan_motion`: assignment, +-pi, penetration checked, timed) against the
   baseline's continuation (the driven crease in the same steps, Newton from the last
@@ -18,13 +20,13 @@ from typing import Dict
 import numpy as np
 
 from common import seconds as median_seconds
-from pattern_baseline import JointAngleSolver
 from fold_planner.errors import PlanningError
 from fold_planner.patterns import pattern_kinematics as pk
 from fold_planner.patterns.coupled import CoupledPattern
 from fold_planner.patterns.crease_pattern import crease_pattern
 from fold_planner.patterns.fold_format import read_fold
 from fold_planner.patterns.generators import miura, waterbomb
+from fold_planner.patterns.joint_angles import JointAngleSolver
 from fold_planner.patterns.pattern_motion import plan_motion
 from fold_planner.patterns.pattern_solve import solve_pattern
 

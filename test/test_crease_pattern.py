@@ -215,3 +215,17 @@ def test_faces_may_not_penetrate_along_a_path():
         fold_from_flat(system, dict.fromkeys(hinges, np.radians(150)))
     assert len(fold_from_flat(system, dict.fromkeys(hinges, np.radians(150)),
                               physical=False)) == 54
+
+
+def test_a_waterbomb_like_sheet_is_solved_from_a_fold_angle_start():
+    """Its vertex-by-vertex start misses (cycles of degree-4, 6 and 8 vertices); the start
+    from a fold-angle solution finds a configuration, exact at every vertex."""
+    from pattern_makers import waterbomb
+    from fold_planner.patterns.joint_start import joint_start
+    pattern = crease_pattern(read_fold(waterbomb(2, 2)))
+    system = CoupledPattern(pattern)
+    edge = int(next(e for e in pattern.creases if pattern.doc.edges_assignment[e] == 'V'))
+    x, signs = joint_start(system, {edge: 0.3}, np.random.default_rng(0))
+    assert np.min(system.b - system.a @ x) >= 0.0
+    state = solve_pattern(system, {edge: 0.3}, rng=0)
+    _check_state(pattern, state, {edge: 0.3})

@@ -20,6 +20,7 @@ from fold_planner.errors import (FoldInputError, GoalUnreachableError, PlanningE
                                  SuperSingularError)
 from fold_planner.patterns.coupled import CoupledPattern, PatternState
 from fold_planner.patterns.crease_pattern import ear_tree
+from fold_planner.patterns.joint_start import joint_start
 from fold_planner.planning.goals import goal_state
 from fold_planner.planning.targets import FoldAngleGoal
 from fold_planner.simplex.sampling import random_signs
@@ -114,6 +115,9 @@ def solve_pattern(system: CoupledPattern, driven: Dict[int, float], rng=0,
     """A configuration whose shared creases agree and whose driven creases (FOLD edge ->
     rad) have their angles, every vertex inside its DStretch.
 
+    Tries alternate the vertex-by-vertex start (:func:`start_state`) and a start from a
+    fold-angle solution (:func:`~fold_planner.patterns.joint_start.joint_start`).
+
     Raises
     ------
     GoalUnreachableError
@@ -126,9 +130,10 @@ def solve_pattern(system: CoupledPattern, driven: Dict[int, float], rng=0,
             raise FoldInputError(f'driven: edge {e} is no crease at an interior vertex (a '
                                  'hinge between boundary vertices is set, not solved)')
     best, why = np.inf, None
-    for _ in range(tries):
+    for attempt in range(tries):
+        start = start_state if attempt % 2 == 0 else joint_start
         try:
-            x0, signs = start_state(system, driven, rng)
+            x0, signs = start(system, driven, rng)
         except (PlanningError, SuperSingularError) as err:
             why = err
             continue

@@ -1,9 +1,13 @@
-"""The joint-angle baseline for crease patterns, written the way public rigid-origami solvers
-work: one unknown fold angle per crease, loop closure at every interior vertex in the
-Belcastro-Hull form ``prod_i R_x(rho_i) R_z(alpha_i) = I`` (three equations per vertex: the
-skew part of the product, which a rotation by pi also zeroes), a sparse Jacobian, damped
-Newton steps by LSMR.  It reports what it finds honestly: the full closure ``|M - I|``,
-whether the assignment holds, and whether the three-equation closure was a false one.
+"""Loop closure in fold angles, the way public rigid-origami solvers write it: one unknown
+fold angle per crease, closure at every interior vertex in the Belcastro-Hull form
+``prod_i R_x(rho_i) R_z(alpha_i) = I`` (three equations per vertex: the skew part of the
+product, which a rotation by pi also zeroes), a sparse Jacobian, damped Newton steps by
+LSMR.  It reports what it finds honestly: the full closure ``|M - I|``, whether the
+assignment holds, and whether the three-equation closure was a false one.
+
+The package uses it only to find starts (:mod:`~fold_planner.patterns.pattern_solve`), which
+every vertex's DStretch then makes exact; ``bench/pattern_bench.py`` times it as the
+baseline.
 """
 
 from typing import Dict

@@ -1,0 +1,82 @@
+"""Starts of the coupled solve from fold angles, for patterns whose vertex-by-vertex start
+misses (cycles of vertices whose single-vertex choices do not agree, e.g. the
+waterbomb-like tessellation).
+
+Loop closure in fold angles (:class:`~fold_planner.patterns.joint_angles.JointAngleSolver`)
+is solved from a random point on the assignment's side, of the driven creases' size, with
+the driven creases held; the panels placed from those fold angles give every vertex's crease
+directions, hence its diagonals and signs (``SingleVertexFold.inverse``), moved into its
+DStretch if rounding left them a hair outside.  The coupled solve then makes the shared
+creases agree with every vertex exact; the start itself is only a guess.
+"""
+
+from functools import lru_cache
+from typing import Dict, List, Tuple
+
+import numpy as np
+
+from fold_planner.errors import GoalUnreachableError
+from fold_planner.patterns.coupled import CoupledPattern
+from fold_planner.patterns.crease_pattern import CreasePattern
+from fold_planner.patterns.joint_angles import JointAngleSolver
+from fold_planner.patterns.pattern_kinematics import panel_poses, panel_tree, vertex_coords
+from fold_planner.simplex.sampling import random_signs
+
+#: Closure (|M - I|) a fold-angle solution must reach to serve as a start.
+CLOSED = 1e-9
+#: Newton iterations of one fold-angle solve.
+ITERATIONS = 60
+#: Halvings of the share by which diagonals rounded out of DStretch move back in.
+BISECTIONS = 50
+
+
+@lru_cache(maxsize=8)
+def _solver(pattern: CreasePattern) -> JointAngleSolver:
+    return JointAngleSolver(pattern)
+
+
+def _inside(fold, beta: np.ndarray) -> np.ndarray:
+    """Diagonals ``beta`` of ``fold`` moved towards its Chebyshev centre by the least share
+    (found by bisection) that puts them inside its DStretch."""
+    a, b = fold.stretch.matrix
+    if not fold.dof or np.min(b - a @ beta) >= 0.0:
+        return beta
+    towards = fold.stretch.chebyshev_center[0] - beta
+    low, high = 0.0, 1.0
+    for _ in range(BISECTIONS):
+        mid = 0.5 * (low + high)
+        low, high = (low, mid) if np.min(b - a @ (beta + mid * towards)) >= 0.0 else (mid, high)
+    return beta + high * towards
+
+
+def joint_start(system: CoupledPattern, driven: Dict[int, float],
+                rng: np.random.Generator) -> Tuple[np.ndarray, List[np.ndarray]]:
+    """Stacked diagonals and per-vertex signs (``+-1``) of a start (module docstring).
+
+    Raises
+    ------
+    GoalUnreachableError
+        The fold-angle solve did not close, or broke the assignment.
+    """
+    pattern = system.pattern
+    letters = pattern.doc.edges_assignment[pattern.creases]
+    size = max((abs(a) for a in driven.values()), default=0.1)
+    side = np.where(letters == 'M', -1.0, np.where(letters == 'V', 1.0, random_signs(
+        rng, letters.shape).astype(float)))
+    out = _solver(pattern).solve(driven, tolerance=CLOSED * 1e-2, iterations=ITERATIONS,
+                                 start=side * rng.uniform(0.0, 2.0 * size, len(letters)))
+    rho = out['fold_angles']
+    if out['closure'] > CLOSED or not out['assignment_kept']:
+        raise GoalUnreachableError(f"goal: no fold-angle start (closure {out['closure']:.3g}, "
+                                   f"assignment {'kept' if out['assignment_kept'] else 'broken'})")
+    angles = np.zeros(len(pattern.doc.edges_vertices))
+    angles[pattern.creases] = rho
+    coords = vertex_coords(pattern, *panel_poses(pattern, angles, panel_tree(pattern)))
+    ends = pattern.doc.edges_vertices
+    betas, signs = [], []
+    for v in pattern.vertices:
+        others = [int(b if a == v.vertex else a) for a, b in ends[v.edges]]
+        beta, sign = v.fold.inverse(coords[others] - coords[v.vertex], atol=1e-6)
+        betas.append(_inside(v.fold, beta))
+        signs.append(np.where(sign == 0, random_signs(rng, sign.shape), sign).astype(np.int8))
+    return (np.concatenate(betas) if betas else np.zeros(0)), signs
