@@ -5,12 +5,13 @@ import numpy as np
 import pytest
 import scipy.sparse
 
-from pattern_makers import miura
+from pattern_makers import fold_document, miura
 from fold_planner.patterns.coupled import CoupledPattern
 from fold_planner.patterns.crease_pattern import crease_pattern
 from fold_planner.patterns.fold_format import read_fold
 from fold_planner.patterns.pattern_motion import MIN_POINTS, plan_motion
 from fold_planner.patterns.stacked_angles import StackedAngles
+from fold_planner.planning.timing import RESOLUTION
 from fold_planner.simplex.kinematics import CreaseAngles, wrap
 from fold_planner.tolerances import IK_TOLERANCE
 
@@ -82,4 +83,24 @@ def test_motions_from_a_folded_state_go_back_the_way_it_came(miura_3x3, folded, 
             assert again.target_error < 1e-9
         else:
             assert len(again.states) == len(back)
-        assert np.abs(np.diff(again.positions, axis=0)).max() <= 0.05 * (1 + 1e-9)
+        assert np.abs(np.diff(again.positions, axis=0)).max() <= RESOLUTION * (1 + 1e-9)
+
+
+@pytest.mark.parametrize('degrees, resolution', [(30, 0.01), (30, 0.02), (-100, 0.02)])
+def test_no_crease_turns_by_more_than_the_resolution(miura_3x3, degrees, resolution):
+    letter = 'V' if degrees > 0 else 'M'
+    edge = int(next(e for e in miura_3x3.creases
+                    if miura_3x3.doc.edges_assignment[e] == letter))
+    motion = plan_motion(miura_3x3, {edge: np.radians(degrees)}, resolution=resolution)
+    assert np.abs(np.diff(motion.positions, axis=0)).max() <= resolution * (1 + 1e-9)
+    assert motion.target_error < 1e-9
+
+
+def test_a_sheet_of_hinges_alone_folds_in_steps():
+    """No interior vertex: two squares on one valley hinge."""
+    doc = fold_document(np.array([[0, 0], [1, 0], [1, 1], [0, 1], [2, 0], [2, 1]]),
+                        [[0, 1, 2, 3], [1, 4, 5, 2]], lambda u, v: 'V')
+    pattern = crease_pattern(read_fold(doc))
+    motion = plan_motion(pattern, {int(pattern.creases[0]): np.radians(30)})
+    assert motion.target_error == 0.0 and len(motion.states) > 20
+    assert np.abs(np.diff(motion.positions, axis=0)).max() <= RESOLUTION * (1 + 1e-9)

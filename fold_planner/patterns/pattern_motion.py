@@ -17,7 +17,7 @@ import numpy as np
 from fold_planner.patterns.coupled import CoupledPattern, PatternState
 from fold_planner.patterns.crease_pattern import CreasePattern
 from fold_planner.patterns.pattern_kinematics import panel_poses, panel_tree, vertex_coords
-from fold_planner.errors import NoPathError
+from fold_planner.errors import NoPathError, PlanningError
 from fold_planner.patterns.pattern_path import fold_from_flat, penetration
 from fold_planner.patterns.vertex_pattern import animation_document
 from fold_planner.planning import timing
@@ -32,6 +32,8 @@ MIN_POINTS = 5
 #: The first path is planned this many times coarser than ``resolution``; the largest turn
 #: of any crease along it then sets the step of the final one.
 COARSE = 4.0
+#: Passes that shrink the step until no crease turns by more than the resolution.
+PASSES = 4
 
 
 @dataclass(frozen=True, eq=False)
@@ -78,13 +80,18 @@ def _path(system: CoupledPattern, goal: Dict[int, float], resolution: float, rng
     step = min(COARSE * resolution, largest / (MIN_POINTS - 1)) if largest else resolution
     try:
         states = fold_from_flat(system, goal, step, rng, physical=False)
-    except NoPathError:                              # perhaps too coarse: at the fine step
-        step = fine
-        states = fold_from_flat(system, goal, step, rng, physical=False)
-    rho = np.array([s.fold_angles[system.pattern.creases] for s in states])
-    turn = float(np.abs(wrap(np.diff(rho, axis=0))).max(initial=0.0))
-    if turn > resolution * (1 + 1e-9):
-        return fold_from_flat(system, goal, step * resolution / turn, rng, physical, states)
+    except PlanningError:                            # perhaps too coarse: at the fine step
+        states = fold_from_flat(system, goal, fine, rng, physical=False)
+    for _ in range(PASSES):
+        rho = np.array([s.fold_angles[system.pattern.creases] for s in states])
+        turn = float(np.abs(wrap(np.diff(rho, axis=0))).max(initial=0.0))
+        if turn <= resolution:
+            break
+        used = largest / (len(states) - 1)               # the driven creases' step taken
+        states = fold_from_flat(system, goal, used * resolution / turn, rng, False, states)
+    else:
+        raise PlanningError(f'resolution: no path found whose creases turn by at most '
+                            f'{resolution:.3g} rad per point in {PASSES} passes')
     why = penetration(system, states) if physical else ''
     if why:
         raise NoPathError(f'goal: {why}')

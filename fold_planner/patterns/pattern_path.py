@@ -91,7 +91,8 @@ def _first(system: CoupledPattern, driven: Dict[int, float], rng,
     state of ``like`` in its strata when that converges (diagonals move with the square of
     the fold near flat), else :func:`solve_pattern` afresh."""
     if like is not None and len(like) > 1:
-        x0, x1 = (np.concatenate(s.diagonals) for s in like[:2])
+        x0, x1 = (np.concatenate(s.diagonals) if s.diagonals else np.zeros(0)
+                  for s in like[:2])
         known = {e: like[1].fold_angles[e] for e in driven}
         share = min(1.0, max((a / known[e] for e, a in driven.items() if known[e]),
                              default=1.0))
@@ -133,6 +134,23 @@ def fold_from_flat(system: CoupledPattern, goal: Dict[int, float], step: float =
     steps = max(1, int(np.ceil(max(abs(a) for a in goal.values()) / step)))
     driven = {e: a for e, a in goal.items() if e not in free}
     x, signs = _first(system, {e: a / steps for e, a in driven.items()}, rng, like)
+    states, why = _continued(system, states, (x, signs), goal, steps, JUMP * step)
+    if len(states) > 1:
+        states = states[:1] + _measured(system, states[1:])
+    hit = penetration(system, states) if physical else ''     # before any stop
+    if hit or why:
+        raise NoPathError(f'goal: {hit or why}')
+    return states
+
+
+def _continued(system: CoupledPattern, states: List[PatternState], first, goal: Dict,
+               steps: int, jump: float) -> Tuple[List[PatternState], str]:
+    """The path on from ``states`` (flat) in ``steps`` equal steps of the driven creases,
+    the first solved already (``first``: stacked diagonals and signs), and why it stopped
+    ('' when it reached the goal)."""
+    free = set(system.hinges().tolist())
+    driven = {e: a for e, a in goal.items() if e not in free}
+    x, signs = first
     solved = [x]
     for k in range(1, steps + 1):
         budget.check()
@@ -141,21 +159,16 @@ def fold_from_flat(system: CoupledPattern, goal: Dict[int, float], step: float =
             x, r = system.solve(x, signs, {e: a * share for e, a in driven.items()},
                                 _predicted(solved))
             solved = solved[-2:] + [x]
-            if np.max(np.abs(r), initial=0.0) > IK_TOLERANCE:
-                raise NoPathError(f'goal: the path stops at {share:.0%} of the way: no '
-                                  f'configuration in the same strata (residual '
-                                  f'{np.max(np.abs(r)):.3g} rad)')
+            if not np.max(np.abs(r), initial=0.0) <= IK_TOLERANCE:
+                return states, (f'the path stops at {share:.0%} of the way: no configuration '
+                                f'in the same strata (residual {np.max(np.abs(r)):.3g} rad)')
         state = system.quick_state(x, signs, {e: a * share for e, a in goal.items()
                                               if e in free})
-        why = _broken(system, state, states[-1], JUMP * step)
+        why = _broken(system, state, states[-1], jump)
         if why:
-            raise NoPathError(f'goal: the path stops at {share:.0%} of the way: {why}')
+            return states, f'the path stops at {share:.0%} of the way: {why}'
         states.append(state)
-    states = states[:1] + _measured(system, states[1:])
-    why = penetration(system, states) if physical else ''
-    if why:
-        raise NoPathError(f'goal: {why}')
-    return states
+    return states, ''
 
 
 def _measured(system: CoupledPattern, states: List[PatternState]) -> List[PatternState]:
@@ -169,7 +182,7 @@ def _measured(system: CoupledPattern, states: List[PatternState]) -> List[Patter
     creases = system.pattern.creases
     for quick, sure in zip(states, measured):
         gap = np.abs(wrap(quick.fold_angles[creases] - sure.fold_angles[creases]))
-        if gap.max(initial=0.0) > AGREE or sure.coupling_residual > IK_TOLERANCE:
+        if not (gap.max(initial=0.0) <= AGREE and sure.coupling_residual <= IK_TOLERANCE):
             raise RuntimeError(f'fold_from_flat: the measured fold angles differ from the '
                                f"solver's by {gap.max():.3g} rad (coupling residual "
                                f'{sure.coupling_residual:.3g} rad)')
