@@ -56,8 +56,9 @@ class PatternState:
 NEWTON_ITERATIONS, NEWTON_TOLERANCE, NEWTON_DAMPING = 8, 1e-13, 1e-12
 #: Residual (rad) below which Gauss-Newton that stops improving has met rounding: done.
 NEWTON_FLOOR = 1e-11
-#: Most unknowns whose Gauss-Newton steps are dense (sparse matrices cost more below it).
-DENSE_NEWTON = 64
+#: Most unknowns whose Jacobians are assembled dense, and whose Gauss-Newton steps are
+#: solved dense (sparse matrices cost more below them).
+DENSE_NEWTON, DENSE_STEP = 400, 400
 
 #: Relative size of a singular value of the equations' Jacobian that counts for its rank:
 #: next to flat (fold angles of 1e-3 rad) a true null direction shows as about 1e-10.
@@ -81,6 +82,7 @@ class CoupledPattern:
             for i, e in enumerate(v.edges.tolist()):
                 self.seen.setdefault(e, []).append((k, i))
         self._stacked: Dict[frozenset, StackedAngles] = {}
+        self._picks: Dict[tuple, tuple] = {}
         self._every = [(k, i) for k, v in enumerate(pattern.vertices) for i in range(v.fold.n)]
         at = {pair: q for q, pair in enumerate(self._every)}    # (vertex, crease) -> column
         self._edges = np.array(list(self.seen), dtype=int)
@@ -119,19 +121,26 @@ class CoupledPattern:
             self._stacked[wanted] = angles
         return angles
 
+    def _equations(self, driven: Tuple[int, ...]):
+        """The stacked angles and the matrix picking the equations' terms from them (the
+        shared creases, then the ``driven`` FOLD edges), kept per driven set."""
+        if driven not in self._picks:
+            terms, targets = self._rows(dict.fromkeys(driven, 0.0))
+            angles = self._angles(frozenset((k, i) for _, k, i, _ in terms))
+            coefficient, row, col = zip(*((c, r, angles.index[(k, i)])
+                                          for r, k, i, c in terms)) if terms else ((), (), ())
+            self._picks[driven] = angles, scipy.sparse.csr_matrix(
+                (coefficient, (row, col)), shape=(len(targets), angles.rows))
+        return self._picks[driven]
+
     def residual_function(self, signs: Sequence[np.ndarray], driven: Dict[int, float],
                           dense: bool = False):
         """``x -> (r, J)`` of the equations at stacked diagonals ``x`` with ``signs`` (J
         scipy.sparse, or an ndarray when ``dense``)."""
-        terms, targets = self._rows(driven)
-        angles = self._angles(frozenset((k, i) for _, k, i, _ in terms))
-        coefficient, row, col = zip(*((c, r, angles.index[(k, i)]) for r, k, i, c in terms)) \
-            if terms else ((), (), ())
-        pick = scipy.sparse.csr_matrix((coefficient, (row, col)),
-                                       shape=(len(targets), angles.rows))
+        angles, pick = self._equations(tuple(driven))
+        targets = np.concatenate([np.zeros(len(self.pattern.shared)),
+                                  np.array(list(driven.values()), dtype=float)])
         stacked = np.concatenate(signs) if len(signs) else np.zeros(0)
-        if dense:
-            pick = pick.toarray()
 
         def residual(x: np.ndarray) -> Tuple[np.ndarray, scipy.sparse.csr_matrix]:
             rho, jac = angles.linearise(x, stacked, dense)
@@ -257,16 +266,18 @@ class CoupledPattern:
 
 def _gauss_newton_step(jac, r: np.ndarray) -> np.ndarray:
     """The step (d,) of the normal equations ``(J^T J + mu I) s = -J^T r``, ``mu``
-    ``NEWTON_DAMPING`` of their largest diagonal entry: dense for an ndarray ``J``, else by
-    sparse LU; NaN when the factorisation fails."""
-    if isinstance(jac, np.ndarray):
-        normal = jac.T @ jac
-        mu = NEWTON_DAMPING * max(float(np.diag(normal).max(initial=0.0)), 1e-300)
+    ``NEWTON_DAMPING`` of their largest diagonal entry: by dense Cholesky up to
+    ``DENSE_STEP`` unknowns, else by sparse LU; NaN when the factorisation fails."""
+    if jac.shape[1] <= DENSE_STEP:
+        dense = jac if isinstance(jac, np.ndarray) else jac.toarray()
+        normal = dense.T @ dense
+        normal[np.diag_indices_from(normal)] += NEWTON_DAMPING * max(
+            float(np.diag(normal).max(initial=0.0)), 1e-300)
         try:
-            return scipy.linalg.solve(normal + mu * np.eye(len(normal)), -(jac.T @ r),
-                                      assume_a='pos', check_finite=False)
+            factor = scipy.linalg.cho_factor(normal, check_finite=False)
         except (np.linalg.LinAlgError, ValueError):
             return np.full(jac.shape[1], np.nan)
+        return scipy.linalg.cho_solve(factor, -(dense.T @ r), check_finite=False)
     normal = (jac.T @ jac).tocsc()
     mu = NEWTON_DAMPING * max(float(normal.diagonal().max(initial=0.0)), 1e-300)
     try:

@@ -18,7 +18,7 @@ from fold_planner.patterns.coupled import CoupledPattern, PatternState
 from fold_planner.patterns.crease_pattern import CreasePattern
 from fold_planner.patterns.pattern_kinematics import panel_poses, panel_tree, vertex_coords
 from fold_planner.errors import NoPathError, PlanningError
-from fold_planner.patterns.pattern_path import fold_from_flat, penetration
+from fold_planner.patterns.pattern_path import checked, fold_from_flat
 from fold_planner.patterns.vertex_pattern import animation_document
 from fold_planner.planning import timing
 from fold_planner.planning.speed_profile import rest_to_rest
@@ -32,8 +32,9 @@ MIN_POINTS = 5
 #: The first path is planned this many times coarser than ``resolution``; the largest turn
 #: of any crease along it then sets the step of the final one.
 COARSE = 4.0
-#: Passes that shrink the step until no crease turns by more than the resolution.
-PASSES = 4
+#: Passes that shrink the step until no crease turns by more than the resolution, and the
+#: margin they aim below it (the largest turn is not quite proportional to the step).
+PASSES, MARGIN = 4, 0.97
 
 
 @dataclass(frozen=True, eq=False)
@@ -88,11 +89,12 @@ def _path(system: CoupledPattern, goal: Dict[int, float], resolution: float, rng
         if turn <= resolution:
             break
         used = largest / (len(states) - 1)               # the driven creases' step taken
-        states = fold_from_flat(system, goal, used * resolution / turn, rng, False, states)
+        states = fold_from_flat(system, goal, used * MARGIN * resolution / turn, rng, False,
+                                states)
     else:
         raise PlanningError(f'resolution: no path found whose creases turn by at most '
                             f'{resolution:.3g} rad per point in {PASSES} passes')
-    why = penetration(system, states) if physical else ''
+    why = checked(system, states, physical)
     if why:
         raise NoPathError(f'goal: {why}')
     return states
@@ -150,8 +152,8 @@ def plan_motion(pattern: CreasePattern, goal: Dict[int, float], max_velocity=1.0
     amax = timing.limits(max_acceleration, len(creases), 'max_acceleration')
     resolution = min(timing.check_resolution(resolution), FRAME_STEP)
     system = CoupledPattern(pattern)
-    why = penetration(system, list(back)[::-1], 'the way back to flat') \
-        if physical and len(back) > 1 else ''
+    why = checked(system, list(back)[::-1], physical, 'the way back to flat') \
+        if len(back) > 1 else ''
     if why:                      # planned as a linkage: the way back is not physical
         raise NoPathError(f'goal: {why}')
     forward = _path(system, goal, resolution, rng, physical)

@@ -6,8 +6,9 @@ which picks each vertex's stratum by its assignment), every later one from the p
 state in the same strata (:meth:`CoupledPattern.solve`).  Every state of the path is
 checked, independently of how it was found: the equations hold (``IK_TOLERANCE``), the
 shared creases agree, the assignment is kept, no crease passes +-pi, and no crease turns by
-more than ``JUMP`` steps between two states (a jump would be another branch), and, for a
-physical path, no two faces penetrate.
+more than ``JUMP`` steps between two states (a jump would be another branch), the panels
+placed in 3D from every state's fold angles close (:func:`checked`, from the fold angles
+alone), and, for a physical path, no two faces penetrate.
 """
 
 from typing import Dict, List, Optional, Tuple
@@ -18,7 +19,8 @@ from fold_planner import budget
 from fold_planner.errors import FoldInputError, NoPathError
 from fold_planner.patterns.coupled import CoupledPattern, PatternState
 from fold_planner.patterns.face_collision import first_penetrating
-from fold_planner.patterns.pattern_kinematics import panel_poses, panel_tree, vertex_coords
+from fold_planner.patterns.pattern_kinematics import (closure_residual, panel_poses,
+                                                      panel_tree, vertex_coords)
 from fold_planner.patterns.pattern_solve import solve_pattern
 from fold_planner.simplex.kinematics import wrap
 from fold_planner.tolerances import IK_TOLERANCE, TOLERANCE
@@ -27,8 +29,9 @@ from fold_planner.tolerances import IK_TOLERANCE, TOLERANCE
 STEP = 0.05
 #: A crease that turns by more than this many steps between two states has jumped.
 JUMP = 10.0
-#: Largest difference of the solver's fold angles and the measured ones on a path, rad.
-AGREE = 1e-9
+#: Largest disagreement of the panels placed from a state's fold angles across the creases
+#: the panel tree does not cross, relative to the pattern's size (or m, below 1 m).
+CLOSED = 1e-8
 
 
 def flat_state(system: CoupledPattern) -> PatternState:
@@ -62,14 +65,23 @@ def _broken(system: CoupledPattern, state: PatternState, last: PatternState,
     return ''
 
 
-def penetration(system: CoupledPattern, states: List[PatternState],
-                what: str = 'the path') -> str:
-    """Where the path of ``states`` (called ``what``) first has two faces penetrating, or
-    ''."""
+def checked(system: CoupledPattern, states: List[PatternState], physical: bool = True,
+            what: str = 'the path') -> str:
+    """Check the path of ``states`` (called ``what``) in 3D: the panels placed from each
+    state's fold angles must close (``CLOSED`` of the pattern's size; else a bug, raised as
+    RuntimeError), and with ``physical`` no two faces may penetrate.  Where it first
+    penetrates, or ''."""
     pattern = system.pattern
-    rot, shift = panel_poses(pattern, np.array([s.fold_angles for s in states]),
-                             panel_tree(pattern))
-    hit = first_penetrating(pattern, vertex_coords(pattern, rot, shift))
+    tree = panel_tree(pattern)
+    rho = np.array([s.fold_angles for s in states])
+    rot, shift = panel_poses(pattern, rho, tree)
+    miss = closure_residual(pattern, rho, tree, rot, shift)
+    size = float(np.linalg.norm(np.ptp(pattern.doc.flat_coords, axis=0)))
+    open_ = np.flatnonzero(~(miss <= CLOSED * max(size, 1.0)))
+    if open_.size:
+        raise RuntimeError(f'{what}: state {open_[0]} does not close: its panels miss by '
+                           f'{miss[open_[0]]:.3g} m')
+    hit = first_penetrating(pattern, vertex_coords(pattern, rot, shift)) if physical else None
     if hit is None:
         return ''
     k, (f, g) = hit
@@ -135,9 +147,7 @@ def fold_from_flat(system: CoupledPattern, goal: Dict[int, float], step: float =
     driven = {e: a for e, a in goal.items() if e not in free}
     x, signs = _first(system, {e: a / steps for e, a in driven.items()}, rng, like)
     states, why = _continued(system, states, (x, signs), goal, steps, JUMP * step)
-    if len(states) > 1:
-        states = states[:1] + _measured(system, states[1:])
-    hit = penetration(system, states) if physical else ''     # before any stop
+    hit = checked(system, states, physical)                    # before any stop
     if hit or why:
         raise NoPathError(f'goal: {hit or why}')
     return states
@@ -169,21 +179,3 @@ def _continued(system: CoupledPattern, states: List[PatternState], first, goal: 
             return states, f'the path stops at {share:.0%} of the way: {why}'
         states.append(state)
     return states, ''
-
-
-def _measured(system: CoupledPattern, states: List[PatternState]) -> List[PatternState]:
-    """``states`` (one stratum) with their fold angles measured by every vertex's own
-    forward kinematics, batched: they must agree with the solver's to ``AGREE`` rad and
-    close the shared creases to ``IK_TOLERANCE`` (else a bug, not an outcome)."""
-    xs = np.array([np.concatenate(s.diagonals) if s.diagonals else np.zeros(0)
-                   for s in states])
-    hinges = [{int(e): float(s.fold_angles[e]) for e in system.hinges()} for s in states]
-    measured = system.states(xs, states[0].signs, hinges)
-    creases = system.pattern.creases
-    for quick, sure in zip(states, measured):
-        gap = np.abs(wrap(quick.fold_angles[creases] - sure.fold_angles[creases]))
-        if not (gap.max(initial=0.0) <= AGREE and sure.coupling_residual <= IK_TOLERANCE):
-            raise RuntimeError(f'fold_from_flat: the measured fold angles differ from the '
-                               f"solver's by {gap.max():.3g} rad (coupling residual "
-                               f'{sure.coupling_residual:.3g} rad)')
-    return measured
