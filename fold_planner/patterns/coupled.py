@@ -12,6 +12,7 @@ vertex at either end (a hinge between boundary vertices) folds freely: its angle
 """
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
@@ -89,6 +90,13 @@ class CoupledPattern:
         self._first = np.array([at[seen[0]] for seen in self.seen.values()], dtype=int)
         both = [seen for seen in self.seen.values() if len(seen) == 2]
         self._ends = np.array([[at[a], at[b]] for a, b in both], dtype=int).reshape(-1, 2)
+
+    @cached_property
+    def flat(self) -> PatternState:
+        """The flat pattern as a state: every vertex at its exact flat deformation."""
+        flats = [v.fold.flat() for v in self.pattern.vertices]
+        return PatternState(tuple(f.diagonals for f in flats), tuple(f.signs for f in flats),
+                            np.zeros(len(self.pattern.doc.edges_vertices)), 0.0)
 
     def split(self, x: np.ndarray) -> List[np.ndarray]:
         """Per-vertex diagonals from the stacked vector ``x``."""

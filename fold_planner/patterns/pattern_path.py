@@ -35,10 +35,9 @@ CLOSED = 1e-8
 
 
 def flat_state(system: CoupledPattern) -> PatternState:
-    """The flat pattern as a state: every vertex at its exact flat deformation."""
-    flats = [v.fold.flat() for v in system.pattern.vertices]
-    return PatternState(tuple(f.diagonals for f in flats), tuple(f.signs for f in flats),
-                        np.zeros(len(system.pattern.doc.edges_vertices)), 0.0)
+    """The flat pattern as a state: every vertex at its exact flat deformation (one object
+    per system: do not modify it)."""
+    return system.flat
 
 
 def _broken(system: CoupledPattern, state: PatternState, last: PatternState,
