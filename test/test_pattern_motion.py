@@ -104,3 +104,17 @@ def test_a_sheet_of_hinges_alone_folds_in_steps():
     motion = plan_motion(pattern, {int(pattern.creases[0]): np.radians(30)})
     assert motion.target_error == 0.0 and len(motion.states) > 20
     assert np.abs(np.diff(motion.positions, axis=0)).max() <= RESOLUTION * (1 + 1e-9)
+
+
+@pytest.mark.parametrize('letter', ['V', 'M'])
+def test_a_miura_ori_folds_flat_to_plus_minus_pi(letter):
+    """Fully folded: every crease ends at +pi (valley) or -pi (mountain), never wrapped to
+    the other sign, and the trajectory never passes +-pi."""
+    pattern = crease_pattern(read_fold(miura(3, 3)))
+    edge = int(next(e for e in pattern.creases if pattern.doc.edges_assignment[e] == letter))
+    motion = plan_motion(pattern, {edge: np.pi if letter == 'V' else -np.pi})
+    letters = pattern.doc.edges_assignment[pattern.creases]
+    final = motion.positions[-1]
+    assert np.allclose(final, np.where(letters == 'V', np.pi, -np.pi), atol=1e-9)
+    assert np.all(np.abs(motion.positions) <= np.pi + 1e-12)
+    assert np.allclose(motion.states[-1].fold_angles[pattern.creases], final, atol=1e-12)

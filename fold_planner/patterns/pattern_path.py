@@ -11,6 +11,7 @@ placed in 3D from every state's fold angles close (:func:`checked`, from the fol
 alone), and, for a physical path, no two faces penetrate.
 """
 
+import dataclasses
 from typing import Dict, List, Optional, Tuple
 
 import numpy as np
@@ -38,6 +39,19 @@ def flat_state(system: CoupledPattern) -> PatternState:
     """The flat pattern as a state: every vertex at its exact flat deformation (one object
     per system: do not modify it)."""
     return system.flat
+
+
+def _continuous(system: CoupledPattern, state: PatternState,
+                last: PatternState) -> PatternState:
+    """``state`` with a crease fully folded (within ``TOLERANCE`` of +-pi, which ``wrap``
+    reads as +pi) given the sign it came from: a mountain at -pi stays -pi."""
+    rho = state.fold_angles.copy()
+    e = system.pattern.creases
+    flip = (np.abs(rho[e]) > np.pi - TOLERANCE) & (rho[e] * last.fold_angles[e] < 0)
+    if not flip.any():
+        return state
+    rho[e[flip]] -= 2 * np.pi * np.sign(rho[e[flip]])
+    return dataclasses.replace(state, fold_angles=rho)
 
 
 def _broken(system: CoupledPattern, state: PatternState, last: PatternState,
@@ -171,8 +185,8 @@ def _continued(system: CoupledPattern, states: List[PatternState], first, goal: 
             if not np.max(np.abs(r), initial=0.0) <= IK_TOLERANCE:
                 return states, (f'the path stops at {share:.0%} of the way: no configuration '
                                 f'in the same strata (residual {np.max(np.abs(r)):.3g} rad)')
-        state = system.quick_state(x, signs, {e: a * share for e, a in goal.items()
-                                              if e in free})
+        state = _continuous(system, system.quick_state(
+            x, signs, {e: a * share for e, a in goal.items() if e in free}), states[-1])
         why = _broken(system, state, states[-1], jump)
         if why:
             return states, f'the path stops at {share:.0%} of the way: {why}'
