@@ -154,3 +154,42 @@ def test_the_installed_node_starts_on_a_sheet_and_describes_it(sheet):
             assert res.n == len(pattern.creases)
     finally:
         stop(proc)
+
+
+def test_topics_keep_their_rate_while_a_large_pattern_plans(tmp_path):
+    """A 10x10 Miura-ori (81 vertices) plans for about a second or more: joint_states keep
+    coming at the publish rate meanwhile, and a service asked during the plan answers."""
+    import threading
+    import time
+    path = tmp_path / 'miura10.fold'
+    path.write_text(json.dumps(miura(10, 10)))
+    pattern = crease_pattern(read_fold(str(path)))
+    ns = f'/sheet{next(_RUNS)}'
+    name = ns + '/fold_planner_node/'
+    with running_node(ns, pattern_file=str(path), publish_rate=20.0) as (_, probe):
+        arrivals = []
+        probe.node.create_subscription(JointState, ns + '/joint_states',
+                                       lambda _: arrivals.append(time.monotonic()), 10)
+        probe.wait_for(lambda: len(arrivals) > 5)
+        edge = int(next(e for e in pattern.creases if pattern.doc.edges_assignment[e] == 'V'))
+        answers = {}
+
+        def plan() -> None:
+            goal = FoldGoal(type=FoldGoal.TYPE_FOLD_ANGLES, creases=[edge],
+                            fold_angles=[np.radians(120.0)])
+            answers['plan'] = probe.call(PlanPath, name + 'plan_path',
+                                         PlanPath.Request(goal=goal, **FAST), timeout=60.0)
+            answers['end'] = time.monotonic()
+        began = time.monotonic()
+        worker = threading.Thread(target=plan)
+        worker.start()
+        time.sleep(0.2)
+        describe = probe.call(DescribeFold, name + 'describe_fold', DescribeFold.Request(),
+                              timeout=60.0)
+        worker.join(timeout=90.0)
+        assert answers['plan'].success, answers['plan'].message
+        assert describe.success and describe.interior_vertices == 81
+        during = [t for t in arrivals if began <= t <= answers['end']]
+        gaps = np.diff([began] + during + [answers['end']])
+        took = answers['end'] - began
+        assert took > 0.3 and gaps.max() < 0.5, (took, gaps.max())
