@@ -75,8 +75,8 @@ _FLOOR = 1e-3
 
 
 @dataclass(frozen=True)
-class Trajectory:
-    """A time-parametrised crease-angle trajectory, every point a valid deformation.
+class JointMotion:
+    """Timed joint points: what a JointTrajectory message carries.
 
     Attributes
     ----------
@@ -85,6 +85,28 @@ class Trajectory:
         Seconds, strictly increasing, starting at 0.
     positions, velocities, accelerations : ndarray, shape (N, n)
         Fold angles (rad, unwrapped along the trajectory), rad/s, rad/s^2.
+    """
+
+    joint_names: Tuple[str, ...]
+    time_from_start: np.ndarray
+    positions: np.ndarray
+    velocities: np.ndarray
+    accelerations: np.ndarray
+
+    @property
+    def duration(self) -> float:
+        """Time of the last point, s."""
+        return float(self.time_from_start[-1])
+
+
+@dataclass(frozen=True)
+class Trajectory(JointMotion):
+    """A time-parametrised crease-angle trajectory, every point a valid deformation.
+
+    Attributes
+    ----------
+    joint_names, time_from_start, positions, velocities, accelerations
+        As in :class:`JointMotion`.
     diagonals : ndarray, shape (N, n - 3)
         Shape parameters of every point in the plan's chart, rad.
     signs : ndarray of int8, shape (N, n - 2)
@@ -99,21 +121,11 @@ class Trajectory:
         crease that moves furthest.
     """
 
-    joint_names: Tuple[str, ...]
-    time_from_start: np.ndarray
-    positions: np.ndarray
-    velocities: np.ndarray
-    accelerations: np.ndarray
     diagonals: np.ndarray
     signs: np.ndarray
     segment: np.ndarray
     crease_directions: np.ndarray
     time_optimal_bound: float
-
-    @property
-    def duration(self) -> float:
-        """Time of the last point, s."""
-        return float(self.time_from_start[-1])
 
     def state_at(self, t: float) -> Tuple[np.ndarray, np.ndarray]:
         """Shape parameters (n - 3,) and signs (n - 2,) at time ``t`` (s), clamped.

@@ -108,7 +108,7 @@ def segment_msgs(segments: Sequence[planner.Segment]) -> List[PathSegment]:
             for s in segments]
 
 
-def trajectory_msg(trajectory: timing.Trajectory, header: Header) -> JointTrajectory:
+def trajectory_msg(trajectory: timing.JointMotion, header: Header) -> JointTrajectory:
     """JointTrajectory of a crease-angle trajectory: rad, rad/s, rad/s^2, time in s."""
     nanos = np.round(trajectory.time_from_start * 1e9).astype(np.int64)
     points = []

@@ -30,6 +30,7 @@ from fold_planner.patterns.pattern_kinematics import panel_poses, panel_tree, ve
 from fold_planner.patterns.pattern_motion import plan_motion, PatternMotion
 from fold_planner.patterns.pattern_path import flat_state
 from fold_planner.patterns.pattern_solve import dof_at_flat
+from fold_planner.planning.timing import JointMotion
 from fold_planner.ros import conversions
 from fold_planner_interfaces.msg import FoldGoal
 
@@ -68,22 +69,11 @@ class SheetPose:
 
 
 @dataclass(frozen=True, eq=False)
-class SheetTrajectory:
-    """A timed sheet motion in the fields ``conversions.trajectory_msg`` reads: names,
-    times (s), positions (rad), velocities (rad/s), accelerations (rad/s^2), and a lower
-    bound on its duration (s)."""
+class SheetTrajectory(JointMotion):
+    """A timed sheet motion (:class:`~fold_planner.planning.timing.JointMotion`, which
+    ``conversions.trajectory_msg`` reads) and a lower bound on its duration, s."""
 
-    joint_names: Tuple[str, ...]
-    time_from_start: np.ndarray
-    positions: np.ndarray
-    velocities: np.ndarray
-    accelerations: np.ndarray
     time_optimal_bound: float
-
-    @property
-    def duration(self) -> float:
-        """s."""
-        return float(self.time_from_start[-1])
 
 
 class Sheet:
