@@ -3,8 +3,10 @@ creases' fold angles solved to agree.
 
 The unknowns are the diagonals of every interior vertex, stacked; each vertex keeps its
 signs (its stratum).  The equations are one per shared crease (the fold angle seen from its
-two ends agree) and one per driven crease (its fold angle is the goal's).  They are solved by
-the package's Levenberg-Marquardt inside the polytope of all the vertices' DStretches
+two ends agree) and one per driven crease (its fold angle is the goal's), evaluated for every
+vertex at once (:class:`~fold_planner.patterns.stacked_angles.StackedAngles`).  They are
+solved by Gauss-Newton while its iterates stay strictly inside every DStretch, else by the
+package's Levenberg-Marquardt inside the polytope of all the vertices' DStretches
 (:func:`~fold_planner.planning.fold_jacobian.least_squares`): every iterate is a valid
 deformation of every vertex, so closure holds at every vertex at every step, exactly, and
 the coupling residual is the only error, measured and reported.  A crease with no interior

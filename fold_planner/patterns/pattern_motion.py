@@ -4,7 +4,7 @@ The path is :func:`~fold_planner.patterns.pattern_path.fold_from_flat` with step
 enough that no crease turns by more than ``resolution`` between two points (tried once
 ``COARSE`` times coarser on the driven creases, then again scaled by the largest turn seen).  A
 motion from a folded state first goes back to flat the way that state was reached (the
-reversed path of ``back``, every state of it checked when it was planned), at rest at flat.
+reversed path of ``back``, checked again in 3D), at rest at flat.
 Its crease angles are timed rest to rest under per-crease velocity and acceleration limits
 by the planner's own profile (:func:`~fold_planner.planning.speed_profile.rest_to_rest`).
 """
