@@ -60,7 +60,7 @@ def panel_tree(pattern: CreasePattern, base: int = 0) -> PanelTree:
     return PanelTree(base, steps, np.array([e for e in joints if e not in used], dtype=int))
 
 
-def _rotation(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
+def rotation(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
     """Rotation matrices (..., 3, 3) about unit ``axis`` (3,) by ``angle`` (...), rad."""
     k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]],
                   [-axis[1], axis[0], 0.0]])
@@ -80,7 +80,7 @@ def panel_poses(pattern: CreasePattern, fold_angles: np.ndarray,
     for panel, parent, e, sign in tree.steps:
         a, b = doc.flat_coords[doc.edges_vertices[e]]
         axis = (b - a) / np.linalg.norm(b - a)
-        turn = _rotation(axis, sign * rho[..., e])
+        turn = rotation(axis, sign * rho[..., e])
         rot[..., panel, :, :] = rot[..., parent, :, :] @ turn
         moved = a - turn @ a
         shift[..., panel, :] = (rot[..., parent, :, :] @ moved[..., None])[..., 0] \
@@ -117,7 +117,7 @@ def closure_residual(pattern: CreasePattern, fold_angles: np.ndarray, tree: Pane
     for e in tree.closing.tolist():
         right, left = (int(pattern.panels[f]) for f in doc.edges_faces[e][::-1])
         a, b = doc.flat_coords[doc.edges_vertices[e]]
-        turn = _rotation((b - a) / np.linalg.norm(b - a), np.asarray(fold_angles)[..., e])
+        turn = rotation((b - a) / np.linalg.norm(b - a), np.asarray(fold_angles)[..., e])
         want = rot[..., right, :, :] @ turn
         miss = np.abs(want - rot[..., left, :, :]).max(axis=(-1, -2)) * size
         far = (rot[..., right, :, :] @ b + shift[..., right, :]) \
