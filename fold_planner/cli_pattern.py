@@ -14,10 +14,11 @@ from typing import List
 
 import numpy as np
 
-from fold_planner.cli_args import add_motion_arguments, motion_arguments, parse_fold_angles
+from fold_planner.cli_args import (add_motion_arguments, motion_arguments, number,
+                                   parse_fold_angles)
 from fold_planner.errors import FoldInputError
 from fold_planner.patterns import pattern_plan
-from fold_planner.patterns.coupled import CoupledPattern
+from fold_planner.patterns.coupled import CoupledPattern, TOLERANCE_RANGE
 from fold_planner.patterns.crease_pattern import CreasePattern, crease_pattern
 from fold_planner.patterns import pattern_kinematics as pk
 from fold_planner.patterns.pattern_motion import motion_animation, plan_motion
@@ -25,7 +26,7 @@ from fold_planner.patterns.pattern_sample import sample_pattern
 from fold_planner.patterns.pattern_solve import dof_at_flat
 from fold_planner.patterns.vertex_pattern import write_fold
 from fold_planner.planning.targets import FoldAngleGoal
-from fold_planner.tolerances import REACHED
+from fold_planner.tolerances import IK_TOLERANCE, REACHED
 
 
 def add_parser(sub) -> None:
@@ -52,6 +53,11 @@ def add_parser(sub) -> None:
     plan.add_argument('--out', help='the animation, a FOLD file (required)')
     plan.add_argument('--png', help='also draw the crease pattern and a few frames of the '
                       'folding to this PNG file (needs matplotlib)')
+    for cmd in (sample, plan):
+        cmd.add_argument('--tolerance', default=str(IK_TOLERANCE),
+                         help='several vertices: largest residual of the equations kept, rad '
+                         f'in [{TOLERANCE_RANGE[0]:g}, {TOLERANCE_RANGE[1]:g}] (raise it to '
+                         'the rounding of a pattern whose coordinates were rounded)')
     pattern.set_defaults(handler=_run)
 
 
@@ -98,7 +104,7 @@ def _sample(pattern: CreasePattern, args) -> str:
     ``crease_edges``) and their measured closure (m) and coupling residual (rad)."""
     if args.seed is not None and args.seed < 0:
         raise FoldInputError(f'--seed: {args.seed} must be >= 0')
-    states = sample_pattern(pattern, args.count, args.seed)
+    states = sample_pattern(pattern, args.count, args.seed, _tolerance(args))
     tree = pk.panel_tree(pattern)
     samples = [{'fold_angles': s.fold_angles[pattern.creases].tolist(),
                 'coupling_residual': s.coupling_residual,
@@ -114,6 +120,15 @@ def _sample(pattern: CreasePattern, args) -> str:
                  str(e) for e in pattern.creases)]
     lines += [' '.join(f'{a:+.1f}' for a in np.degrees(s['fold_angles'])) for s in samples]
     return '\n'.join(lines)
+
+
+def _tolerance(args) -> float:
+    """``--tolerance``, checked."""
+    tolerance = number(args.tolerance, '--tolerance')
+    if not TOLERANCE_RANGE[0] <= tolerance <= TOLERANCE_RANGE[1]:
+        raise FoldInputError(f'--tolerance: {args.tolerance} rad is not in '
+                             f'[{TOLERANCE_RANGE[0]:g}, {TOLERANCE_RANGE[1]:g}]')
+    return tolerance
 
 
 def _write(args, animation: dict) -> None:
@@ -187,12 +202,14 @@ def _plan_many(pattern: CreasePattern, args) -> str:
         goal = {e: float(doc.edges_fold_angle[e]) for e in given}
     else:
         goal = parse_fold_angles(args.goal_fold_angles_deg, '--goal-fold-angles-deg', True)
-    motion = plan_motion(pattern, goal, **motion_arguments(args))
+    tolerance = _tolerance(args)
+    motion = plan_motion(pattern, goal, **motion_arguments(args), tolerance=tolerance)
     _write(args, motion_animation(pattern, motion))
-    report = {'reached': motion.target_error <= REACHED,
+    report = {'reached': motion.target_error <= max(REACHED, tolerance),
               'target_error_deg': float(np.degrees(motion.target_error)),
               'points': len(motion.times), 'frames': len(motion.times),
-              'duration': motion.duration, 'interior_vertices': len(pattern.vertices)}
+              'duration': motion.duration, 'interior_vertices': len(pattern.vertices),
+              'coupling_residual': motion.coupling_residual}
     if args.json:
         return json.dumps(report)
     return '\n'.join([f"reached: {report['reached']} (largest target error "

@@ -118,3 +118,27 @@ def test_a_miura_ori_folds_flat_to_plus_minus_pi(letter):
     assert np.allclose(final, np.where(letters == 'V', np.pi, -np.pi), atol=1e-9)
     assert np.all(np.abs(motion.positions) <= np.pi + 1e-12)
     assert np.allclose(motion.states[-1].fold_angles[pattern.creases], final, atol=1e-12)
+
+
+def test_a_pattern_with_rounded_coordinates_folds_within_a_raised_tolerance():
+    """Coordinates with 1e-7 m of noise: a Miura-ori that is no longer exactly rigid (its
+    least residual is about the noise).  Refused at the default tolerance; within 1e-6 rad
+    it folds, the residual measured and reported."""
+    from fold_planner.errors import PlanningError
+    rng = np.random.default_rng(11)
+    doc = miura(3, 3)
+    doc['vertices_coords'] = (np.array(doc['vertices_coords'])
+                              + rng.normal(scale=1e-7, size=(16, 2))).tolist()
+    pattern = crease_pattern(read_fold(doc))
+    edge = int(next(e for e in pattern.creases if pattern.doc.edges_assignment[e] == 'V'))
+    with pytest.raises(PlanningError):
+        plan_motion(pattern, {edge: 1.0})
+    motion = plan_motion(pattern, {edge: 1.0}, tolerance=1e-6)
+    assert 1e-9 < motion.coupling_residual <= 1e-6 and motion.target_error <= 1e-6
+    from fold_planner.patterns import pattern_kinematics as pk
+    tree = pk.panel_tree(pattern)
+    for state in motion.states[::10]:
+        rot, shift = pk.panel_poses(pattern, state.fold_angles, tree)
+        assert pk.closure_residual(pattern, state.fold_angles, tree, rot, shift) < 1e-5
+    with pytest.raises(ValueError, match='tolerance'):
+        plan_motion(pattern, {edge: 1.0}, tolerance=0.1)

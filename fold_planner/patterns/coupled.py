@@ -28,6 +28,7 @@ from fold_planner.patterns.stacked_angles import StackedAngles
 from fold_planner.planning.fold_jacobian import least_squares, ON_FACE
 from fold_planner.simplex.kinematics import wrap
 from fold_planner.systems.vertex_fold import Deformations
+from fold_planner.tolerances import IK_TOLERANCE
 
 
 @dataclass(frozen=True, eq=False)
@@ -59,6 +60,8 @@ class PatternState:
 NEWTON_ITERATIONS, NEWTON_TOLERANCE, NEWTON_DAMPING = 8, 1e-13, 1e-12
 #: Residual (rad) below which Gauss-Newton that stops improving has met rounding: done.
 NEWTON_FLOOR = 1e-11
+#: Tolerances (rad) a pattern's equations may be given.
+TOLERANCE_RANGE = (1e-12, 1e-3)
 #: Most unknowns whose Jacobians are assembled dense, and whose Gauss-Newton steps are
 #: solved dense (sparse matrices cost more below them).
 DENSE_NEWTON, DENSE_STEP = 400, 400
@@ -69,10 +72,23 @@ RANK = 1e-6
 
 
 class CoupledPattern:
-    """The coupled system of a :class:`CreasePattern` (see the module docstring)."""
+    """The coupled system of a :class:`CreasePattern` (see the module docstring).
 
-    def __init__(self, pattern: CreasePattern) -> None:
-        self.pattern = pattern
+    Parameters
+    ----------
+    pattern : CreasePattern
+    tolerance : float
+        rad: the largest residual of the equations a configuration may keep
+        (``IK_TOLERANCE`` by default).  A pattern whose coordinates were rounded (an SVG
+        import) has no exact rigid motion; raise it to about that rounding, and the
+        residual stays measured and reported.
+    """
+
+    def __init__(self, pattern: CreasePattern, tolerance: float = IK_TOLERANCE) -> None:
+        if not TOLERANCE_RANGE[0] <= tolerance <= TOLERANCE_RANGE[1]:
+            raise FoldInputError(f'tolerance: {tolerance!r} rad is not in '
+                                 f'[{TOLERANCE_RANGE[0]:g}, {TOLERANCE_RANGE[1]:g}]')
+        self.pattern, self.tolerance = pattern, float(tolerance)
         dofs = [v.fold.dof for v in pattern.vertices]
         self.offsets = np.concatenate([[0], np.cumsum(dofs)]).astype(int)
         blocks = [v.fold.stretch.matrix for v in pattern.vertices]
@@ -92,6 +108,10 @@ class CoupledPattern:
         self._first = np.array([at[seen[0]] for seen in self.seen.values()], dtype=int)
         both = [seen for seen in self.seen.values() if len(seen) == 2]
         self._ends = np.array([[at[a], at[b]] for a, b in both], dtype=int).reshape(-1, 2)
+
+    @property
+    def _floor(self) -> float:
+        return max(NEWTON_FLOOR, 0.1 * self.tolerance)
 
     @cached_property
     def flat(self) -> PatternState:
@@ -195,14 +215,15 @@ class CoupledPattern:
     def _newton(self, residual, x: np.ndarray):
         """Gauss-Newton (:func:`_gauss_newton_step`) from ``x`` while every iterate is inside
         every DStretch (all triangles regular): ``(x, r)`` once converged (to
-        ``NEWTON_TOLERANCE``, or stalled at rounding below ``NEWTON_FLOOR``), else
+        ``NEWTON_TOLERANCE``, or stalled below ``NEWTON_FLOOR`` or a tenth of the
+        tolerance: rounding, or the least residual of a pattern that only nearly folds), else
         ``(x, None)``."""
         if not len(x) or np.min(self.b - self.a @ x, initial=np.inf) <= ON_FACE:
             return x, None
         r, jac = residual(x)
         size = before = np.max(np.abs(r), initial=0.0)
         for _ in range(NEWTON_ITERATIONS):
-            if size <= NEWTON_TOLERANCE or (size <= NEWTON_FLOOR and size > 0.5 * before):
+            if size <= NEWTON_TOLERANCE or (size <= self._floor and size > 0.5 * before):
                 return x, r
             x = x + _gauss_newton_step(jac, r)
             if not np.all(np.isfinite(x)) or np.min(self.b - self.a @ x,
@@ -210,7 +231,7 @@ class CoupledPattern:
                 return x, None
             r, jac = residual(x)
             before, size = size, np.max(np.abs(r), initial=0.0)
-        return x, (r if size <= NEWTON_FLOOR else None)
+        return x, (r if size <= self._floor else None)
 
     def state(self, x: np.ndarray, signs: Sequence[np.ndarray],
               hinges: Optional[Dict[int, float]] = None) -> PatternState:

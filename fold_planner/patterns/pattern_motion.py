@@ -24,6 +24,7 @@ from fold_planner.planning import timing
 from fold_planner.planning.speed_profile import rest_to_rest
 from fold_planner.planning.timing import time_optimal_bound
 from fold_planner.simplex.kinematics import wrap
+from fold_planner.tolerances import IK_TOLERANCE
 
 #: Largest turn of any crease between two frames of an animation, rad.
 FRAME_STEP = 0.05
@@ -65,6 +66,11 @@ class PatternMotion:
     coords: np.ndarray
     target_error: float
     time_optimal_bound: float
+
+    @property
+    def coupling_residual(self) -> float:
+        """rad, the largest disagreement of a shared crease's two ends along the motion."""
+        return max(s.coupling_residual for s in self.states)
 
     @property
     def duration(self) -> float:
@@ -135,10 +141,12 @@ def _timed(pieces: List[List[PatternState]], creases: np.ndarray, vmax: np.ndarr
 
 def plan_motion(pattern: CreasePattern, goal: Dict[int, float], max_velocity=1.0,
                 max_acceleration=2.0, resolution: float = timing.RESOLUTION,
-                rng=0, back: Sequence[PatternState] = (), physical: bool = True) -> PatternMotion:
+                rng=0, back: Sequence[PatternState] = (), physical: bool = True,
+                tolerance: float = IK_TOLERANCE) -> PatternMotion:
     """Fold ``pattern`` from flat to ``goal`` (FOLD edge -> rad) in time; from the last state
     of ``back`` (a path from flat, e.g. a former motion's states) back to flat first.  With
-    ``physical`` no two faces penetrate (the assignment and +-pi hold either way).
+    ``physical`` no two faces penetrate (the assignment and +-pi hold either way);
+    ``tolerance`` (rad) as in :class:`CoupledPattern`.
 
     Raises
     ------
@@ -151,7 +159,7 @@ def plan_motion(pattern: CreasePattern, goal: Dict[int, float], max_velocity=1.0
     vmax = timing.limits(max_velocity, len(creases), 'max_velocity')
     amax = timing.limits(max_acceleration, len(creases), 'max_acceleration')
     resolution = min(timing.check_resolution(resolution), FRAME_STEP)
-    system = CoupledPattern(pattern)
+    system = CoupledPattern(pattern, tolerance)
     why = checked(system, list(back)[::-1], physical, 'the way back to flat') \
         if len(back) > 1 else ''
     if why:                      # planned as a linkage: the way back is not physical

@@ -4,11 +4,11 @@ The driven creases go from 0 to their goals in equal steps of at most ``step`` r
 first step is solved from scratch (:func:`~fold_planner.patterns.pattern_solve.solve_pattern`,
 which picks each vertex's stratum by its assignment), every later one from the previous
 state in the same strata (:meth:`CoupledPattern.solve`).  Every state of the path is
-checked, independently of how it was found: the equations hold (``IK_TOLERANCE``), the
-shared creases agree, the assignment is kept, no crease passes +-pi, and no crease turns by
-more than ``JUMP`` steps between two states (a jump would be another branch), the panels
-placed in 3D from every state's fold angles close (:func:`checked`, from the fold angles
-alone), and, for a physical path, no two faces penetrate.
+checked, independently of how it was found: the equations hold (to the system's
+tolerance), the shared creases agree, the assignment is kept, no crease passes +-pi, no
+crease turns by more than ``JUMP`` steps between two states (a jump would be another
+branch), the panels placed in 3D from every state's fold angles close (:func:`checked`,
+from the fold angles alone), and, for a physical path, no two faces penetrate.
 """
 
 import dataclasses
@@ -24,7 +24,7 @@ from fold_planner.patterns.pattern_kinematics import (closure_residual, panel_po
                                                       panel_tree, vertex_coords)
 from fold_planner.patterns.pattern_solve import solve_pattern
 from fold_planner.simplex.kinematics import wrap
-from fold_planner.tolerances import IK_TOLERANCE, TOLERANCE
+from fold_planner.tolerances import TOLERANCE
 
 #: Largest step of a driven crease between two states, rad.
 STEP = 0.05
@@ -60,7 +60,7 @@ def _broken(system: CoupledPattern, state: PatternState, last: PatternState,
     pattern = system.pattern
     rho = state.fold_angles[pattern.creases]
     letters = pattern.doc.edges_assignment[pattern.creases]
-    if state.coupling_residual > IK_TOLERANCE:
+    if state.coupling_residual > system.tolerance:
         return f'shared creases disagree by {state.coupling_residual:.3g} rad'
     for letter, bad in (('M', rho > TOLERANCE), ('V', rho < -TOLERANCE)):
         hit = np.flatnonzero(bad & (letters == letter))
@@ -81,16 +81,16 @@ def _broken(system: CoupledPattern, state: PatternState, last: PatternState,
 def checked(system: CoupledPattern, states: List[PatternState], physical: bool = True,
             what: str = 'the path') -> str:
     """Check the path of ``states`` (called ``what``) in 3D: the panels placed from each
-    state's fold angles must close (``CLOSED`` of the pattern's size; else a bug, raised as
-    RuntimeError), and with ``physical`` no two faces may penetrate.  Where it first
-    penetrates, or ''."""
+    state's fold angles must close (``CLOSED``, or ten times the system's tolerance, of
+    the pattern's size; else a bug, raised as RuntimeError), and with ``physical`` no two
+    faces may penetrate.  Where it first penetrates, or ''."""
     pattern = system.pattern
     tree = panel_tree(pattern)
     rho = np.array([s.fold_angles for s in states])
     rot, shift = panel_poses(pattern, rho, tree)
     miss = closure_residual(pattern, rho, tree, rot, shift)
     size = float(np.linalg.norm(np.ptp(pattern.doc.flat_coords, axis=0)))
-    open_ = np.flatnonzero(~(miss <= CLOSED * max(size, 1.0)))
+    open_ = np.flatnonzero(~(miss <= max(CLOSED, 10 * system.tolerance) * max(size, 1.0)))
     if open_.size:
         raise RuntimeError(f'{what}: state {open_[0]} does not close: its panels miss by '
                            f'{miss[open_[0]]:.3g} m')
@@ -182,7 +182,7 @@ def _continued(system: CoupledPattern, states: List[PatternState], first, goal: 
             x, r = system.solve(x, signs, {e: a * share for e, a in driven.items()},
                                 _predicted(solved))
             solved = solved[-2:] + [x]
-            if not np.max(np.abs(r), initial=0.0) <= IK_TOLERANCE:
+            if not np.max(np.abs(r), initial=0.0) <= system.tolerance:
                 return states, (f'the path stops at {share:.0%} of the way: no configuration '
                                 f'in the same strata (residual {np.max(np.abs(r)):.3g} rad)')
         state = _continuous(system, system.quick_state(

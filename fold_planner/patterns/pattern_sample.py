@@ -19,7 +19,7 @@ from fold_planner.patterns.crease_pattern import CreasePattern
 from fold_planner.patterns.face_collision import first_penetrating
 from fold_planner.patterns.pattern_kinematics import panel_poses, panel_tree, vertex_coords
 from fold_planner.patterns.pattern_solve import solve_pattern
-from fold_planner.tolerances import TOLERANCE
+from fold_planner.tolerances import IK_TOLERANCE, TOLERANCE
 
 #: Largest fold angle drawn for the driven crease, rad.
 MAX_DRAW = 0.9 * np.pi
@@ -44,9 +44,10 @@ def _valid(system: CoupledPattern, state: PatternState, tree) -> bool:
     return first_penetrating(pattern, coords) is None
 
 
-def sample_pattern(pattern: CreasePattern, count: int, rng=None) -> List[PatternState]:
+def sample_pattern(pattern: CreasePattern, count: int, rng=None,
+                   tolerance: float = IK_TOLERANCE) -> List[PatternState]:
     """Up to ``count`` valid configurations (fewer when ``DRAWS`` draws per sample do not
-    find them); ``rng`` seeds the draws.
+    find them); ``rng`` seeds the draws; ``tolerance`` (rad) as in :class:`CoupledPattern`.
 
     Raises
     ------
@@ -56,7 +57,7 @@ def sample_pattern(pattern: CreasePattern, count: int, rng=None) -> List[Pattern
     if not 1 <= count <= MAX_SAMPLES:
         raise FoldInputError(f'--count: {count} must be in [1, {MAX_SAMPLES}]')
     rng = np.random.default_rng(rng)
-    system, tree = CoupledPattern(pattern), panel_tree(pattern)
+    system, tree = CoupledPattern(pattern, tolerance), panel_tree(pattern)
     letters = pattern.doc.edges_assignment
     inner = sorted(system.seen)
     out: List[PatternState] = []

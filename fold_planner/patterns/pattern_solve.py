@@ -8,7 +8,7 @@ crease it was reached by, at the fold angle its neighbour gave it.  On a forest 
 already a configuration; creases that close cycles are then met by
 :meth:`CoupledPattern.solve <fold_planner.patterns.coupled.CoupledPattern.solve>`.  Each try
 draws its single-vertex seeds afresh; the answer is the first whose equations all hold to
-``IK_TOLERANCE``, or an honest outcome with the least residual found.
+``system.tolerance``, or an honest outcome with the least residual found.
 """
 
 from typing import Dict, List, Optional, Tuple
@@ -25,7 +25,6 @@ from fold_planner.planning.goals import goal_state
 from fold_planner.planning.targets import FoldAngleGoal
 from fold_planner.simplex.sampling import random_signs
 from fold_planner.systems.vertex_fold import Deformations, SingleVertexFold
-from fold_planner.tolerances import IK_TOLERANCE
 
 #: Fresh starts tried before a goal is reported unreachable.
 TRIES = 8
@@ -121,7 +120,7 @@ def solve_pattern(system: CoupledPattern, driven: Dict[int, float], rng=0,
     Raises
     ------
     GoalUnreachableError
-        No try met the equations to ``IK_TOLERANCE``; the message gives the least
+        No try met the equations to ``system.tolerance``; the message gives the least
         residual found (rad) and, if every try failed at a vertex, why.
     """
     rng = np.random.default_rng(rng)
@@ -139,9 +138,9 @@ def solve_pattern(system: CoupledPattern, driven: Dict[int, float], rng=0,
             continue
         x, r = system.solve(x0, signs, driven)
         miss = float(np.max(np.abs(r), initial=0.0))
-        if miss <= IK_TOLERANCE:
+        if miss <= system.tolerance:
             state = system.state(x, signs)
-            if state.coupling_residual <= IK_TOLERANCE:
+            if state.coupling_residual <= system.tolerance:
                 return state
             miss = state.coupling_residual
         best = min(best, miss)

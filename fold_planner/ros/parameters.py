@@ -22,16 +22,18 @@ from rclpy.parameter import Parameter
 from fold_planner import DEFAULT_SECTOR_ANGLES_DEG
 from fold_planner.errors import FoldInputError
 from fold_planner.patterns import pattern_plan
+from fold_planner.patterns.coupled import TOLERANCE_RANGE
 from fold_planner.patterns.crease_pattern import crease_pattern
 from fold_planner.planning import timing
 from fold_planner.planning.planner import DEFAULT_MAX_ACCELERATION, DEFAULT_MAX_VELOCITY
 from fold_planner.ros.sheet import Sheet
 from fold_planner.systems.vertex_fold import SingleVertexFold
+from fold_planner.tolerances import IK_TOLERANCE
 
 #: The node's parameters (``use_sim_time`` is rclpy's own).
 PARAMETERS = ('sector_angles', 'pattern_file', 'construction_tree', 'base_panel', 'frame_id',
               'joint_name_prefix', 'publish_rate', 'seed', 'max_velocity', 'max_acceleration',
-              'controller_topic', 'controller_joint_names')
+              'controller_topic', 'controller_joint_names', 'closure_tolerance')
 #: Parameters that define the fold; they cannot change while a path executes.
 FOLD_PARAMETERS = ('sector_angles', 'pattern_file', 'construction_tree')
 #: Most folds the node keeps, and most creases of all of them together.
@@ -164,6 +166,10 @@ def declare(node) -> None:
         'Also publish every executed trajectory (trajectory_msgs/JointTrajectory) here at '
         'the start of the execution, e.g. /joint_trajectory_controller/joint_trajectory; '
         'empty: off'))
+    node.declare_parameter('closure_tolerance', IK_TOLERANCE, _descriptor(
+        'Patterns of several vertices: the largest residual of the shared creases\' '
+        'equations a plan may keep, rad (raise it to the rounding of a pattern whose '
+        'coordinates were rounded)', floating_point_range=_range(TOLERANCE_RANGE)))
     node.declare_parameter('controller_joint_names', Parameter.Type.STRING_ARRAY, _descriptor(
         'Joint names of the controller output: exactly n, crease i -> name i; empty: '
         '<joint_name_prefix>i'))

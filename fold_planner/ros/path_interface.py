@@ -127,6 +127,7 @@ class PathInterface:
         if isinstance(start, SheetPose):
             sheet = current.sheet
             result = sheet.plan(start, sheet.goal(request.goal), current.config.joint_names,
+                                tolerance=node.get_parameter('closure_tolerance').value,
                                 **limits)
         else:
             result = planner.plan(fold, start, self._goal(fold, request.goal),

@@ -153,7 +153,8 @@ class Sheet:
     def plan(self, start: SheetPose, goal: Dict[int, float], joint_names: Tuple[str, ...],
              **limits) -> 'SheetPlan':
         """A timed motion from ``start`` to ``goal``; ``limits``: max_velocity,
-        max_acceleration, resolution and physical, as ``plan_motion`` takes them."""
+        max_acceleration, resolution, physical and tolerance, as ``plan_motion`` takes
+        them."""
         motion = plan_motion(self.pattern, goal, back=start.path, **limits)
         return SheetPlan(self, motion, joint_names, len(start.path) - 1)
 
