@@ -46,6 +46,10 @@ from fold_planner_interfaces.msg import Deformation, FoldSpec
 EXECUTOR_THREADS = 4
 #: Longest wait of a shutdown (SIGINT, SIGTERM) for a running goal to end with its result, s.
 SHUTDOWN_TIMEOUT = 1.0
+#: Longest wait of the executor's shutdown for the running callbacks to end before the node
+#: is destroyed, s: a request under load was seen to stop 1.2 s after the signal, and its
+#: answer then failed on the destroyed service ("exception was never retrieved").
+DRAIN_TIMEOUT = 2.5
 #: Panel poses turned into messages between two budget checks (about 40 ms of work).
 _CHUNK_POSES = 8192
 #: Garbage collector thresholds: a large batch of messages made the default ones run full
@@ -320,7 +324,7 @@ def _spin(node: FoldPlannerNode, stop: threading.Event) -> int:
             node.get_logger().info('shutting down')
             node.shut_down(SHUTDOWN_TIMEOUT)
     finally:
-        executor.shutdown(timeout_sec=ANSWER_TIMEOUT)
+        executor.shutdown(timeout_sec=DRAIN_TIMEOUT)
         thread.join(timeout=SHUTDOWN_TIMEOUT)
         node.destroy_node()
         rclpy.try_shutdown()
