@@ -251,9 +251,10 @@ def check_paused_clock(probe: Probe, clock, prefix: str) -> None:
     probe.cancel(handle)
     response = probe.result(handle)
     waited = time.monotonic() - began
-    # served on wall time while sim time stands still; typically well under 0.1 s, but on a
-    # loaded 2-core machine the round trip has been seen above 1 s
-    assert waited < 2.0, waited
+    # served on wall time while sim time stands still (a cancel waiting for sim time would
+    # never come: the clock stays paused until the end of this check); typically well under
+    # 0.1 s, but on a loaded 2-core machine the round trip has been seen at 2.7 s in CI
+    assert waited < 5.0, waited
     assert response.status == GoalStatus.STATUS_CANCELED
     assert response.result.duration == pytest.approx(held, abs=0.2)
     clock.resume()
