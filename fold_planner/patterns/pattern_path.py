@@ -54,19 +54,29 @@ def _continuous(system: CoupledPattern, state: PatternState,
     return dataclasses.replace(state, fold_angles=rho)
 
 
-def _broken(system: CoupledPattern, state: PatternState, last: PatternState,
-            limit: float) -> str:
-    """Why ``state`` may not follow ``last`` on a path, or ''."""
-    pattern = system.pattern
+def off_assignment(pattern, state: PatternState) -> str:
+    """The first crease of ``state`` on the wrong side of its assignment (M <= 0 <= V, to
+    ``TOLERANCE``), or ''."""
     rho = state.fold_angles[pattern.creases]
     letters = pattern.doc.edges_assignment[pattern.creases]
-    if state.coupling_residual > system.tolerance:
-        return f'shared creases disagree by {state.coupling_residual:.3g} rad'
     for letter, bad in (('M', rho > TOLERANCE), ('V', rho < -TOLERANCE)):
         hit = np.flatnonzero(bad & (letters == letter))
         if hit.size:
             e = int(pattern.creases[hit[0]])
             return f'edge {e} ({letter}) reaches {np.degrees(rho[hit[0]]):+.3f} deg'
+    return ''
+
+
+def _broken(system: CoupledPattern, state: PatternState, last: PatternState,
+            limit: float) -> str:
+    """Why ``state`` may not follow ``last`` on a path, or ''."""
+    pattern = system.pattern
+    rho = state.fold_angles[pattern.creases]
+    if state.coupling_residual > system.tolerance:
+        return f'shared creases disagree by {state.coupling_residual:.3g} rad'
+    off = off_assignment(pattern, state)
+    if off:
+        return off
     before = last.fold_angles[pattern.creases]
     turn = np.abs(wrap(rho - before))
     if turn.max(initial=0.0) > limit:

@@ -16,10 +16,9 @@ from fold_planner import budget
 from fold_planner.errors import FoldInputError, PlanningError
 from fold_planner.patterns.coupled import CoupledPattern, PatternState
 from fold_planner.patterns.crease_pattern import CreasePattern
-from fold_planner.patterns.face_collision import first_penetrating
-from fold_planner.patterns.pattern_kinematics import panel_poses, panel_tree, vertex_coords
+from fold_planner.patterns.pattern_path import checked, off_assignment
 from fold_planner.patterns.pattern_solve import solve_pattern
-from fold_planner.tolerances import IK_TOLERANCE, TOLERANCE
+from fold_planner.tolerances import IK_TOLERANCE
 
 #: Largest fold angle drawn for the driven crease, rad.
 MAX_DRAW = 0.9 * np.pi
@@ -31,17 +30,6 @@ MAX_SAMPLES = 1000
 
 def _side(letter: str, rng: np.random.Generator) -> float:
     return -1.0 if letter == 'M' else 1.0 if letter == 'V' else float(rng.choice([-1, 1]))
-
-
-def _valid(system: CoupledPattern, state: PatternState, tree) -> bool:
-    """The assignment at every crease and no penetration."""
-    pattern = system.pattern
-    rho = state.fold_angles[pattern.creases]
-    letters = pattern.doc.edges_assignment[pattern.creases]
-    if np.any(rho[letters == 'M'] > TOLERANCE) or np.any(rho[letters == 'V'] < -TOLERANCE):
-        return False
-    coords = vertex_coords(pattern, *panel_poses(pattern, state.fold_angles[None], tree))
-    return first_penetrating(pattern, coords) is None
 
 
 def sample_pattern(pattern: CreasePattern, count: int, rng=None,
@@ -57,7 +45,7 @@ def sample_pattern(pattern: CreasePattern, count: int, rng=None,
     if not 1 <= count <= MAX_SAMPLES:
         raise FoldInputError(f'--count: {count} must be in [1, {MAX_SAMPLES}]')
     rng = np.random.default_rng(rng)
-    system, tree = CoupledPattern(pattern, tolerance), panel_tree(pattern)
+    system = CoupledPattern(pattern, tolerance)
     letters = pattern.doc.edges_assignment
     inner = sorted(system.seen)
     out: List[PatternState] = []
@@ -77,6 +65,6 @@ def sample_pattern(pattern: CreasePattern, count: int, rng=None,
             state = system.state(np.concatenate(found.diagonals), found.signs, hinges)
         else:
             state = system.state(np.zeros(0), [], hinges)
-        if _valid(system, state, tree):
+        if not off_assignment(pattern, state) and not checked(system, [state]):
             out.append(state)
     return out

@@ -86,6 +86,7 @@ class Sheet:
 
     def __init__(self, pattern: CreasePattern) -> None:
         self.pattern = pattern
+        self.system = CoupledPattern(pattern)
         self.tree = panel_tree(pattern)
         self.triangles, _ = face_triangles(pattern)     # refuses faces that are not convex
         doc = pattern.doc
@@ -110,7 +111,7 @@ class Sheet:
     @cached_property
     def dof(self) -> Optional[int]:
         """Degrees of freedom next to flat, None when no configuration was found there."""
-        return dof_at_flat(CoupledPattern(self.pattern))
+        return dof_at_flat(self.system)
 
     def joint_names(self, prefix: str) -> Tuple[str, ...]:
         """``<prefix><FOLD edge>`` of every crease."""
@@ -125,7 +126,7 @@ class Sheet:
 
     def flat(self) -> SheetPose:
         """The flat sheet."""
-        return self.pose((flat_state(CoupledPattern(self.pattern)),))
+        return self.pose((flat_state(self.system),))
 
     def goal(self, msg: FoldGoal) -> Dict[int, float]:
         """FOLD edge -> fold angle (rad) of a FoldGoal: flat, target or fold_angles."""
