@@ -1,7 +1,7 @@
 """Crease patterns with many vertices against the joint-angle baseline, same run.
 
 * **Solve**: time to a configuration closed at every vertex with one driven crease at
-  1 rad (Miura-ori 11x11; the waterbomb-like 10x10), ours (:func:`solve_pattern`: every
+  1 rad (Miura-ori 11x11; the waterbomb tessellation 10x10, 266 degree-6 vertices), ours (:func:`solve_pattern`: every
   vertex in its DStretch, closure exact by construction, the shared creases solved)
   against the fold-angle solver
   :class:`~fold_planner.patterns.joint_angles.JointAngleSolver` (Newton on the crease
@@ -32,7 +32,7 @@ from fold_planner.patterns.pattern_solve import solve_pattern
 
 #: name, generator, arguments, timed runs.
 PATTERNS = (('Miura-ori 11x11', miura, (11, 11), 3),
-            ('waterbomb-like 10x10', waterbomb, (10, 10), 1))
+            ('waterbomb 10x10', waterbomb, (10, 10), 1))
 DRIVEN = 1.0
 
 

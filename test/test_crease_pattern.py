@@ -217,15 +217,43 @@ def test_faces_may_not_penetrate_along_a_path():
                               physical=False)) == 54
 
 
-def test_a_waterbomb_like_sheet_is_solved_from_a_fold_angle_start():
-    """Its vertex-by-vertex start misses (cycles of degree-4, 6 and 8 vertices); the start
-    from a fold-angle solution finds a configuration, exact at every vertex."""
+def _sectors(pattern, vertex) -> np.ndarray:
+    """Sector angles (rad) around an interior vertex, measured from the flat coordinates."""
+    flat = pattern.doc.flat_coords
+    ends = pattern.doc.edges_vertices[vertex.edges]
+    other = np.where(ends[:, 0] == vertex.vertex, ends[:, 1], ends[:, 0])
+    d = flat[other] - flat[vertex.vertex]
+    turn = np.sort(np.arctan2(d[:, 1], d[:, 0]))
+    return np.diff(np.append(turn, turn[0] + 2 * np.pi))
+
+
+def test_the_waterbomb_tessellation_is_made_of_flat_foldable_degree_6_vertices():
+    """Every interior vertex: six creases, Kawasaki (alternate sectors sum to pi) and
+    Maekawa (|M - V| = 2); a base centre has sectors 45, 90, 45, 45, 90, 45 deg."""
+    from pattern_makers import waterbomb
+    pattern = crease_pattern(read_fold(waterbomb(10, 10)))
+    assert (len(pattern.vertices), len(pattern.creases)) == (266, 865)
+    centres = 0
+    for vertex in pattern.vertices:
+        sectors = _sectors(pattern, vertex)
+        assert len(sectors) == 6 and abs(sectors[::2].sum() - np.pi) < 1e-12
+        letters = pattern.doc.edges_assignment[vertex.edges].tolist()
+        assert abs(letters.count('M') - letters.count('V')) == 2
+        turned = [np.roll(np.degrees(sectors), k) for k in range(6)]
+        centres += any(np.allclose(t, [45, 90, 45, 45, 90, 45]) for t in turned)
+    assert centres == 95                         # 10 or 9 bases per strip inside the sheet
+
+
+def test_the_waterbomb_tessellation_is_solved_from_a_bounded_fold_angle_start():
+    """Its vertex-by-vertex start misses (every vertex is super-singular at flat); the
+    fold-angle start (every entry of each loop product, the assignment as bounds) finds a
+    configuration, exact at every vertex, that keeps the assignment."""
     from pattern_makers import waterbomb
     from fold_planner.patterns.joint_start import joint_start
-    pattern = crease_pattern(read_fold(waterbomb(2, 2)))
+    pattern = crease_pattern(read_fold(waterbomb(3, 3)))
     system = CoupledPattern(pattern)
     edge = int(next(e for e in pattern.creases if pattern.doc.edges_assignment[e] == 'V'))
-    x, signs = joint_start(system, {edge: 0.3}, np.random.default_rng(0))
+    x, signs = joint_start(system, {edge: 1.0}, np.random.default_rng(0))
     assert np.min(system.b - system.a @ x) >= 0.0
-    state = solve_pattern(system, {edge: 0.3}, rng=0)
-    _check_state(pattern, state, {edge: 0.3})
+    state = solve_pattern(system, {edge: 1.0}, rng=0)
+    _check_state(pattern, state, {edge: 1.0})

@@ -1,5 +1,5 @@
-"""Crease patterns generated as FOLD documents (dicts): Miura-ori and waterbomb
-tessellations for tests, benchmarks and examples.  Coordinates are in m, faces
+"""Crease patterns generated as FOLD documents (dicts): Miura-ori and the waterbomb
+tessellation for tests, benchmarks and examples.  Coordinates are in m, faces
 counter-clockwise, border edges B."""
 
 from typing import List, Sequence
@@ -46,30 +46,39 @@ def miura(rows: int, cols: int, gamma: float = np.radians(60), width: float = 1.
     return fold_document(grid, faces, assignment)
 
 
-def waterbomb(rows: int, cols: int, size: float = 1.0) -> dict:
-    """A waterbomb-like tessellation of ``rows x cols`` square units (side ``size``, m):
-    each unit has its two diagonals (valleys) and its horizontal midline (mountain) through
-    its centre, a degree-6 vertex; the unit borders are free creases (U)."""
-    half = 2 * cols + 1
+def _counter_clockwise(coords: np.ndarray, faces: List[List[int]]) -> List[List[int]]:
+    """Faces turned counter-clockwise (positive shoelace area)."""
+    out = []
+    for face in faces:
+        x, y = coords[face].T
+        area = np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)
+        out.append(face if area > 0 else face[::-1])
+    return out
 
-    def at(x2: int, y2: int) -> int:                   # half-unit lattice
-        return y2 * half + x2
+
+def waterbomb(rows: int, cols: int, size: float = 1.0,
+              letters: Sequence[str] = ('M', 'V')) -> dict:
+    """The waterbomb tessellation: ``rows`` strips of ``cols`` waterbomb bases (squares of
+    side ``size``, m), each strip shifted by half a base from the one below.  Every base has
+    its two diagonals (``letters[1]``) and the midline across its strip (``letters[0]``);
+    the midlines run on as lines across the sheet, and so do the strip borders
+    (``letters[0]``).  Every interior vertex has degree 6: a base centre (sectors 45, 90,
+    45, 45, 90, 45 deg) or a point of a strip border with two diagonals on one side.  A
+    10x10 sheet has 266 interior vertices and 865 creases."""
+    index: dict = {}
     faces: List[List[int]] = []
-    for j in range(rows):
-        for i in range(cols):
-            x, y = 2 * i, 2 * j
-            c = at(x + 1, y + 1)
-            faces += [[at(x, y + 1), at(x, y), c], [at(x, y), at(x + 2, y), c],
-                      [at(x + 2, y), at(x + 2, y + 1), c], [at(x + 2, y + 1), at(x + 2, y + 2), c],
-                      [at(x + 2, y + 2), at(x, y + 2), c], [at(x, y + 2), at(x, y + 1), c]]
-    grid = np.array([(0.5 * size * (v % half), 0.5 * size * (v // half))
-                     for v in range(half * (2 * rows + 1))])
-    used = sorted({v for f in faces for v in f})
-    index = {v: k for k, v in enumerate(used)}
+
+    def at(x: int, y: int) -> int:                     # half-base lattice
+        return index.setdefault((x, y), len(index))
+    for k in range(rows):
+        y = 2 * k
+        for x in range(2 * cols):                      # half a base: one centre side c
+            c, o = (x, x + 1) if x % 2 == (k + 1) % 2 else (x + 1, x)
+            faces += [[at(c, y + 1), at(o, y), at(o, y + 2)], [at(c, y), at(o, y), at(c, y + 1)],
+                      [at(c, y + 1), at(o, y + 2), at(c, y + 2)]]
+    coords = 0.5 * size * np.array(sorted(index, key=index.get), dtype=float)
 
     def letter(u: int, v: int) -> str:
-        (xu, yu), (xv, yv) = divmod(used[u], half)[::-1], divmod(used[v], half)[::-1]
-        if xu % 2 == 0 and xv % 2 == 0 or yu % 2 == 0 and yv % 2 == 0:
-            return 'U'                                 # a unit border
-        return 'M' if yu == yv else 'V'
-    return fold_document(grid[used], [[index[v] for v in f] for f in faces], letter)
+        dx, dy = np.abs(coords[u] - coords[v])
+        return letters[0] if min(dx, dy) < 1e-12 * size else letters[1]
+    return fold_document(coords, _counter_clockwise(coords, faces), letter)

@@ -13,12 +13,16 @@ baseline.
 from typing import Dict
 
 import numpy as np
+import scipy.optimize
 import scipy.sparse
 import scipy.sparse.linalg
 
 from fold_planner.patterns.crease_pattern import CreasePattern
 from fold_planner.patterns.pattern_kinematics import rotation
 
+#: Free creases up to which :meth:`JointAngleSolver.bounded` takes exact trust-region
+#: steps (a dense SVD); LSMR beyond.
+DENSE = 300
 _KX = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
 _X, _Z = np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0])
 
@@ -29,6 +33,22 @@ def _rx(angle: np.ndarray) -> np.ndarray:
 
 def _rz(angle: np.ndarray) -> np.ndarray:
     return rotation(_Z, angle)
+
+
+def _axial(a: np.ndarray) -> np.ndarray:
+    """The axial vector of the skew part of 3x3 matrices (..., 3, 3) -> (..., 3)."""
+    return np.stack([a[..., 2, 1] - a[..., 1, 2], a[..., 0, 2] - a[..., 2, 0],
+                     a[..., 1, 0] - a[..., 0, 1]], axis=-1) / 2
+
+
+def _skew(m: np.ndarray, dm: np.ndarray):
+    """The skew part of M (V, 3) and its derivatives (V, n, 3)."""
+    return _axial(m), _axial(dm)
+
+
+def _entries(m: np.ndarray, dm: np.ndarray):
+    """``M - I`` (V, 9) and its derivatives (V, n, 9)."""
+    return (m - np.eye(3)).reshape(len(m), 9), dm.reshape(dm.shape[:2] + (9,))
 
 
 class JointAngleSolver:
@@ -59,35 +79,69 @@ class JointAngleSolver:
         deriv = np.stack([prefix[i] @ turn[:, i] @ suffix[i + 1] for i in range(n)], axis=1)
         return prefix[-1], deriv
 
-    def residual(self, rho: np.ndarray, free: np.ndarray):
-        """Skew parts of every loop product (3 per vertex) and their Jacobian in ``free``."""
+    def _stacked(self, rho: np.ndarray, free: np.ndarray, entries):
+        """Every vertex's ``entries(M, dM) -> (values (V, k), derivatives (V, n, k))``
+        stacked, and their sparse Jacobian in the crease angles ``free``."""
         values, rows, cols, data, at = [], [], [], [], 0
         where = np.full(len(rho), -1)
         where[free] = np.arange(len(free))
         for n in self.layout:
-            m, dm = self.products(rho, n)
-            skew = np.stack([m[:, 2, 1] - m[:, 1, 2], m[:, 0, 2] - m[:, 2, 0],
-                             m[:, 1, 0] - m[:, 0, 1]], axis=-1) / 2          # (V, 3)
-            dskew = np.stack([dm[..., 2, 1] - dm[..., 1, 2], dm[..., 0, 2] - dm[..., 2, 0],
-                              dm[..., 1, 0] - dm[..., 0, 1]], axis=-1) / 2   # (V, n, 3)
-            count = len(m)
-            values.append(skew.ravel())
+            value, deriv = entries(*self.products(rho, n))
+            count, k = value.shape
+            values.append(value.ravel())
             c = where[self.layout[n][0]]                                     # (V, n)
-            r = at + 3 * np.arange(count)[:, None, None] + np.arange(3)[None, None, :]
-            keep = np.broadcast_to((c >= 0)[..., None], dskew.shape)
-            rows.append(np.broadcast_to(r, dskew.shape)[keep])
-            cols.append(np.broadcast_to(c[..., None], dskew.shape)[keep])
-            data.append(dskew[keep])
-            at += 3 * count
+            r = at + k * np.arange(count)[:, None, None] + np.arange(k)[None, None, :]
+            keep = np.broadcast_to((c >= 0)[..., None], deriv.shape)
+            rows.append(np.broadcast_to(r, deriv.shape)[keep])
+            cols.append(np.broadcast_to(c[..., None], deriv.shape)[keep])
+            data.append(deriv[keep])
+            at += k * count
         jac = scipy.sparse.csr_matrix((np.concatenate(data), (np.concatenate(rows),
                                                               np.concatenate(cols))),
                                       shape=(at, len(free)))
         return np.concatenate(values), jac
 
+    def residual(self, rho: np.ndarray, free: np.ndarray):
+        """Skew parts of every loop product (3 per vertex) and their Jacobian in ``free``."""
+        return self._stacked(rho, free, _skew)
+
+    def full_residual(self, rho: np.ndarray, free: np.ndarray):
+        """Every entry of ``M - I`` (9 per vertex: zero only at a true closure, never at a
+        rotation by pi) and their Jacobian in ``free``."""
+        return self._stacked(rho, free, _entries)
+
     def closure(self, rho: np.ndarray) -> float:
         """Largest ``|M - I|`` entry over the vertices (the true closure)."""
         return max((float(np.abs(self.products(rho, n)[0] - np.eye(3)).max())
                     for n in self.layout), default=0.0)
+
+    def bounded(self, driven: Dict[int, float], start: np.ndarray,
+                evaluations: int = 60) -> np.ndarray:
+        """Least squares on every entry of ``M - I`` (:meth:`full_residual`) from ``start``
+        with the driven creases (FOLD edge -> rad) held and every other crease kept on its
+        assignment's side (M in [-pi, 0], V in [0, pi], U in [-pi, pi]): the crease angles
+        (rad) after at most ``evaluations`` trust-region steps (scipy's ``trf``, LSMR)."""
+        rho = np.array(start, dtype=float)
+        fixed = np.array([self.column[e] for e in driven], dtype=int)
+        rho[fixed] = list(driven.values())
+        free = np.setdiff1d(np.arange(len(rho)), fixed)
+        letters = self.pattern.doc.edges_assignment[self.pattern.creases][free]
+        low = np.where(letters == 'V', 0.0, -np.pi)
+        high = np.where(letters == 'M', 0.0, np.pi)
+
+        small = len(free) <= DENSE
+        dense = (lambda jac: jac.toarray()) if small else (lambda jac: jac)
+
+        def at(x: np.ndarray) -> np.ndarray:
+            out = rho.copy()
+            out[free] = x
+            return out
+        found = scipy.optimize.least_squares(
+            lambda x: self.full_residual(at(x), free)[0], np.clip(rho[free], low, high),
+            jac=lambda x: dense(self.full_residual(at(x), free)[1]), bounds=(low, high),
+            method='trf', tr_solver='exact' if small else 'lsmr', xtol=1e-15, ftol=1e-15,
+            gtol=1e-15, max_nfev=evaluations)
+        return at(found.x)
 
     def solve(self, driven: Dict[int, float], tolerance: float = 1e-10,
               iterations: int = 200, start: np.ndarray = None) -> Dict[str, object]:

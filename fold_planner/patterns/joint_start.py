@@ -15,6 +15,7 @@ from typing import Dict, List, Tuple
 
 import numpy as np
 
+from fold_planner import budget
 from fold_planner.errors import GoalUnreachableError
 from fold_planner.patterns.coupled import CoupledPattern
 from fold_planner.patterns.crease_pattern import CreasePattern
@@ -23,9 +24,14 @@ from fold_planner.patterns.pattern_kinematics import panel_poses, panel_tree, ve
 from fold_planner.simplex.sampling import random_signs
 
 #: Closure (|M - I|) a fold-angle solution must reach to serve as a start.
-CLOSED = 1e-9
-#: Newton iterations of one fold-angle solve.
-ITERATIONS = 60
+CLOSED = 1e-5
+#: Trust-region steps of one round of the fold-angle solve, and the most rounds (a round
+#: runs only while the last one halved the closure).
+EVALUATIONS = 60
+ROUNDS = 4
+#: Random start: every free crease within this share of the largest driven angle, on its
+#: assignment's side (a start near flat; far starts run into +-pi).
+SHARE = 0.05
 #: Halvings of the share by which diagonals rounded out of DStretch move back in.
 BISECTIONS = 50
 
@@ -63,12 +69,16 @@ def joint_start(system: CoupledPattern, driven: Dict[int, float],
     size = max((abs(a) for a in driven.values()), default=0.1)
     side = np.where(letters == 'M', -1.0, np.where(letters == 'V', 1.0, random_signs(
         rng, letters.shape).astype(float)))
-    out = _solver(pattern).solve(driven, tolerance=CLOSED * 1e-2, iterations=ITERATIONS,
-                                 start=side * rng.uniform(0.0, 2.0 * size, len(letters)))
-    rho = out['fold_angles']
-    if out['closure'] > CLOSED or not out['assignment_kept']:
-        raise GoalUnreachableError(f"goal: no fold-angle start (closure {out['closure']:.3g}, "
-                                   f"assignment {'kept' if out['assignment_kept'] else 'broken'})")
+    solver = _solver(pattern)
+    rho, closure = side * rng.uniform(0.0, SHARE * size, len(letters)), np.inf
+    for _ in range(ROUNDS):
+        budget.check()
+        rho = solver.bounded(driven, rho, evaluations=EVALUATIONS)
+        closure, last = solver.closure(rho), closure
+        if closure <= CLOSED or closure > 0.5 * last:
+            break
+    if closure > CLOSED:
+        raise GoalUnreachableError(f'goal: no fold-angle start (closure {closure:.3g})')
     angles = np.zeros(len(pattern.doc.edges_vertices))
     angles[pattern.creases] = rho
     coords = vertex_coords(pattern, *panel_poses(pattern, angles, panel_tree(pattern)))
@@ -76,7 +86,8 @@ def joint_start(system: CoupledPattern, driven: Dict[int, float],
     betas, signs = [], []
     for v in pattern.vertices:
         others = [int(b if a == v.vertex else a) for a, b in ends[v.edges]]
-        beta, sign = v.fold.inverse(coords[others] - coords[v.vertex], atol=1e-6)
+        beta, sign = v.fold.inverse(coords[others] - coords[v.vertex],
+                                    atol=max(1e-6, 1e3 * closure))
         betas.append(_inside(v.fold, beta))
         signs.append(np.where(sign == 0, random_signs(rng, sign.shape), sign).astype(np.int8))
     return (np.concatenate(betas) if betas else np.zeros(0)), signs
