@@ -1,9 +1,9 @@
 """Crease patterns with many vertices against the joint-angle baseline, same run.
 
 * **Solve**: time to a configuration closed at every vertex with one driven crease at
-  1 rad (Miura-ori 11x11; the waterbomb tessellation 10x10, 266 degree-6 vertices), ours (:func:`solve_pattern`: every
-  vertex in its DStretch, closure exact by construction, the shared creases solved)
-  against the fold-angle solver
+  1 rad (Miura-ori 11x11; the waterbomb tessellation 10x10, 266 degree-6 vertices), ours
+  (:func:`solve_pattern`: every vertex in its DStretch, closure exact by construction, the
+  shared creases solved) against the fold-angle solver
   :class:`~fold_planner.patterns.joint_angles.JointAngleSolver` (Newton on the crease
   angles to a closure of 1e-10).  Both are checked independently: the closure of the
   panels placed from the fold angles (``pattern_kinematics.closure_residual``, m) and the

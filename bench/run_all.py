@@ -17,8 +17,8 @@ Every figure is a ratio to its baseline with the absolute times beside it:
   start-up (``engine_bench.py``), and its systems: Approach One against Approach Two, planar
   and spatial loops (``systems_bench.py``);
 * crease patterns with many vertices against a joint-angle Newton solver: closed
-  configurations of a Miura-ori 11x11 and a waterbomb-like 10x10, and a flat-to-120-deg plan
-  of a 10x10 Miura-ori (``pattern_bench.py``).
+  configurations of a Miura-ori 11x11 and a waterbomb tessellation 10x10, and a
+  flat-to-120-deg plan of a 10x10 Miura-ori (``pattern_bench.py``).
 """
 
 import json
