@@ -1,5 +1,5 @@
 """Crease patterns generated for the tests (the package's generators)."""
 
-from fold_planner.patterns.generators import fold_document, miura, waterbomb
+from fold_planner.patterns.generators import bird_tree, fold_document, miura, waterbomb
 
-__all__ = ['fold_document', 'miura', 'waterbomb']
+__all__ = ['bird_tree', 'fold_document', 'miura', 'waterbomb']

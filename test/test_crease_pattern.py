@@ -10,6 +10,7 @@ placed faces, the assignment, and Miura-ori's closed form (all zigzag creases fo
 import numpy as np
 import pytest
 
+from pattern_checks import check_rigid, check_state, placed
 from pattern_makers import fold_document, miura
 from fold_planner.patterns import pattern_kinematics as pk
 from fold_planner.patterns.coupled import CoupledPattern
@@ -17,34 +18,6 @@ from fold_planner.patterns.crease_pattern import crease_pattern, ear_tree
 from fold_planner.patterns.fold_format import FoldFileError, read_fold
 from fold_planner.patterns.pattern_solve import solve_pattern
 from fold_planner.simplex.construction_tree import make_tree
-
-
-def _placed(pattern, state):
-    tree = pk.panel_tree(pattern)
-    rot, shift = pk.panel_poses(pattern, state.fold_angles, tree)
-    return pk.vertex_coords(pattern, rot, shift), pk.closure_residual(
-        pattern, state.fold_angles, tree, rot, shift)
-
-
-def _check_rigid(pattern, coords: np.ndarray) -> None:
-    flat = pattern.doc.flat_coords
-    for face in pattern.doc.faces_vertices:
-        d3 = np.linalg.norm(coords[face][:, None] - coords[face][None], axis=-1)
-        d2 = np.linalg.norm(flat[face][:, None] - flat[face][None], axis=-1)
-        assert np.abs(d3 - d2).max() < 1e-9
-
-
-def _check_state(pattern, state, driven) -> np.ndarray:
-    coords, closure = _placed(pattern, state)
-    assert closure < 1e-9 and state.coupling_residual < 1e-9
-    _check_rigid(pattern, coords)
-    rho = state.fold_angles[pattern.creases]
-    assert np.abs(pk.measured_fold_angles(pattern, coords) - rho).max() < 1e-9
-    letters = pattern.doc.edges_assignment[pattern.creases]
-    assert np.all(rho[letters == 'M'] <= 1e-12) and np.all(rho[letters == 'V'] >= -1e-12)
-    for e, angle in driven.items():
-        assert abs(state.fold_angles[e] - angle) < 1e-9
-    return rho
 
 
 @pytest.mark.parametrize('rows, cols, letters', [(3, 3, 'MV'), (4, 5, 'VM'), (5, 4, 'MV')])
@@ -56,7 +29,7 @@ def test_miura_meets_its_closed_form(rows, cols, letters):
     edge = int(pattern.vertices[0].edges[0])
     angle = 0.9 if pattern.doc.edges_assignment[edge] == 'V' else -0.9
     state = solve_pattern(CoupledPattern(pattern), {edge: angle}, rng=1)
-    rho = _check_state(pattern, state, {edge: angle})
+    rho = check_state(pattern, state, {edge: angle})
     ends = pattern.doc.edges_vertices[pattern.creases] // (cols + 1)
     zigzag = ends[:, 0] != ends[:, 1]
     assert np.ptp(np.abs(rho[zigzag])) < 1e-9
@@ -97,8 +70,8 @@ def test_hinges_between_boundary_vertices_fold_freely():
     assert not pattern.vertices and len(pattern.creases) == 1
     system = CoupledPattern(pattern)
     state = system.state(np.zeros(0), [], {int(pattern.creases[0]): 1.1})
-    coords, closure = _placed(pattern, state)
-    _check_rigid(pattern, coords)
+    coords, closure = placed(pattern, state)
+    check_rigid(pattern, coords)
     assert pk.measured_fold_angles(pattern, coords) == pytest.approx([1.1], abs=1e-12)
 
 
@@ -175,7 +148,7 @@ def test_miura_folds_from_flat_along_its_closed_form():
     ends = pattern.doc.edges_vertices[pattern.creases] // 5
     zigzag = ends[:, 0] != ends[:, 1]
     for state in path[1::8] + path[-1:]:
-        r = _check_state(pattern, state, {})
+        r = check_state(pattern, state, {})
         straight = np.tan(np.abs(r[~zigzag]) / 2)
         assert np.abs(straight - np.cos(gamma) * np.tan(np.abs(r[zigzag][0]) / 2)).max() < 1e-9
     assert path[-1].fold_angles[edge] == pytest.approx(angle, abs=1e-9)
@@ -207,7 +180,7 @@ def test_faces_may_not_penetrate_along_a_path():
     hinges = pattern.creases.tolist()
     for degrees, hit in ((100, []), (119.9, []), (120.1, [[0, 2]]), (170, [[0, 2]])):
         state = system.state(np.zeros(0), [], dict.fromkeys(hinges, np.radians(degrees)))
-        assert penetrations(pattern, _placed(pattern, state)[0]).tolist() == hit
+        assert penetrations(pattern, placed(pattern, state)[0]).tolist() == hit
     path = fold_from_flat(system, dict.fromkeys(hinges, np.radians(110)))
     assert len(path) == 40 and path[-1].fold_angles[hinges] == pytest.approx([1.9199] * 2,
                                                                              abs=1e-4)
@@ -256,4 +229,4 @@ def test_the_waterbomb_tessellation_is_solved_from_a_bounded_fold_angle_start():
     x, signs = joint_start(system, {edge: 1.0}, np.random.default_rng(0))
     assert np.min(system.b - system.a @ x) >= 0.0
     state = solve_pattern(system, {edge: 1.0}, rng=0)
-    _check_state(pattern, state, {edge: 1.0})
+    check_state(pattern, state, {edge: 1.0})

@@ -1,12 +1,12 @@
-"""Crease patterns generated as FOLD documents (dicts): Miura-ori and the waterbomb
-tessellation for tests, benchmarks and examples.  Coordinates are in m, faces
+"""Crease patterns generated as FOLD documents (dicts) for tests, benchmarks and examples:
+Miura-ori, the waterbomb tessellation and a bird-base-like tree.  Coordinates are in m, faces
 counter-clockwise, border edges B."""
 
 from typing import List, Sequence
 
 import numpy as np
 
-__all__ = ['fold_document', 'miura', 'waterbomb']
+__all__ = ['bird_tree', 'fold_document', 'miura', 'waterbomb']
 
 
 def fold_document(coords: np.ndarray, faces: List[List[int]], assignment) -> dict:
@@ -82,3 +82,30 @@ def waterbomb(rows: int, cols: int, size: float = 1.0,
         dx, dy = np.abs(coords[u] - coords[v])
         return letters[0] if min(dx, dy) < 1e-12 * size else letters[1]
     return fold_document(coords, _counter_clockwise(coords, faces), letter)
+
+
+def bird_tree(jitter: float = 0.03, rng=0, letter: str = 'U', size: float = 1.0) -> dict:
+    """A bird-base-like pattern whose interior vertices form a tree: a square of side
+    ``2 size`` (m) with a centre vertex of degree 8 (both diagonals and both midlines) and,
+    on each diagonal, a degree-4 vertex joined to the centre, to the corner and to a point on
+    each side next to that corner.  Every interior vertex and the points on the sides are
+    moved by up to ``jitter * size`` (seeded ``rng``; the side points along their sides), so
+    that no crease lines run straight through a vertex.  The four shared creases are all
+    exact couplings; every crease gets ``letter``."""
+    rng = np.random.default_rng(rng)
+    turn = lambda a: np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])  # noqa: E731
+    points = [np.zeros(2)]                                 # 0: the centre
+    for k in range(4):                                     # per corner: M, P, K, Q, L
+        r = turn(k * np.pi / 2)
+        side = rng.uniform(-jitter, jitter, 3)
+        points += [r @ [1, side[0]], r @ [1, 0.5 + side[1]], r @ [1, 1],
+                   r @ [0.5 + side[2], 1], r @ (0.5 * np.ones(2) / np.sqrt(2))]
+    coords = np.array(points) * size
+    coords[[0] + [5 * k + 5 for k in range(4)]] += rng.uniform(-jitter, jitter, (5, 2)) * size
+    faces = []
+    for k in range(4):
+        m, p, c, q, leaf = 1 + 5 * k + np.arange(5)
+        after = 1 + 5 * ((k + 1) % 4)                      # the next midline's end
+        faces += [[0, m, p, leaf], [leaf, p, c], [leaf, c, q], [0, leaf, q, after]]
+    faces = [[int(v) for v in f] for f in faces]
+    return fold_document(coords, _counter_clockwise(coords, faces), lambda u, v: letter)

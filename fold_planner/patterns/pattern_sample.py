@@ -1,14 +1,18 @@
 """Random valid configurations of a crease pattern with many vertices.
 
-Each draw picks a crease at an interior vertex and a fold angle for it on the side of its
-assignment (uniform in ``(0, MAX_DRAW)`` rad in size), and solves the pattern for it
+A pattern whose shared creases are all exact couplings is drawn with no equation solving
+(:class:`~fold_planner.patterns.exact_forest.ExactForest`: every vertex in its DStretch,
+the shared ears in closed form), at a uniform fraction of the exact path from flat to an
+exact draw (far from flat, most strata penetrate).  Otherwise each draw picks a crease at
+an interior vertex and a fold angle for it on the side of its assignment (uniform in
+``(0, MAX_DRAW)`` rad in size), and solves the pattern for it
 (:func:`~fold_planner.patterns.pattern_solve.solve_pattern`); hinges between boundary
 vertices get a random angle of their own.  A draw is kept only when it keeps the assignment
 at every crease and no two faces penetrate.  The draws are valid, not uniform over the
 configuration space.
 """
 
-from typing import List
+from typing import List, Optional
 
 import numpy as np
 
@@ -16,6 +20,7 @@ from fold_planner import budget
 from fold_planner.errors import FoldInputError, PlanningError
 from fold_planner.patterns.coupled import CoupledPattern, PatternState
 from fold_planner.patterns.crease_pattern import CreasePattern
+from fold_planner.patterns.exact_forest import ExactForest, exact_forest
 from fold_planner.patterns.pattern_path import checked, off_assignment
 from fold_planner.patterns.pattern_solve import solve_pattern
 from fold_planner.tolerances import IK_TOLERANCE
@@ -47,7 +52,7 @@ def sample_pattern(pattern: CreasePattern, count: int, rng=None,
     rng = np.random.default_rng(rng)
     system = CoupledPattern(pattern, tolerance)
     letters = pattern.doc.edges_assignment
-    inner = sorted(system.seen)
+    forest = exact_forest(system)
     out: List[PatternState] = []
     for _ in range(count * DRAWS):
         if len(out) == count:
@@ -55,16 +60,31 @@ def sample_pattern(pattern: CreasePattern, count: int, rng=None,
         budget.check()
         hinges = {int(e): _side(letters[e], rng) * rng.uniform(0.0, MAX_DRAW)
                   for e in system.hinges()}
-        if inner:
-            e = int(rng.choice(inner))
-            try:
-                found = solve_pattern(system, {e: _side(letters[e], rng)
-                                               * rng.uniform(0.0, MAX_DRAW)}, rng, tries=2)
-            except PlanningError:
-                continue
-            state = system.state(np.concatenate(found.diagonals), found.signs, hinges)
-        else:
-            state = system.state(np.zeros(0), [], hinges)
-        if not off_assignment(pattern, state) and not checked(system, [state]):
+        state = _draw(system, forest, rng, hinges)
+        if state is not None and state.coupling_residual <= system.tolerance \
+                and not off_assignment(pattern, state) and not checked(system, [state]):
             out.append(state)
     return out
+
+
+def _draw(system: CoupledPattern, forest: Optional[ExactForest], rng: np.random.Generator,
+          hinges: dict) -> Optional[PatternState]:
+    """One draw: exact from ``forest`` (an all-exact pattern), else one crease driven and
+    the pattern solved for it (None when that fails)."""
+    if not system.seen:
+        return system.state(np.zeros(0), [], hinges)
+    if forest is not None:
+        found = forest.draw(rng)
+        if found is None:
+            return None
+        x = forest.segment(np.concatenate(system.flat.diagonals), found[0],
+                           rng.random(1))[0]
+        return system.state(x, found[1], hinges)
+    letters = system.pattern.doc.edges_assignment
+    e = int(rng.choice(sorted(system.seen)))
+    try:
+        solved = solve_pattern(system, {e: _side(letters[e], rng)
+                                        * rng.uniform(0.0, MAX_DRAW)}, rng, tries=2)
+    except PlanningError:
+        return None
+    return system.state(np.concatenate(solved.diagonals), solved.signs, hinges)

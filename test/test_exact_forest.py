@@ -1,0 +1,160 @@
+"""Patterns whose interior vertices form a tree with every shared crease an exact coupling:
+configurations and paths with no equation solving (DESIGN.md section 3, Fig. 7).
+
+Checked independently of the solver, from the panels placed in 3D: every face rigid, the
+fold angles measured as dihedral angles, closure, the assignment, no penetration, each
+shared ear diagonal equal to the angle between its two creases in 3D, and the spherical law
+of cosines at the shared crease with the measured fold angle."""
+
+import numpy as np
+import pytest
+
+from pattern_checks import check_state, placed
+from pattern_makers import bird_tree, miura
+from fold_planner.patterns import pattern_kinematics as pk
+from fold_planner.patterns.coupled import CoupledPattern
+from fold_planner.patterns.crease_pattern import crease_pattern
+from fold_planner.patterns.exact_forest import exact_forest
+from fold_planner.patterns.face_collision import penetrations
+from fold_planner.patterns.fold_format import read_fold
+from fold_planner.patterns.pattern_sample import sample_pattern
+
+
+def _chain(seed: int) -> dict:
+    """A degree-4 chain: a Miura-ori strip of 5 interior vertices, each moved at random by
+    up to 0.08 m (generic vertices, no longer flat-foldable), every crease U."""
+    doc = miura(2, 6, letters=('U', 'U'))
+    coords = np.array(doc['vertices_coords'])
+    coords[8:13] += np.random.default_rng(seed).uniform(-0.08, 0.08, (5, 2))
+    doc['vertices_coords'] = coords.tolist()
+    return doc
+
+
+@pytest.fixture(scope='module', params=['bird 0', 'bird 1', 'chain 0', 'chain 1'])
+def bird(request):
+    """A bird-base-like tree or a degree-4 chain: its FOLD dict, coupled system and exact
+    sampler."""
+    kind, seed = request.param.split()
+    doc = bird_tree(rng=int(seed)) if kind == 'bird' else _chain(int(seed))
+    system = CoupledPattern(crease_pattern(read_fold(doc)))
+    return doc, system, exact_forest(system)
+
+
+def _other_end(pattern, vertex, i: int) -> int:
+    a, b = pattern.doc.edges_vertices[vertex.edges[i]]
+    return int(b if a == vertex.vertex else a)
+
+
+def _ears_in_3d(system, state, coords) -> None:
+    """At each end of every shared crease: the ear diagonal is the 3D angle between the
+    creases beside it, and ``cos d = cos a cos b - sin a sin b cos rho`` (rho measured)."""
+    pattern = system.pattern
+    measured = dict(zip(pattern.creases.tolist(), pk.measured_fold_angles(pattern, coords)))
+    for e in pattern.shared.tolist():
+        for k, i in system.seen[e]:
+            vertex = pattern.vertices[k]
+            n, alpha = vertex.fold.n, vertex.fold.sector_angles
+            u, w = (coords[_other_end(pattern, vertex, c)] - coords[vertex.vertex]
+                    for c in ((i - 1) % n, (i + 1) % n))
+            angle = np.arccos(np.clip(u @ w / np.linalg.norm(u) / np.linalg.norm(w), -1, 1))
+            diagonal = state.diagonals[k][vertex.fold.tree.edge_id((i - 1) % n,
+                                                                   (i + 1) % n) - n]
+            assert abs(angle - diagonal) < 1e-7
+            a, b = alpha[i - 1], alpha[i]
+            assert abs(np.cos(diagonal) - np.cos(a) * np.cos(b)
+                       + np.sin(a) * np.sin(b) * np.cos(measured[e])) < 1e-9
+
+
+def test_trees_of_vertices_are_all_exact(bird):
+    """The bird tree: a centre of degree 8 and four degree-4 vertices; the chain: five
+    degree-4 vertices in a row.  Each shared crease is an ear of both trees; no two creases
+    of a vertex run straight through it."""
+    doc, system, forest = bird
+    pattern = system.pattern
+    degrees = [8, 4, 4, 4, 4] if len(doc['faces_vertices']) == 16 else [4] * 5
+    assert [v.fold.n for v in pattern.vertices] == degrees
+    assert (pattern.exact_couplings, pattern.numerical_couplings) == (4, 0)
+    assert forest is not None and sorted(forest.parent) == [1, 2, 3, 4]
+    for e in pattern.shared.tolist():
+        for k, i in system.seen[e]:
+            n = pattern.vertices[k].fold.n
+            tris = {tuple(t) for t in pattern.vertices[k].fold.tree.triangles.tolist()}
+            assert tuple(sorted(((i - 1) % n, i, (i + 1) % n))) in tris
+    for vertex in pattern.vertices:
+        alpha = vertex.fold.sector_angles
+        spans = [alpha[np.arange(i, j) % len(alpha)].sum()
+                 for i in range(len(alpha)) for j in range(i + 1, i + len(alpha))]
+        assert np.min(np.abs(np.array(spans) - np.pi)) > 1e-3
+
+
+def test_exact_draws_close_at_every_vertex_with_no_equation_solving(bird):
+    _, system, forest = bird
+    rng = np.random.default_rng(3)
+    folded = 0
+    for _ in range(12):
+        x, signs = forest.draw(rng)
+        assert np.max(system.a @ x - system.b) <= 1e-12          # every vertex in DStretch
+        state = system.state(x, signs)
+        assert state.coupling_residual < 1e-12
+        check_state(system.pattern, state, {})
+        coords = placed(system.pattern, state)[0]
+        _ears_in_3d(system, state, coords)
+        folded += np.abs(state.fold_angles[system.pattern.shared]).min() > 0.1
+    assert folded >= 6                                            # draws are not near flat
+
+
+def test_exact_paths_stay_in_every_dstretch_and_fold_the_shared_creases_monotonically(bird):
+    """From flat to a draw: every point exact, each shared crease's |fold angle| monotone."""
+    _, system, forest = bird
+    rng = np.random.default_rng(4)
+    flat = np.concatenate(system.flat.diagonals)
+    for _ in range(4):
+        x, signs = forest.draw(rng)
+        points = forest.segment(flat, x, np.linspace(0.0, 1.0, 41))
+        assert np.abs(points[0] - flat).max() < 1e-12 and np.abs(points[-1] - x).max() < 1e-9
+        assert np.max(system.a @ points.T - system.b[:, None]) <= 1e-12
+        states = system.states(points, signs, [{}] * len(points))
+        assert max(s.coupling_residual for s in states) < 1e-12
+        shared = np.abs([s.fold_angles[system.pattern.shared] for s in states])
+        assert np.all(np.diff(shared, axis=0) >= -1e-12)
+        for state in states[::10]:
+            check_state(system.pattern, state, {})
+
+
+def test_samples_keep_an_assignment_and_do_not_penetrate(bird):
+    """The assignment of one exact configuration (M where it folds negative, V positive):
+    every sample keeps it, closes exactly and has no two faces penetrating."""
+    doc, system, forest = bird
+    rng = np.random.default_rng(5)
+    state = next(s for s in (system.state(*forest.draw(rng)) for _ in range(50))
+                 if not penetrations(system.pattern, placed(system.pattern, s)[0]).size)
+    rho = state.fold_angles
+    letters = ['B' if letter == 'B' else 'V' if rho[e] > 0 else 'M'
+               for e, letter in enumerate(doc['edges_assignment'])]
+    doc = dict(doc, edges_assignment=letters)
+    pattern = crease_pattern(read_fold(doc))
+    samples = sample_pattern(pattern, 6, rng=6)
+    assert len(samples) == 6
+    for sample in samples:
+        check_state(pattern, sample, {})
+        assert not penetrations(pattern, placed(pattern, sample)[0]).size
+
+
+def test_a_row_of_miura_vertices_is_sampled_exactly_on_its_closed_form():
+    """A degree-4 chain (a Miura-ori strip): all exact; every sample keeps M/V, and its
+    zigzag creases fold alike, ``tan(|rho_straight| / 2) = cos(gamma) tan(|rho_zigzag| / 2)``."""
+    gamma = np.radians(65.0)
+    pattern = crease_pattern(read_fold(miura(2, 6, gamma)))
+    system = CoupledPattern(pattern)
+    assert exact_forest(system) is not None and pattern.numerical_couplings == 0
+    ends = pattern.doc.edges_vertices[pattern.creases] // 7
+    zigzag = ends[:, 0] != ends[:, 1]
+    for sample in sample_pattern(pattern, 5, rng=7):
+        rho = np.abs(check_state(pattern, sample, {}))
+        assert np.ptp(rho[zigzag]) < 1e-9
+        assert np.abs(np.tan(rho[~zigzag] / 2)
+                      - np.cos(gamma) * np.tan(rho[zigzag][0] / 2)).max() < 1e-9
+
+
+def test_patterns_with_numerical_couplings_have_no_exact_sampler():
+    assert exact_forest(CoupledPattern(crease_pattern(read_fold(miura(3, 3))))) is None
