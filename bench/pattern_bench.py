@@ -8,6 +8,9 @@
   angles to a closure of 1e-10).  Both are checked independently: the closure of the
   panels placed from the fold angles (``pattern_kinematics.closure_residual``, m) and the
   assignment.
+* **Exact draws** of the bird-base-like tree (every shared crease an exact coupling): a
+  configuration with no equation solving (:class:`ExactForest`), its measured coupling
+  residual, beside the solves above on the same pattern.
 * **Plan**: flat to 120 deg on one valley crease of a 10x10 Miura-ori
   (:func:`plan_motion`: assignment, +-pi, penetration checked, timed) against the
   baseline's continuation (the driven crease in the same steps, Newton from the last
@@ -25,19 +28,19 @@ from fold_planner.patterns import pattern_kinematics as pk
 from fold_planner.patterns.coupled import CoupledPattern
 from fold_planner.patterns.crease_pattern import crease_pattern
 from fold_planner.patterns.fold_format import read_fold
-from fold_planner.patterns.generators import miura, waterbomb
+from fold_planner.patterns.exact_forest import exact_forest
+from fold_planner.patterns.generators import bird_tree, miura, waterbomb
 from fold_planner.patterns.joint_angles import JointAngleSolver
 from fold_planner.patterns.pattern_motion import plan_motion
 from fold_planner.patterns.pattern_solve import solve_pattern
 
 #: name, generator, arguments, timed runs.
 PATTERNS = (('Miura-ori 11x11', miura, (11, 11), 3),
-            ('waterbomb 10x10', waterbomb, (10, 10), 1))
+            ('waterbomb 10x10', waterbomb, (10, 10), 1),
+            ('bird-base-like tree', bird_tree, (), 3))
+#: Exact draws timed.
+DRAWS = 20
 DRIVEN = 1.0
-
-
-def _valley(pattern) -> int:
-    return int(next(e for e in pattern.creases if pattern.doc.edges_assignment[e] == 'V'))
 
 
 def _checked(pattern, fold_angles: np.ndarray) -> Dict[str, object]:
@@ -51,10 +54,15 @@ def _checked(pattern, fold_angles: np.ndarray) -> Dict[str, object]:
                                     and np.all(rho[letters == 'V'] >= -1e-9))}
 
 
+def _valley(pattern) -> int:
+    letters = pattern.doc.edges_assignment
+    return int(next(e for e in pattern.creases if letters[e] in 'VU'))
+
+
 def _ours(pattern, edge: int):
     """Our solve from scratch (the coupled system built too): the state, or the error."""
     try:
-        return solve_pattern(CoupledPattern(pattern), {edge: DRIVEN})
+        return solve_pattern(CoupledPattern(pattern), {edge: DRIVEN}, rng=0)
     except PlanningError as err:
         return err
 
@@ -75,10 +83,25 @@ def _solve(pattern, repeat: int) -> Dict[str, object]:
               'iterations': out['iterations'], 'false_closure': out['false_closure'],
               **_checked(pattern, rho)}
     return {'vertices': len(pattern.vertices), 'creases': len(pattern.creases),
+            'exact_draw': _exact(pattern),
             'equations_baseline': out['equations'],
             'exact_couplings': pattern.exact_couplings,
             'numerical_couplings': pattern.numerical_couplings, 'ours': ours,
             'baseline': theirs}
+
+
+def _exact(pattern) -> object:
+    """Seconds per exact draw (the sampler built once) and the largest coupling residual
+    (rad) of ``DRAWS`` draws, or None when the pattern has numerical couplings."""
+    system = CoupledPattern(pattern)
+    forest = exact_forest(system)
+    if forest is None:
+        return None
+    rng = np.random.default_rng(0)
+    start = time.perf_counter()
+    states = [system.state(*forest.draw(rng)) for _ in range(DRAWS)]
+    return {'seconds': (time.perf_counter() - start) / DRAWS,
+            'residual': max(s.coupling_residual for s in states)}
 
 
 def _plan(rows: int) -> Dict[str, object]:
@@ -134,6 +157,12 @@ def table(results: Dict[str, object]) -> str:
         lines.append(f"| {name} | {r['vertices']} / {r['creases']} | {r['exact_couplings']} / "
                      f"{r['numerical_couplings']} | {_cell(r['ours'])} | "
                      f"{_cell(r['baseline'])} | {ratio:.2f}x |")
+    for name, *_ in PATTERNS:
+        draw = results[name]['exact_draw']
+        if draw is not None:
+            lines.append(f"| {name}, exact draw (no equation solving) | | | "
+                         f"{draw['seconds'] * 1e3:.1f} ms, coupling residual "
+                         f"{draw['residual']:.1e} rad | | |")
     p = results['plan Miura-ori 10x10']
     lines += ['', '| plan | points | ours (checked, timed) | baseline continuation | '
               'baseline / ours |', '|---|---|---|---|---|',

@@ -20,6 +20,7 @@ from fold_planner.errors import FoldInputError
 from fold_planner.patterns import pattern_plan
 from fold_planner.patterns.coupled import CoupledPattern, TOLERANCE_RANGE
 from fold_planner.patterns.crease_pattern import CreasePattern, crease_pattern
+from fold_planner.patterns.exact_forest import is_exact
 from fold_planner.patterns import pattern_kinematics as pk
 from fold_planner.patterns.pattern_motion import motion_animation, plan_motion
 from fold_planner.patterns.pattern_sample import sample_pattern
@@ -101,7 +102,8 @@ def _run(args) -> str:
 
 def _sample(pattern: CreasePattern, args) -> str:
     """``pattern sample``: valid configurations, fold angles by crease (FOLD edge order of
-    ``crease_edges``) and their measured closure (m) and coupling residual (rad)."""
+    ``crease_edges``) and their measured closure (m) and coupling residual (rad); ``exact``
+    when they were drawn with no equation solving."""
     if args.seed is not None and args.seed < 0:
         raise FoldInputError(f'--seed: {args.seed} must be >= 0')
     states = sample_pattern(pattern, args.count, args.seed, _tolerance(args))
@@ -112,7 +114,8 @@ def _sample(pattern: CreasePattern, args) -> str:
                     pattern, s.fold_angles, tree, *pk.panel_poses(pattern, s.fold_angles, tree)))}
                for s in states]
     report = {'interior_vertices': len(pattern.vertices), 'requested': args.count,
-              'crease_edges': pattern.creases.tolist(), 'samples': samples}
+              'exact': is_exact(pattern), 'crease_edges': pattern.creases.tolist(),
+              'samples': samples}
     if args.json:
         return json.dumps(report)
     lines = [f'{len(samples)} of {args.count} configurations (assignment kept, no '

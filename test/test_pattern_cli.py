@@ -197,19 +197,24 @@ def test_plan_draws_a_picture_when_asked(tmp_path):
     assert bad.returncode == 2 and len(lines) == 1 and lines[0].startswith('error: --png:')
 
 
-def test_sample_draws_valid_configurations_of_many_vertices(tmp_path):
+@pytest.mark.parametrize('exact', [False, True])
+def test_sample_draws_valid_configurations_of_many_vertices(tmp_path, exact):
+    """A Miura-ori 3x3 (numerical couplings: solved) and the example bird-base-like tree
+    (all exact: drawn with no equation solving, coupling residual at rounding)."""
     from pattern_makers import miura
     from scipy.spatial.transform import Rotation
     from fold_planner.patterns import pattern_kinematics as pk
     from fold_planner.patterns.crease_pattern import crease_pattern
     from fold_planner.patterns.face_collision import penetrations
-    gamma = np.radians(70)
-    path = write(tmp_path, miura(3, 3, gamma=gamma), 'miura.fold')
+    path = str(pathlib.Path(__file__).parents[1] / 'examples' / 'bird_tree.fold') if exact \
+        else write(tmp_path, miura(3, 3, gamma=np.radians(70)), 'miura.fold')
     pattern = crease_pattern(read_fold(path))
     out = run('pattern', 'sample', path, '--count', '4', '--seed', '2', '--json')
     assert out.returncode == 0, out.stderr
     report = json.loads(out.stdout)
     assert report['crease_edges'] == pattern.creases.tolist() and len(report['samples']) == 4
+    assert report['exact'] is exact
+    assert max(s['coupling_residual'] for s in report['samples']) < (1e-12 if exact else 1e-9)
     letters = pattern.doc.edges_assignment[pattern.creases]
     tree = pk.panel_tree(pattern)
     for sample in report['samples']:

@@ -27,7 +27,7 @@ from fold_planner.patterns.crease_pattern import CreasePattern
 from fold_planner.patterns.stacked_angles import StackedAngles
 from fold_planner.planning.fold_jacobian import least_squares, ON_FACE
 from fold_planner.simplex.kinematics import wrap
-from fold_planner.systems.vertex_fold import Deformations
+from fold_planner.systems.vertex_fold import Deformations, SingleVertexFold
 from fold_planner.tolerances import IK_TOLERANCE
 
 
@@ -243,13 +243,26 @@ class CoupledPattern:
                hinges: Sequence[Dict[int, float]]) -> List[PatternState]:
         """:meth:`state` of every row of ``xs`` (N, D), all in the strata ``signs``, with
         the hinge angles ``hinges[n]`` (FOLD edge -> rad): one batched forward kinematics
-        per vertex."""
+        per distinct vertex."""
         count = len(xs)
-        angles = [Deformations(v.fold, xs[:, a:b], np.tile(np.asarray(signs[k]), (count, 1)))
-                  .fold_angles for k, (v, a, b) in enumerate(zip(
-                      self.pattern.vertices, self.offsets[:-1], self.offsets[1:]))]
+        angles: List[Optional[np.ndarray]] = [None] * len(self.pattern.vertices)
+        for fold, group in self._groups.items():
+            rows = np.concatenate([xs[:, self.offsets[k]:self.offsets[k + 1]] for k in group])
+            strata = np.repeat(np.array([signs[k] for k in group]), count, axis=0)
+            rho = Deformations(fold, rows, strata).fold_angles.reshape(len(group), count, -1)
+            for k, values in zip(group, rho):
+                angles[k] = values
         values = np.concatenate(angles, axis=1) if angles else np.zeros((count, 0))
         return self._states(xs, signs, hinges, values)
+
+    @cached_property
+    def _groups(self) -> Dict[SingleVertexFold, List[int]]:
+        """The vertices sharing each SingleVertexFold (a tessellation's alike vertices):
+        one batched forward kinematics each."""
+        groups: Dict[SingleVertexFold, List[int]] = {}
+        for k, v in enumerate(self.pattern.vertices):
+            groups.setdefault(v.fold, []).append(k)
+        return groups
 
     def quick_state(self, x: np.ndarray, signs: Sequence[np.ndarray],
                     hinges: Optional[Dict[int, float]] = None) -> PatternState:

@@ -22,6 +22,7 @@ import numpy as np
 import scipy.optimize
 
 from fold_planner.patterns.coupled import CoupledPattern
+from fold_planner.patterns.crease_pattern import CreasePattern
 from fold_planner.simplex.polytope import largest_ball
 from fold_planner.systems.vertex_fold import Deformations
 from fold_planner.tolerances import TOLERANCE
@@ -229,11 +230,13 @@ class ExactForest:
         return out
 
 
+def is_exact(pattern: CreasePattern) -> bool:
+    """Whether ``pattern`` has interior vertices, every one of 4 creases or more, and every
+    shared crease an exact coupling: its configurations need no equation solving."""
+    return bool(pattern.vertices) and not pattern.numerical_couplings and all(
+        v.fold.n >= 4 for v in pattern.vertices)
+
+
 def exact_forest(system: CoupledPattern) -> Optional[ExactForest]:
-    """The exact sampler of ``system``'s pattern, or None unless every shared crease is an
-    exact coupling and every interior vertex has 4 creases or more."""
-    pattern = system.pattern
-    if not pattern.vertices or pattern.numerical_couplings or any(
-            v.fold.n < 4 for v in pattern.vertices):
-        return None
-    return ExactForest(system)
+    """The exact sampler of ``system``'s pattern, or None unless :func:`is_exact`."""
+    return ExactForest(system) if is_exact(system.pattern) else None
