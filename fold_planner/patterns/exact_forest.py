@@ -89,6 +89,7 @@ class ExactForest:
         self.children: Dict[int, List[int]] = {k: [] for k in self.order}
         for c, (p, _, _) in self.parent.items():
             self.children[p].append(c)
+        self._roots: Dict[int, np.ndarray] = {}             # root: its largest ball's centre
         self.reach: Dict[int, Tuple[float, float]] = {}     # child: its ear's interval
         for k in reversed(self.order):
             if k in self.parent:
@@ -149,7 +150,11 @@ class ExactForest:
             x[col] = fixed
         if not len(keep):
             return x
-        centre, _ = largest_ball(a, b)
+        centre = self._roots.get(k) if fixed is None else None
+        if centre is None:
+            centre = largest_ball(a, b)[0]
+            if fixed is None:                               # a root: its polytope is kept
+                self._roots[k] = centre
         corner = None if centre is None else _extreme(a, b, rng.standard_normal(len(keep)))
         if corner is None:
             return None
@@ -157,9 +162,10 @@ class ExactForest:
         return x
 
     def _signs(self, k: int, x: np.ndarray, tie: Optional[Tuple[int, float]],
-               rng: np.random.Generator) -> Optional[np.ndarray]:
+               rng: np.random.Generator) -> Optional[Tuple[np.ndarray, np.ndarray]]:
         """Signs of vertex ``k`` at diagonals ``x`` that keep its assignment and give its
-        crease ``tie[0]`` the fold angle ``tie[1]`` (rad), or None."""
+        crease ``tie[0]`` the fold angle ``tie[1]`` (rad), with its fold angles (n,), or
+        None."""
         fold = self.system.pattern.vertices[k].fold
         m = fold.n - 2
         if m <= ENUMERATED:
@@ -178,7 +184,10 @@ class ExactForest:
         if tie is not None:
             good &= np.abs(rho[:, tie[0]] - tie[1]) <= TIED
         found = np.flatnonzero(good)
-        return every[rng.choice(found)] if found.size else None
+        if not found.size:
+            return None
+        pick = rng.choice(found)
+        return every[pick], rho[pick]
 
     def draw(self, rng: np.random.Generator
              ) -> Optional[Tuple[np.ndarray, List[np.ndarray]]]:
@@ -186,20 +195,20 @@ class ExactForest:
         None when a vertex finds no signs for its assignment there."""
         xs: Dict[int, np.ndarray] = {}
         signs: Dict[int, np.ndarray] = {}
+        angles: Dict[int, np.ndarray] = {}
         for k in self.order:
             fixed, tie = None, None
             if k in self.parent:
                 p, i, j = self.parent[k]
-                rho = Deformations(self.system.pattern.vertices[p].fold, xs[p],
-                                   signs[p]).fold_angles[i]
+                rho = float(angles[p][i])
                 fixed = float(np.clip(_ear(np.cos(rho), *self._sectors(k, j)),
                                       *sorted(self.reach[k])))
-                tie = (j, float(rho))
+                tie = (j, rho)
             x = self._point(k, fixed, rng)
-            s = None if x is None else self._signs(k, x, tie, rng)
-            if s is None:
+            found = None if x is None else self._signs(k, x, tie, rng)
+            if found is None:
                 return None
-            xs[k], signs[k] = x, s
+            xs[k], (signs[k], angles[k]) = x, found
         count = len(self.system.pattern.vertices)
         return (np.concatenate([xs[k] for k in range(count)]),
                 [signs[k] for k in range(count)])
