@@ -28,7 +28,8 @@ from fold_planner.systems.vertex_fold import Deformations
 from fold_planner.tolerances import TOLERANCE
 
 #: Most triangles of a vertex whose sign vectors (``2 ** (n - 2)``) are all tried against
-#: its assignment; above it the signs are drawn at random, the shared ears tied.
+#: its assignment; above it two random sign vectors are tried (one with the shared ear's
+#: triangle flipped), which rarely keep an M/V assignment.
 ENUMERATED = 10
 #: rad: how closely a child's fold angle at its shared crease must equal its parent's.
 TIED = 1e-9
@@ -173,7 +174,7 @@ class ExactForest:
         else:
             every = rng.choice(np.array([-1, 1]), size=(2, m))
             if tie is not None:
-                t = fold.tree.triangle_of(tie[0] - 1, tie[0], (tie[0] + 1) % fold.n)
+                t = fold.tree.triangle_of((tie[0] - 1) % fold.n, tie[0], (tie[0] + 1) % fold.n)
                 every[1] = every[0]
                 every[1, t] = -every[0, t]
         every = every.astype(np.int8)
@@ -219,7 +220,9 @@ class ExactForest:
         (one stratum: the signs of both) at ``fractions`` (N,) in [0, 1] of the way: the
         roots move on straight lines, each child on the straight line between its two ends
         at the point where its ear takes the value its parent's fold angle gives (monotone
-        along the way), so every vertex stays in its convex polytope."""
+        along the way), so every vertex stays in its convex polytope.  Closure and the
+        shared creases are exact all along; the assignment, +-pi and penetration are not
+        checked here (a crease may pass +-pi on the way)."""
         fractions = np.asarray(fractions, dtype=float)
         offsets = self.system.offsets
         out = start + fractions[:, None] * (end - start)

@@ -3,7 +3,8 @@
 A pattern whose shared creases are all exact couplings is drawn with no equation solving
 (:class:`~fold_planner.patterns.exact_forest.ExactForest`: every vertex in its DStretch,
 the shared ears in closed form), at a uniform fraction of the exact path from flat to an
-exact draw (far from flat, most strata penetrate).  Otherwise each draw picks a crease at
+exact draw (far from flat, most strata penetrate), for the first ``EXACT_SHARE`` of the
+draws.  Otherwise, and after those, each draw picks a crease at
 an interior vertex and a fold angle for it on the side of its assignment (uniform in
 ``(0, MAX_DRAW)`` rad in size), and solves the pattern for it
 (:func:`~fold_planner.patterns.pattern_solve.solve_pattern`); hinges between boundary
@@ -29,6 +30,9 @@ from fold_planner.tolerances import IK_TOLERANCE
 MAX_DRAW = 0.9 * np.pi
 #: Draws per requested sample before giving up.
 DRAWS = 8
+#: Share of the draws of an all-exact pattern made with no equation solving; the solver's
+#: draws take over after them (random exact points rarely keep a full M/V assignment).
+EXACT_SHARE = 0.5
 #: Most samples of one call.
 MAX_SAMPLES = 1000
 
@@ -54,13 +58,14 @@ def sample_pattern(pattern: CreasePattern, count: int, rng=None,
     letters = pattern.doc.edges_assignment
     forest = exact_forest(system)
     out: List[PatternState] = []
-    for _ in range(count * DRAWS):
+    for attempt in range(count * DRAWS):
         if len(out) == count:
             break
         budget.check()
         hinges = {int(e): _side(letters[e], rng) * rng.uniform(0.0, MAX_DRAW)
                   for e in system.hinges()}
-        state = _draw(system, forest, rng, hinges)
+        exact = forest if attempt < EXACT_SHARE * count * DRAWS else None
+        state = _draw(system, exact, rng, hinges)
         if state is not None and state.coupling_residual <= system.tolerance \
                 and not off_assignment(pattern, state) and not checked(system, [state]):
             out.append(state)
