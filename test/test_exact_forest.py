@@ -158,3 +158,21 @@ def test_a_row_of_miura_vertices_is_sampled_exactly_on_its_closed_form():
 
 def test_patterns_with_numerical_couplings_have_no_exact_sampler():
     assert exact_forest(CoupledPattern(crease_pattern(read_fold(miura(3, 3))))) is None
+
+
+def test_a_full_target_is_reached_on_the_exact_path(bird):
+    """Every crease's angle of a valid configuration as the goal: the plan is the exact
+    path (coupling residual at rounding, no crease turning by more than the resolution),
+    every point checked in 3D, the target met to rounding."""
+    from fold_planner.patterns.pattern_motion import plan_motion
+    _, system, _ = bird
+    pattern = system.pattern
+    target = sample_pattern(pattern, 1, rng=8)[0].fold_angles
+    motion = plan_motion(pattern, {int(e): float(target[e]) for e in pattern.creases},
+                         resolution=0.02)
+    assert motion.target_error < 1e-12 and motion.coupling_residual < 1e-11
+    assert np.abs(np.diff(motion.positions, axis=0)).max() <= 0.02 + 1e-12
+    assert np.abs(motion.states[-1].fold_angles - target).max() < 1e-12
+    for state in motion.states[::7] + motion.states[-1:]:
+        check_state(pattern, state, {})
+        assert not penetrations(pattern, placed(pattern, state)[0]).size

@@ -238,3 +238,24 @@ def test_sample_draws_valid_configurations_of_many_vertices(tmp_path, exact):
     bad = run('pattern', 'sample', path, '--count', '0')
     lines = bad.stderr.strip().splitlines()
     assert bad.returncode == 2 and len(lines) == 1 and lines[0].startswith('error: --count:')
+
+
+def test_plan_of_an_all_exact_pattern_to_its_target_is_exact(tmp_path):
+    """examples/bird_tree.fold (every coupling exact) to its target: the exact path, every
+    frame rigid in 3D with the file's creases, the shared creases agreeing to rounding."""
+    from fold_planner.patterns import pattern_kinematics as pk
+    from fold_planner.patterns.crease_pattern import crease_pattern
+    path = str(pathlib.Path(__file__).parents[1] / 'examples' / 'bird_tree.fold')
+    out = run('pattern', 'plan', path, '--goal', 'target', '--out', str(tmp_path / 'o.fold'),
+              '--json')
+    assert out.returncode == 0, out.stderr
+    report = json.loads(out.stdout)
+    assert report['reached'] and report['coupling_residual'] < 1e-12
+    pattern = crease_pattern(read_fold(path))
+    frames = json.loads((tmp_path / 'o.fold').read_text())['file_frames']
+    assert len(frames) == report['frames'] > 10
+    for frame in frames[::10]:
+        xyz = np.array(frame['vertices_coords'])
+        measured = pk.measured_fold_angles(pattern, xyz)
+        assert np.abs(np.degrees(measured)
+                      - np.array(frame['edges_foldAngle'])[pattern.creases]).max() < 1e-7

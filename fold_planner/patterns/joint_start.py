@@ -11,7 +11,7 @@ creases agree with every vertex exact; the start itself is only a guess.
 """
 
 from functools import lru_cache
-from typing import Dict, List, Tuple
+from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -37,7 +37,8 @@ BISECTIONS = 50
 
 
 @lru_cache(maxsize=8)
-def _solver(pattern: CreasePattern) -> JointAngleSolver:
+def solver_of(pattern: CreasePattern) -> JointAngleSolver:
+    """The fold-angle solver of ``pattern`` (kept for the last few patterns)."""
     return JointAngleSolver(pattern)
 
 
@@ -64,12 +65,26 @@ def joint_start(system: CoupledPattern, driven: Dict[int, float],
     GoalUnreachableError
         The fold-angle solve did not close, or broke the assignment.
     """
+    rho, closure = bounded_start(system, driven, rng)
+    return vertex_start(system, rho, closure, rng)
+
+
+def bounded_start(system: CoupledPattern, driven: Dict[int, float],
+                  rng: np.random.Generator) -> Tuple[np.ndarray, float]:
+    """Crease angles (C,) that close to ``CLOSED`` with the ``driven`` creases held and the
+    assignment kept, from a random fold near flat, and their closure.
+
+    Raises
+    ------
+    GoalUnreachableError
+        The fold-angle solve did not close.
+    """
     pattern = system.pattern
     letters = pattern.doc.edges_assignment[pattern.creases]
     size = max((abs(a) for a in driven.values()), default=0.1)
     side = np.where(letters == 'M', -1.0, np.where(letters == 'V', 1.0, random_signs(
         rng, letters.shape).astype(float)))
-    solver = _solver(pattern)
+    solver = solver_of(pattern)
     rho, closure = side * rng.uniform(0.0, SHARE * size, len(letters)), np.inf
     for _ in range(ROUNDS):
         budget.check()
@@ -79,15 +94,26 @@ def joint_start(system: CoupledPattern, driven: Dict[int, float],
             break
     if closure > CLOSED:
         raise GoalUnreachableError(f'goal: no fold-angle start (closure {closure:.3g})')
+    return rho, closure
+
+
+def vertex_start(system: CoupledPattern, rho: np.ndarray, closure: float,
+                 rng: np.random.Generator, like: Optional[Sequence[np.ndarray]] = None
+                 ) -> Tuple[np.ndarray, List[np.ndarray]]:
+    """Stacked diagonals and per-vertex signs of crease angles ``rho`` (C,) that close to
+    ``closure``: every vertex's inverse kinematics from the panels placed in 3D, moved into
+    its DStretch; a singular triangle's sign from ``like`` (per-vertex signs) or random."""
+    pattern = system.pattern
     angles = np.zeros(len(pattern.doc.edges_vertices))
     angles[pattern.creases] = rho
     coords = vertex_coords(pattern, *panel_poses(pattern, angles, panel_tree(pattern)))
     ends = pattern.doc.edges_vertices
     betas, signs = [], []
-    for v in pattern.vertices:
+    for k, v in enumerate(pattern.vertices):
         others = [int(b if a == v.vertex else a) for a, b in ends[v.edges]]
         beta, sign = v.fold.inverse(coords[others] - coords[v.vertex],
                                     atol=max(1e-6, 1e3 * closure))
         betas.append(_inside(v.fold, beta))
-        signs.append(np.where(sign == 0, random_signs(rng, sign.shape), sign).astype(np.int8))
+        either = random_signs(rng, sign.shape) if like is None else like[k]
+        signs.append(np.where(sign == 0, either, sign).astype(np.int8))
     return (np.concatenate(betas) if betas else np.zeros(0)), signs

@@ -1,6 +1,10 @@
 """Timed fold motions of crease patterns with many vertices, and their FOLD animations.
 
-The path is :func:`~fold_planner.patterns.pattern_path.fold_from_flat` with steps small
+On a pattern whose shared creases are all exact couplings, a goal that gives every crease
+(the file's target) is reached by the exact path from flat, straight in every vertex's
+DStretch with no equation solved (:meth:`~fold_planner.patterns.exact_forest.ExactForest.
+segment`), when it keeps every rule of a path.  Otherwise the path is
+:func:`~fold_planner.patterns.pattern_path.fold_from_flat` with steps small
 enough that no crease turns by more than ``resolution`` between two points (tried once
 ``COARSE`` times coarser on the driven creases, then again scaled by the largest turn seen).  A
 motion from a folded state first goes back to flat the way that state was reached (the
@@ -10,7 +14,7 @@ by the planner's own profile (:func:`~fold_planner.planning.speed_profile.rest_t
 """
 
 from dataclasses import dataclass
-from typing import Any, Dict, List, Sequence
+from typing import Any, Dict, List, Optional, Sequence
 
 import numpy as np
 
@@ -18,7 +22,9 @@ from fold_planner.patterns.coupled import CoupledPattern, PatternState
 from fold_planner.patterns.crease_pattern import CreasePattern
 from fold_planner.patterns.pattern_kinematics import panel_poses, panel_tree, vertex_coords
 from fold_planner.errors import NoPathError, PlanningError
-from fold_planner.patterns.pattern_path import checked, fold_from_flat
+from fold_planner.patterns.exact_forest import exact_forest
+from fold_planner.patterns.joint_start import solver_of, vertex_start
+from fold_planner.patterns.pattern_path import chained, checked, fold_from_flat
 from fold_planner.patterns.vertex_pattern import animation_document
 from fold_planner.planning import timing
 from fold_planner.planning.speed_profile import rest_to_rest
@@ -33,6 +39,11 @@ MIN_POINTS = 5
 #: The first path is planned this many times coarser than ``resolution``; the largest turn
 #: of any crease along it then sets the step of the final one.
 COARSE = 4.0
+#: Closure (largest ``|M - I|`` entry) of a full target that the exact path of an
+#: all-exact pattern goes to, and the points per resolution step its first pass samples,
+#: evenly in the root of the share of the way (fold angles grow as that root from flat;
+#: the next passes are spaced by the turn seen).
+EXACT_TARGET, DENSE = 1e-9, 2
 #: Passes that shrink the step until no crease turns by more than the resolution, and the
 #: margin they aim below it (the largest turn is not quite proportional to the step).
 PASSES, MARGIN = 4, 0.97
@@ -78,10 +89,50 @@ class PatternMotion:
         return float(self.times[-1])
 
 
+def _exact_path(system: CoupledPattern, goal: Dict[int, float], resolution: float,
+                physical: bool) -> Optional[List[PatternState]]:
+    """On an all-exact pattern with every crease in ``goal`` (a full target that closes to
+    ``EXACT_TARGET``): the exact path from flat (:meth:`ExactForest.segment`, no equation
+    solved) with points no crease turns by more than ``resolution`` between, when it keeps
+    every rule of a path; else None."""
+    forest = exact_forest(system)
+    creases = system.pattern.creases
+    if forest is None or not set(creases.tolist()) <= set(goal):
+        return None
+    rho = np.array([goal[int(e)] for e in creases])
+    closure = solver_of(system.pattern).closure(rho)
+    if closure > EXACT_TARGET:
+        return None
+    x, signs = vertex_start(system, rho, closure, np.random.default_rng(0))
+    hinges = system.hinges()
+    flat = np.concatenate(system.flat.diagonals)
+    root = np.linspace(0.0, 1.0, DENSE * (int(np.abs(rho).max() / resolution) + 2))
+    for _ in range(PASSES):                      # the share of the way is root ** 2
+        states = system.states(forest.segment(flat, x, root ** 2), signs,
+                               [{int(e): goal[int(e)] * f ** 2 for e in hinges} for f in root])
+        states[0] = system.flat
+        turn = np.abs(wrap(np.diff([s.fold_angles[creases] for s in states], axis=0)))
+        if turn.max(initial=0.0) <= resolution:
+            break
+        way = np.concatenate([[0.0], np.cumsum(turn.max(axis=1))])   # turned, rad
+        root = np.interp(np.linspace(0.0, way[-1], int(np.ceil(
+            way[-1] / (MARGIN * resolution))) + 1), way, root)
+    else:
+        return None
+    states, why = chained(system, states)
+    if why or checked(system, states, physical):
+        return None
+    return states
+
+
 def _path(system: CoupledPattern, goal: Dict[int, float], resolution: float, rng,
           physical: bool):
     """A checked path whose creases turn by at most ``resolution`` per step (faces kept
-    apart when ``physical``)."""
+    apart when ``physical``): the exact one of an all-exact pattern's full target when it
+    serves, else by continuation."""
+    exact = _exact_path(system, goal, resolution, physical)
+    if exact is not None:
+        return exact
     largest = max((abs(a) for a in goal.values()), default=0.0)
     fine = min(resolution, largest / (MIN_POINTS - 1)) if largest else resolution
     step = min(COARSE * resolution, largest / (MIN_POINTS - 1)) if largest else resolution

@@ -88,6 +88,21 @@ def _broken(system: CoupledPattern, state: PatternState, last: PatternState,
     return ''
 
 
+def chained(system: CoupledPattern, states: List[PatternState], jump: float = JUMP * STEP
+            ) -> Tuple[List[PatternState], str]:
+    """The states of a path from flat (first) that follow one another by the rules of the
+    module docstring (a crease at +-pi keeps its side), up to the first that breaks one,
+    and why ('' for none)."""
+    out = states[:1]
+    for k, state in enumerate(states[1:], 1):
+        state = _continuous(system, state, out[-1])
+        why = _broken(system, state, out[-1], jump)
+        if why:
+            return out, f'the path stops at {k / (len(states) - 1):.0%} of the way: {why}'
+        out.append(state)
+    return out, ''
+
+
 def checked(system: CoupledPattern, states: List[PatternState], physical: bool = True,
             what: str = 'the path') -> str:
     """Check the path of ``states`` (called ``what``) in 3D: the panels placed from each
