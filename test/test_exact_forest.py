@@ -176,3 +176,19 @@ def test_a_full_target_is_reached_on_the_exact_path(bird):
     for state in motion.states[::7] + motion.states[-1:]:
         check_state(pattern, state, {})
         assert not penetrations(pattern, placed(pattern, state)[0]).size
+
+
+def test_a_rounded_target_ends_at_an_exact_configuration_near_it(bird):
+    """The target's angles rounded to 1e-4 deg (a file's few decimals) no longer close: the
+    exact path ends at an exact configuration near it (each child's ear from its parent, so
+    a vertex next to singular amplifies the rounding), its miss measured."""
+    from fold_planner.patterns.pattern_motion import plan_motion
+    _, system, _ = bird
+    pattern = system.pattern
+    target = np.radians(np.round(np.degrees(sample_pattern(pattern, 1, rng=8)[0].fold_angles),
+                                 4))
+    motion = plan_motion(pattern, {int(e): float(target[e]) for e in pattern.creases})
+    assert 1e-9 < motion.target_error < 1e-3 and motion.coupling_residual < 1e-11
+    assert motion.target_error == pytest.approx(
+        np.abs(motion.states[-1].fold_angles - target)[pattern.creases].max(), abs=1e-15)
+    check_state(pattern, motion.states[-1], {})

@@ -20,10 +20,11 @@ from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 import scipy.optimize
+import scipy.sparse
 
 from fold_planner.patterns.coupled import CoupledPattern
 from fold_planner.patterns.crease_pattern import CreasePattern
-from fold_planner.simplex.polytope import largest_ball
+from fold_planner.simplex.polytope import largest_ball, nearest_l1
 from fold_planner.systems.vertex_fold import Deformations
 from fold_planner.tolerances import TOLERANCE
 
@@ -213,6 +214,29 @@ class ExactForest:
         count = len(self.system.pattern.vertices)
         return (np.concatenate([xs[k] for k in range(count)]),
                 [signs[k] for k in range(count)])
+
+    def nearest(self, x: np.ndarray) -> Optional[np.ndarray]:
+        """An exact configuration near stacked diagonals ``x`` (D,), e.g. of a rounded
+        target, vertex by vertex from the roots: each child's ear set to the value its
+        (moved) parent's gives, the rest moved by the least L1 change into its polytope
+        (HiGHS LP); None when an LP fails.  Signs stay as they are."""
+        out = np.array(x, dtype=float)
+        offsets = self.system.offsets
+        for k in self.order:
+            cols, values = np.zeros(0, dtype=int), np.zeros(0)
+            if k in self.parent:
+                p, i, j = self.parent[k]
+                ear = _ear(_cos_rho(out[offsets[p] + self._column(p, i)],
+                                    *self._sectors(p, i)), *self._sectors(k, j))
+                cols = np.array([self._column(k, j)])
+                values = np.array([np.clip(ear, *sorted(self.reach[k]))])
+            a, b = self._polytope(k)
+            moved = nearest_l1(scipy.sparse.csr_matrix(a), b, out[offsets[k]:offsets[k + 1]],
+                               cols, values)
+            if moved is None:
+                return None
+            out[offsets[k]:offsets[k + 1]] = moved
+        return out
 
     def segment(self, start: np.ndarray, end: np.ndarray, fractions: np.ndarray
                 ) -> np.ndarray:

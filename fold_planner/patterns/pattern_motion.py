@@ -39,11 +39,11 @@ MIN_POINTS = 5
 #: The first path is planned this many times coarser than ``resolution``; the largest turn
 #: of any crease along it then sets the step of the final one.
 COARSE = 4.0
-#: Closure (largest ``|M - I|`` entry) of a full target that the exact path of an
-#: all-exact pattern goes to, and the points per resolution step its first pass samples,
-#: evenly in the root of the share of the way (fold angles grow as that root from flat;
-#: the next passes are spaced by the turn seen).
-EXACT_TARGET, DENSE = 1e-9, 2
+#: Closure (largest ``|M - I|`` entry) of a full target near which the exact path of an
+#: all-exact pattern ends (a file's rounded angles), and the points per resolution step its
+#: first pass samples, evenly in the root of the share of the way (fold angles grow as that
+#: root from flat; the next passes are spaced by the turn seen).
+NEAR_TARGET, DENSE = 1e-3, 2
 #: Passes that shrink the step until no crease turns by more than the resolution, and the
 #: margin they aim below it (the largest turn is not quite proportional to the step).
 PASSES, MARGIN = 4, 0.97
@@ -92,18 +92,22 @@ class PatternMotion:
 def _exact_path(system: CoupledPattern, goal: Dict[int, float], resolution: float,
                 physical: bool) -> Optional[List[PatternState]]:
     """On an all-exact pattern with every crease in ``goal`` (a full target that closes to
-    ``EXACT_TARGET``): the exact path from flat (:meth:`ExactForest.segment`, no equation
-    solved) with points no crease turns by more than ``resolution`` between, when it keeps
-    every rule of a path; else None."""
+    ``NEAR_TARGET``, e.g. rounded): the exact path from flat (:meth:`ExactForest.segment`,
+    no equation solved) to the exact configuration nearest it (:meth:`ExactForest.nearest`)
+    with points no crease turns by more than ``resolution`` between, when it keeps every
+    rule of a path; else None."""
     forest = exact_forest(system)
     creases = system.pattern.creases
     if forest is None or not set(creases.tolist()) <= set(goal):
         return None
     rho = np.array([goal[int(e)] for e in creases])
     closure = solver_of(system.pattern).closure(rho)
-    if closure > EXACT_TARGET:
+    if closure > NEAR_TARGET:
         return None
     x, signs = vertex_start(system, rho, closure, np.random.default_rng(0))
+    x = forest.nearest(x)
+    if x is None:
+        return None
     hinges = system.hinges()
     flat = np.concatenate(system.flat.diagonals)
     root = np.linspace(0.0, 1.0, DENSE * (int(np.abs(rho).max() / resolution) + 2))
