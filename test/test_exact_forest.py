@@ -192,3 +192,22 @@ def test_a_rounded_target_ends_at_an_exact_configuration_near_it(bird):
     assert motion.target_error == pytest.approx(
         np.abs(motion.states[-1].fold_angles - target)[pattern.creases].max(), abs=1e-15)
     check_state(pattern, motion.states[-1], {})
+
+
+def test_a_full_target_whose_exact_path_breaks_a_rule_is_refused_at_once():
+    """A sampled target whose straight path from flat takes a crease through +-pi: refused
+    with where and why (no minutes of continuation); a goal edge that is no crease is bad
+    input."""
+    import time
+    from fold_planner.errors import FoldInputError, NoPathError
+    from fold_planner.patterns.pattern_motion import plan_motion
+    pattern = crease_pattern(read_fold(bird_tree(rng=2)))
+    target = sample_pattern(pattern, 1, rng=1)[0].fold_angles
+    goal = {int(e): float(target[e]) for e in pattern.creases}
+    start = time.perf_counter()
+    with pytest.raises(NoPathError, match='exact path from flat: the path stops at'):
+        plan_motion(pattern, goal)
+    assert time.perf_counter() - start < 30.0
+    border = int(np.flatnonzero(pattern.doc.edges_assignment == 'B')[0])
+    with pytest.raises(FoldInputError, match=f'edge {border}'):
+        plan_motion(pattern, {**goal, border: 0.1})

@@ -3,7 +3,8 @@
 On a pattern whose shared creases are all exact couplings, a goal that gives every crease
 (the file's target) is reached by the exact path from flat, straight in every vertex's
 DStretch with no equation solved (:meth:`~fold_planner.patterns.exact_forest.ExactForest.
-segment`), when it keeps every rule of a path.  Otherwise the path is
+segment`); one that breaks a rule of a path is reported (no other path is searched).
+Otherwise the path is
 :func:`~fold_planner.patterns.pattern_path.fold_from_flat` with steps small
 enough that no crease turns by more than ``resolution`` between two points (tried once
 ``COARSE`` times coarser on the driven creases, then again scaled by the largest turn seen).  A
@@ -91,14 +92,20 @@ class PatternMotion:
 
 def _exact_path(system: CoupledPattern, goal: Dict[int, float], resolution: float,
                 physical: bool) -> Optional[List[PatternState]]:
-    """On an all-exact pattern with every crease in ``goal`` (a full target that closes to
-    ``NEAR_TARGET``, e.g. rounded): the exact path from flat (:meth:`ExactForest.segment`,
-    no equation solved) to the exact configuration nearest it (:meth:`ExactForest.nearest`)
-    with points no crease turns by more than ``resolution`` between, when it keeps every
-    rule of a path; else None."""
+    """On an all-exact pattern with exactly its creases in ``goal``, not all 0 (a full
+    target that closes to ``NEAR_TARGET``, e.g. rounded): the exact path from flat
+    (:meth:`ExactForest.segment`, no equation solved) to an exact configuration near it
+    (:meth:`ExactForest.nearest`) with points no crease turns by more than ``resolution``
+    between; None where it does not apply.
+
+    Raises
+    ------
+    NoPathError
+        The path breaks a rule of a path (where and why); other paths are not searched (a
+        continuation driving every crease at once takes minutes and rarely finds one)."""
     forest = exact_forest(system)
     creases = system.pattern.creases
-    if forest is None or not set(creases.tolist()) <= set(goal):
+    if forest is None or set(goal) != set(creases.tolist()) or not any(goal.values()):
         return None
     rho = np.array([goal[int(e)] for e in creases])
     closure = solver_of(system.pattern).closure(rho)
@@ -124,8 +131,9 @@ def _exact_path(system: CoupledPattern, goal: Dict[int, float], resolution: floa
     else:
         return None
     states, why = chained(system, states)
-    if why or checked(system, states, physical):
-        return None
+    why = why or checked(system, states, physical)
+    if why:
+        raise NoPathError(f'goal: the exact path from flat: {why}')
     return states
 
 
