@@ -1,6 +1,6 @@
 """Starts of the coupled solve from fold angles, for patterns whose vertex-by-vertex start
 misses (cycles of vertices whose single-vertex choices do not agree, e.g. the
-waterbomb-like tessellation).
+waterbomb tessellation).
 
 Loop closure in fold angles (:class:`~fold_planner.patterns.joint_angles.JointAngleSolver`)
 is solved from a random point on the assignment's side, of the driven creases' size, with

@@ -4,9 +4,8 @@ On a pattern whose shared creases are all exact couplings, a goal that gives eve
 (the file's target) is reached by the exact path from flat, straight in every vertex's
 DStretch with no equation solved (:meth:`~fold_planner.patterns.exact_forest.ExactForest.
 segment`); one that breaks a rule of a path is reported (no other path is searched).
-Otherwise the path is
-:func:`~fold_planner.patterns.pattern_path.fold_from_flat` with steps small
-enough that no crease turns by more than ``resolution`` between two points (tried once
+Otherwise the path is :func:`~fold_planner.patterns.pattern_path.fold_from_flat` with steps
+small enough that no crease turns by more than ``resolution`` between two points (tried once
 ``COARSE`` times coarser on the driven creases, then again scaled by the largest turn seen).  A
 motion from a folded state first goes back to flat the way that state was reached (the
 reversed path of ``back``, checked again in 3D), at rest at flat.
