@@ -63,7 +63,7 @@ def joint_start(system: CoupledPattern, driven: Dict[int, float],
     Raises
     ------
     GoalUnreachableError
-        The fold-angle solve did not close, or broke the assignment.
+        The fold-angle solve did not close.
     """
     rho, closure = bounded_start(system, driven, rng)
     return vertex_start(system, rho, closure, rng)
