@@ -16,6 +16,7 @@ vertex is in its DStretch, so closure is exact at every vertex; the shared creas
 rounding, and :meth:`CoupledPattern.state` measures it.
 """
 
+from functools import lru_cache
 from typing import Dict, List, Optional, Tuple
 
 import numpy as np
@@ -47,6 +48,12 @@ def _ear(cos_rho, a: float, b: float):
     ``b``)."""
     return np.arccos(np.clip(np.cos(a) * np.cos(b) - np.sin(a) * np.sin(b) * cos_rho,
                              -1.0, 1.0))
+
+
+@lru_cache(maxsize=ENUMERATED + 1)
+def _sign_vectors(m: int) -> np.ndarray:
+    """All ``2 ** m`` vectors of m signs +-1, int8 (2 ** m, m)."""
+    return (1 - 2 * ((np.arange(2 ** m)[:, None] >> np.arange(m)) & 1)).astype(np.int8)
 
 
 def _extreme(a: np.ndarray, b: np.ndarray, cost: np.ndarray) -> Optional[np.ndarray]:
@@ -92,6 +99,7 @@ class ExactForest:
         for c, (p, _, _) in self.parent.items():
             self.children[p].append(c)
         self._roots: Dict[int, np.ndarray] = {}             # root: its largest ball's centre
+        self._polytopes: Dict[int, Tuple[np.ndarray, np.ndarray]] = {}
         self.reach: Dict[int, Tuple[float, float]] = {}     # child: its ear's interval
         for k in reversed(self.order):
             if k in self.parent:
@@ -111,8 +119,19 @@ class ExactForest:
         p, i, j = self.parent[c]
         return float(_ear(_cos_rho(d, *self._sectors(c, j)), *self._sectors(p, i)))
 
+    @property
+    def flat(self) -> np.ndarray:
+        """The stacked diagonals of the flat pattern (D,)."""
+        return np.concatenate(self.system.flat.diagonals)
+
     def _polytope(self, k: int) -> Tuple[np.ndarray, np.ndarray]:
-        """``(A, b)`` of vertex ``k``'s DStretch with its children's ears in reach."""
+        """``(A, b)`` of vertex ``k``'s DStretch with its children's ears in reach (kept:
+        asked for only once the children's reach is known)."""
+        if k not in self._polytopes:
+            self._polytopes[k] = self._bounded_stretch(k)
+        return self._polytopes[k]
+
+    def _bounded_stretch(self, k: int) -> Tuple[np.ndarray, np.ndarray]:
         a, b = self.system.pattern.vertices[k].fold.stretch.matrix
         rows, bounds = [a.toarray()], [b]
         for c in self.children[k]:
@@ -171,14 +190,14 @@ class ExactForest:
         fold = self.system.pattern.vertices[k].fold
         m = fold.n - 2
         if m <= ENUMERATED:
-            every = 1 - 2 * ((np.arange(2 ** m)[:, None] >> np.arange(m)) & 1)
+            every = _sign_vectors(m)
         else:
             every = rng.choice(np.array([-1, 1]), size=(2, m))
             if tie is not None:
                 t = fold.tree.triangle_of((tie[0] - 1) % fold.n, tie[0], (tie[0] + 1) % fold.n)
                 every[1] = every[0]
                 every[1, t] = -every[0, t]
-        every = every.astype(np.int8)
+            every = every.astype(np.int8)
         rho = Deformations(fold, np.tile(x, (len(every), 1)), every).fold_angles
         letters = np.array(list(fold.assignment))
         good = ~np.any(((letters == 'M') & (rho > TOLERANCE))

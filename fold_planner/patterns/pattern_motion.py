@@ -115,7 +115,7 @@ def _exact_path(system: CoupledPattern, goal: Dict[int, float], resolution: floa
     if x is None:
         return None
     hinges = system.hinges()
-    flat = np.concatenate(system.flat.diagonals)
+    flat = forest.flat
     root = np.linspace(0.0, 1.0, DENSE * (int(np.abs(rho).max() / resolution) + 2))
     for _ in range(PASSES):                      # the share of the way is root ** 2
         states = system.states(forest.segment(flat, x, root ** 2), signs,

@@ -4,9 +4,9 @@ A pattern whose shared creases are all exact couplings is drawn with no equation
 (:class:`~fold_planner.patterns.exact_forest.ExactForest`: every vertex in its DStretch,
 the shared ears in closed form), at a uniform fraction of the exact path from flat to an
 exact draw (far from flat, most strata penetrate), for the first ``EXACT_SHARE`` of the
-draws.  Otherwise, and after those, each draw picks a crease at
-an interior vertex and a fold angle for it on the side of its assignment (uniform in
-``(0, MAX_DRAW)`` rad in size), and solves the pattern for it
+draws.  Otherwise, and after those, each draw picks a crease at an interior vertex and a
+fold angle for it on the side of its assignment (uniform in ``(0, MAX_DRAW)`` rad in size),
+and solves the pattern for it
 (:func:`~fold_planner.patterns.pattern_solve.solve_pattern`); hinges between boundary
 vertices get a random angle of their own.  A draw is kept only when it keeps the assignment
 at every crease and no two faces penetrate.  The draws are valid, not uniform over the
@@ -82,7 +82,7 @@ def _draw(system: CoupledPattern, forest: Optional[ExactForest], rng: np.random.
         found = forest.draw(rng)
         if found is None:
             return None
-        x = forest.segment(np.concatenate(system.flat.diagonals), found[0],
+        x = forest.segment(forest.flat, found[0],
                            rng.random(1))[0]
         return system.state(x, found[1], hinges)
     letters = system.pattern.doc.edges_assignment
