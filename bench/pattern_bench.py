@@ -92,16 +92,18 @@ def _solve(pattern, repeat: int) -> Dict[str, object]:
 
 def _exact(pattern) -> object:
     """Seconds per exact draw (the sampler built once) and the largest coupling residual
-    (rad) of ``DRAWS`` draws, or None when the pattern has numerical couplings."""
+    (rad) of the ``DRAWS`` draws that found signs for the assignment, or None when the
+    pattern has numerical couplings."""
     system = CoupledPattern(pattern)
     forest = exact_forest(system)
     if forest is None:
         return None
     rng = np.random.default_rng(0)
     start = time.perf_counter()
-    states = [system.state(*forest.draw(rng)) for _ in range(DRAWS)]
+    drawn = [forest.draw(rng) for _ in range(DRAWS)]
+    states = [system.state(*found) for found in drawn if found is not None]
     return {'seconds': (time.perf_counter() - start) / DRAWS,
-            'residual': max(s.coupling_residual for s in states)}
+            'residual': max((s.coupling_residual for s in states), default=float('nan'))}
 
 
 def _plan(rows: int) -> Dict[str, object]:

@@ -31,7 +31,7 @@ def _chain(seed: int) -> dict:
 
 
 @pytest.fixture(scope='module', params=['bird 0', 'bird 1', 'chain 0', 'chain 1'])
-def bird(request):
+def tree(request):
     """A bird-base-like tree or a degree-4 chain: its FOLD dict, coupled system and exact
     sampler."""
     kind, seed = request.param.split()
@@ -65,11 +65,11 @@ def _ears_in_3d(system, state, coords) -> None:
                        + np.sin(a) * np.sin(b) * np.cos(measured[e])) < 1e-9
 
 
-def test_trees_of_vertices_are_all_exact(bird):
+def test_trees_of_vertices_are_all_exact(tree):
     """The bird tree: a centre of degree 8 and four degree-4 vertices; the chain: five
     degree-4 vertices in a row.  Each shared crease is an ear of both trees; no two creases
     of a vertex run straight through it."""
-    doc, system, forest = bird
+    doc, system, forest = tree
     pattern = system.pattern
     degrees = [8, 4, 4, 4, 4] if len(doc['faces_vertices']) == 16 else [4] * 5
     assert [v.fold.n for v in pattern.vertices] == degrees
@@ -87,8 +87,8 @@ def test_trees_of_vertices_are_all_exact(bird):
         assert np.min(np.abs(np.array(spans) - np.pi)) > 1e-3
 
 
-def test_exact_draws_close_at_every_vertex_with_no_equation_solving(bird):
-    _, system, forest = bird
+def test_exact_draws_close_at_every_vertex_with_no_equation_solving(tree):
+    _, system, forest = tree
     rng = np.random.default_rng(3)
     folded = 0
     for _ in range(12):
@@ -103,9 +103,9 @@ def test_exact_draws_close_at_every_vertex_with_no_equation_solving(bird):
     assert folded >= 6                                            # draws are not near flat
 
 
-def test_exact_paths_stay_in_every_dstretch_and_fold_the_shared_creases_monotonically(bird):
+def test_exact_paths_stay_in_every_dstretch_and_fold_the_shared_creases_monotonically(tree):
     """From flat to a draw: every point exact, each shared crease's |fold angle| monotone."""
-    _, system, forest = bird
+    _, system, forest = tree
     rng = np.random.default_rng(4)
     flat = np.concatenate(system.flat.diagonals)
     for _ in range(4):
@@ -121,10 +121,10 @@ def test_exact_paths_stay_in_every_dstretch_and_fold_the_shared_creases_monotoni
             check_state(system.pattern, state, {})
 
 
-def test_samples_keep_an_assignment_and_do_not_penetrate(bird):
+def test_samples_keep_an_assignment_and_do_not_penetrate(tree):
     """The assignment of one exact configuration (M where it folds negative, V positive):
     every sample keeps it, closes exactly and has no two faces penetrating."""
-    doc, system, forest = bird
+    doc, system, forest = tree
     rng = np.random.default_rng(5)
     state = next(s for s in (system.state(*forest.draw(rng)) for _ in range(50))
                  if not penetrations(system.pattern, placed(system.pattern, s)[0]).size)
@@ -160,12 +160,12 @@ def test_patterns_with_numerical_couplings_have_no_exact_sampler():
     assert exact_forest(CoupledPattern(crease_pattern(read_fold(miura(3, 3))))) is None
 
 
-def test_a_full_target_is_reached_on_the_exact_path(bird):
+def test_a_full_target_is_reached_on_the_exact_path(tree):
     """Every crease's angle of a valid configuration as the goal: the plan is the exact
     path (coupling residual at rounding, no crease turning by more than the resolution),
     every point checked in 3D, the target met to rounding."""
     from fold_planner.patterns.pattern_motion import plan_motion
-    _, system, _ = bird
+    _, system, _ = tree
     pattern = system.pattern
     target = sample_pattern(pattern, 1, rng=8)[0].fold_angles
     motion = plan_motion(pattern, {int(e): float(target[e]) for e in pattern.creases},
@@ -178,12 +178,12 @@ def test_a_full_target_is_reached_on_the_exact_path(bird):
         assert not penetrations(pattern, placed(pattern, state)[0]).size
 
 
-def test_a_rounded_target_ends_at_an_exact_configuration_near_it(bird):
+def test_a_rounded_target_ends_at_an_exact_configuration_near_it(tree):
     """The target's angles rounded to 1e-4 deg (a file's few decimals) no longer close: the
     exact path ends at an exact configuration near it (each child's ear from its parent, so
     a vertex next to singular amplifies the rounding), its miss measured."""
     from fold_planner.patterns.pattern_motion import plan_motion
-    _, system, _ = bird
+    _, system, _ = tree
     pattern = system.pattern
     target = np.radians(np.round(np.degrees(sample_pattern(pattern, 1, rng=8)[0].fold_angles),
                                  4))
