@@ -1,5 +1,6 @@
 """Crease patterns generated for the tests (the package's generators)."""
 
-from fold_planner.patterns.generators import bird_tree, fold_document, miura, waterbomb
+from fold_planner.patterns.generators import (bird_tree, fold_document, huffman_grid, miura,
+                                              waterbomb)
 
-__all__ = ['bird_tree', 'fold_document', 'miura', 'waterbomb']
+__all__ = ['bird_tree', 'fold_document', 'huffman_grid', 'miura', 'waterbomb']

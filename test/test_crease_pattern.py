@@ -222,11 +222,11 @@ def test_the_waterbomb_tessellation_is_solved_from_a_bounded_fold_angle_start():
     fold-angle start (every entry of each loop product, the assignment as bounds) finds a
     configuration, exact at every vertex, that keeps the assignment."""
     from pattern_makers import waterbomb
-    from fold_planner.patterns.joint_start import joint_start
+    from fold_planner.patterns.pattern_charts import charted_start
     pattern = crease_pattern(read_fold(waterbomb(3, 3)))
     system = CoupledPattern(pattern)
     edge = int(next(e for e in pattern.creases if pattern.doc.edges_assignment[e] == 'V'))
-    x, signs = joint_start(system, {edge: 1.0}, np.random.default_rng(0))
-    assert np.min(system.b - system.a @ x) >= 0.0
+    charts, x, signs = charted_start(system, {edge: 1.0}, np.random.default_rng(0))
+    assert np.min(charts.b - charts.a @ x) >= 0.0
     state = solve_pattern(system, {edge: 1.0}, rng=0)
     check_state(pattern, state, {edge: 1.0})

@@ -46,12 +46,17 @@ class PatternState:
         (or the given hinge angle); 0 for edges that do not fold.
     coupling_residual : float
         rad, the largest ``|rho_u - rho_v|`` over shared creases, measured.
+    system : CoupledPattern
+        The system whose vertex trees (charts) the diagonals and signs are in: the one that
+        made the state, or one re-charted for it
+        (:func:`~fold_planner.patterns.pattern_charts.recharted`).
     """
 
     diagonals: Tuple[np.ndarray, ...]
     signs: Tuple[np.ndarray, ...]
     fold_angles: np.ndarray
     coupling_residual: float
+    system: 'CoupledPattern'
 
 
 #: Gauss-Newton steps of a solve before the constrained solver takes over, the residual
@@ -118,7 +123,7 @@ class CoupledPattern:
         """The flat pattern as a state: every vertex at its exact flat deformation."""
         flats = [v.fold.flat() for v in self.pattern.vertices]
         return PatternState(tuple(f.diagonals for f in flats), tuple(f.signs for f in flats),
-                            np.zeros(len(self.pattern.doc.edges_vertices)), 0.0)
+                            np.zeros(len(self.pattern.doc.edges_vertices)), 0.0, self)
 
     def split(self, x: np.ndarray) -> List[np.ndarray]:
         """Per-vertex diagonals from the stacked vector ``x``."""
@@ -287,7 +292,7 @@ class CoupledPattern:
             for e, value in given.items():
                 row[e] = value
         strata = tuple(np.asarray(s, dtype=np.int8) for s in signs)
-        return [PatternState(tuple(self.split(x)), strata, r, float(w))
+        return [PatternState(tuple(self.split(x)), strata, r, float(w), self)
                 for x, r, w in zip(xs, rho, worst)]
 
     def hinges(self) -> np.ndarray:

@@ -17,8 +17,8 @@ interior vertex at either end fold freely (hinges between boundary vertices).  T
 must be a disk: connected, and ``V - E + F = 1`` (a hole would be a region with no face).
 """
 
-from dataclasses import dataclass
-from typing import Dict, List, Optional, Tuple
+from dataclasses import dataclass, replace
+from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -95,6 +95,17 @@ class CreasePattern:
     def numerical_couplings(self) -> int:
         """Shared creases that stay one scalar equation each."""
         return int((~self.exact).sum())
+
+    def with_folds(self, folds: Sequence[SingleVertexFold]) -> 'CreasePattern':
+        """The pattern with every interior vertex over the fold (another chart: same
+        sector angles, another tree) in ``folds``; an exact coupling stays exact while it
+        is an ear of both new trees."""
+        vertices = tuple(replace(v, fold=f) for v, f in zip(self.vertices, folds))
+        ear = [[e not in v.edges[v.fold.tree.diagonals].ravel() for v in
+                (vertices[a], vertices[b])] for e, (a, b) in zip(self.shared.tolist(),
+                                                                 self.shared_ends.tolist())]
+        exact = self.exact & np.array([all(pair) for pair in ear], dtype=bool)
+        return replace(self, vertices=vertices, exact=exact.reshape(self.exact.shape))
 
 
 def _on_boundary(doc: FoldDocument) -> np.ndarray:

@@ -1,12 +1,12 @@
 """Crease patterns generated as FOLD documents (dicts) for tests, benchmarks and examples:
-Miura-ori, the waterbomb tessellation and a bird-base-like tree.  Coordinates are in m, faces
-counter-clockwise, border edges B."""
+Miura-ori, the waterbomb tessellation, a Huffman-like grid and a bird-base-like tree.
+Coordinates are in m, faces counter-clockwise, border edges B."""
 
 from typing import List, Sequence
 
 import numpy as np
 
-__all__ = ['bird_tree', 'fold_document', 'miura', 'waterbomb']
+__all__ = ['bird_tree', 'fold_document', 'huffman_grid', 'miura', 'waterbomb']
 
 
 def fold_document(coords: np.ndarray, faces: List[List[int]], assignment) -> dict:
@@ -56,6 +56,15 @@ def _counter_clockwise(coords: np.ndarray, faces: List[List[int]]) -> List[List[
     return out
 
 
+def _by_direction(coords: np.ndarray, size: float, letters: Sequence[str]):
+    """The assignment ``(u, v) -> letter``: ``letters[0]`` for edges along the axes,
+    ``letters[1]`` for the others."""
+    def letter(u: int, v: int) -> str:
+        dx, dy = np.abs(coords[u] - coords[v])
+        return letters[0] if min(dx, dy) < 1e-12 * size else letters[1]
+    return letter
+
+
 def waterbomb(rows: int, cols: int, size: float = 1.0,
               letters: Sequence[str] = ('M', 'V')) -> dict:
     """The waterbomb tessellation: ``rows`` strips of ``cols`` waterbomb bases (squares of
@@ -77,11 +86,25 @@ def waterbomb(rows: int, cols: int, size: float = 1.0,
             faces += [[at(c, y + 1), at(o, y), at(o, y + 2)], [at(c, y), at(o, y), at(c, y + 1)],
                       [at(c, y + 1), at(o, y + 2), at(c, y + 2)]]
     coords = 0.5 * size * np.array(sorted(index, key=index.get), dtype=float)
+    return fold_document(coords, _counter_clockwise(coords, faces),
+                         _by_direction(coords, size, letters))
 
-    def letter(u: int, v: int) -> str:
-        dx, dy = np.abs(coords[u] - coords[v])
-        return letters[0] if min(dx, dy) < 1e-12 * size else letters[1]
-    return fold_document(coords, _counter_clockwise(coords, faces), letter)
+
+def huffman_grid(count: int, size: float = 1.0, letters: Sequence[str] = ('U', 'U')) -> dict:
+    """A square grid of ``count x count`` squares (side ``size``, m), each cut by one
+    diagonal, the diagonals alternating like a checkerboard (Huffman-like): interior
+    vertices alternate between degree 8 (four lines through them, sectors of 45 deg) and
+    degree-4 crosses (two lines, 90 deg).  Grid lines get ``letters[0]``, diagonals
+    ``letters[1]``."""
+    at = lambda i, j: j * (count + 1) + i                               # noqa: E731
+    coords = size * np.array([[i, j] for j in range(count + 1) for i in range(count + 1)],
+                             dtype=float)
+    faces = []
+    for j in range(count):
+        for i in range(count):
+            a, b, c, d = at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)
+            faces += [[a, b, c], [a, c, d]] if (i + j) % 2 == 0 else [[a, b, d], [b, c, d]]
+    return fold_document(coords, faces, _by_direction(coords, size, letters))
 
 
 def bird_tree(jitter: float = 0.03, rng=0, letter: str = 'U', size: float = 1.0) -> dict:

@@ -17,10 +17,12 @@ import numpy as np
 
 from fold_planner import budget
 from fold_planner.errors import GoalUnreachableError
+from fold_planner.geometry.spherical import unit
 from fold_planner.patterns.coupled import CoupledPattern
 from fold_planner.patterns.crease_pattern import CreasePattern
 from fold_planner.patterns.joint_angles import JointAngleSolver
 from fold_planner.patterns.pattern_kinematics import panel_poses, panel_tree, vertex_coords
+from fold_planner.simplex.kinematics import triangle_determinants
 from fold_planner.simplex.sampling import random_signs
 
 #: Closure (|M - I|) a fold-angle solution must reach to serve as a start.
@@ -56,19 +58,6 @@ def _inside(fold, beta: np.ndarray) -> np.ndarray:
     return beta + high * towards
 
 
-def joint_start(system: CoupledPattern, driven: Dict[int, float],
-                rng: np.random.Generator) -> Tuple[np.ndarray, List[np.ndarray]]:
-    """Stacked diagonals and per-vertex signs (``+-1``) of a start (module docstring).
-
-    Raises
-    ------
-    GoalUnreachableError
-        The fold-angle solve did not close.
-    """
-    rho, closure = bounded_start(system, driven, rng)
-    return vertex_start(system, rho, closure, rng)
-
-
 def bounded_start(system: CoupledPattern, driven: Dict[int, float],
                   rng: np.random.Generator) -> Tuple[np.ndarray, float]:
     """Crease angles (C,) that close to ``CLOSED`` with the ``driven`` creases held and the
@@ -97,23 +86,34 @@ def bounded_start(system: CoupledPattern, driven: Dict[int, float],
     return rho, closure
 
 
-def vertex_start(system: CoupledPattern, rho: np.ndarray, closure: float,
-                 rng: np.random.Generator, like: Optional[Sequence[np.ndarray]] = None
-                 ) -> Tuple[np.ndarray, List[np.ndarray]]:
-    """Stacked diagonals and per-vertex signs of crease angles ``rho`` (C,) that close to
-    ``closure``: every vertex's inverse kinematics from the panels placed in 3D, moved into
-    its DStretch; a singular triangle's sign from ``like`` (per-vertex signs) or random."""
-    pattern = system.pattern
+def vertex_directions(pattern: CreasePattern, rho: np.ndarray) -> List[np.ndarray]:
+    """Per interior vertex, its creases' vectors (n, 3) from the panels placed in 3D from
+    crease angles ``rho`` (C,), m."""
     angles = np.zeros(len(pattern.doc.edges_vertices))
     angles[pattern.creases] = rho
     coords = vertex_coords(pattern, *panel_poses(pattern, angles, panel_tree(pattern)))
     ends = pattern.doc.edges_vertices
+    return [coords[[int(b if a == v.vertex else a) for a, b in ends[v.edges]]]
+            - coords[v.vertex] for v in pattern.vertices]
+
+
+def vertex_start(system: CoupledPattern, rho: np.ndarray, closure: float,
+                 rng: np.random.Generator, like: Optional[Sequence[np.ndarray]] = None,
+                 ahead: Optional[np.ndarray] = None) -> Tuple[np.ndarray, List[np.ndarray]]:
+    """Stacked diagonals and per-vertex signs of crease angles ``rho`` (C,) that close to
+    ``closure``: every vertex's inverse kinematics from the panels placed in 3D, moved into
+    its DStretch.  A singular triangle's sign is that of its orientation at the crease
+    angles ``ahead`` (C,; a guess of where the motion goes, which need not close), else from
+    ``like`` (per-vertex signs), else random."""
+    pattern = system.pattern
+    later = vertex_directions(pattern, ahead) if ahead is not None else None
     betas, signs = [], []
-    for k, v in enumerate(pattern.vertices):
-        others = [int(b if a == v.vertex else a) for a, b in ends[v.edges]]
-        beta, sign = v.fold.inverse(coords[others] - coords[v.vertex],
-                                    atol=max(1e-6, 1e3 * closure))
+    for k, (v, points) in enumerate(zip(pattern.vertices, vertex_directions(pattern, rho))):
+        beta, sign = v.fold.inverse(points, atol=max(1e-6, 1e3 * closure))
         betas.append(_inside(v.fold, beta))
+        if later is not None:
+            turn = np.sign(triangle_determinants(v.fold.tree, unit(later[k]))).astype(np.int8)
+            sign = np.where(sign == 0, turn, sign)
         either = random_signs(rng, sign.shape) if like is None else like[k]
         signs.append(np.where(sign == 0, either, sign).astype(np.int8))
     return (np.concatenate(betas) if betas else np.zeros(0)), signs

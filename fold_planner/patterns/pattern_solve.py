@@ -20,7 +20,7 @@ from fold_planner.errors import (FoldInputError, GoalUnreachableError, PlanningE
                                  SuperSingularError)
 from fold_planner.patterns.coupled import CoupledPattern, PatternState
 from fold_planner.patterns.crease_pattern import ear_tree
-from fold_planner.patterns.joint_start import joint_start
+from fold_planner.patterns.pattern_charts import charted_start
 from fold_planner.planning.goals import goal_state
 from fold_planner.planning.targets import FoldAngleGoal
 from fold_planner.simplex.sampling import random_signs
@@ -115,7 +115,9 @@ def solve_pattern(system: CoupledPattern, driven: Dict[int, float], rng=0,
     rad) have their angles, every vertex inside its DStretch.
 
     Tries alternate the vertex-by-vertex start (:func:`start_state`) and a start from a
-    fold-angle solution (:func:`~fold_planner.patterns.joint_start.joint_start`).
+    fold-angle solution in charts regular there
+    (:func:`~fold_planner.patterns.pattern_charts.charted_start`): the state's
+    :attr:`~PatternState.system` may then be another chart of the pattern than ``system``.
 
     Raises
     ------
@@ -130,16 +132,16 @@ def solve_pattern(system: CoupledPattern, driven: Dict[int, float], rng=0,
                                  'hinge between boundary vertices is set, not solved)')
     best, why = np.inf, None
     for attempt in range(tries):
-        start = start_state if attempt % 2 == 0 else joint_start
         try:
-            x0, signs = start(system, driven, rng)
+            charts, x0, signs = (system,) + start_state(system, driven, rng) \
+                if attempt % 2 == 0 else charted_start(system, driven, rng)
         except (PlanningError, SuperSingularError) as err:
             why = err
             continue
-        x, r = system.solve(x0, signs, driven)
+        x, r = charts.solve(x0, signs, driven)
         miss = float(np.max(np.abs(r), initial=0.0))
         if miss <= system.tolerance:
-            state = system.state(x, signs)
+            state = charts.state(x, signs)
             if state.coupling_residual <= system.tolerance:
                 return state
             miss = state.coupling_residual

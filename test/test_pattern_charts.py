@@ -1,0 +1,102 @@
+"""Per-configuration charts and the Huffman-like grid, whose degree-4 crosses fold about one
+of their lines: the chord along that line stays at pi, so a tree with it as a diagonal does
+not determine the cross, and the configuration must be solved in the other chart.
+
+Checked independently of the solver: every state in 3D (faces rigid, dihedral angles,
+closure, assignment), and the closed form of a 90-90-90-90 vertex (it folds about one line:
+that line's two creases agree, the other two are flat).
+"""
+
+import numpy as np
+import pytest
+
+from pattern_checks import check_state
+from pattern_makers import huffman_grid
+from fold_planner.patterns.coupled import CoupledPattern
+from fold_planner.patterns.crease_pattern import crease_pattern
+from fold_planner.patterns.fold_format import read_fold
+from fold_planner.patterns.joint_start import vertex_directions, vertex_start
+from fold_planner.patterns.pattern_charts import charts_at, KEEP, margin, recharted
+from fold_planner.patterns.pattern_solve import solve_pattern
+from fold_planner.simplex.charts import tree_margin
+from fold_planner.tolerances import REGULAR
+
+
+def _grid(count: int):
+    pattern = crease_pattern(read_fold(huffman_grid(count)))
+    ends = pattern.doc.flat_coords[pattern.doc.edges_vertices[pattern.shared]][..., :2]
+    diagonal = np.all(np.abs(ends[:, 0] - ends[:, 1]) > 0.5, axis=1)
+    return pattern, CoupledPattern(pattern), int(pattern.shared[diagonal][0])
+
+
+def test_the_grid_has_flat_foldable_vertices_of_degree_8_and_4():
+    pattern = crease_pattern(read_fold(huffman_grid(6)))
+    assert len(pattern.vertices) == 25
+    degrees = sorted(v.fold.n for v in pattern.vertices)
+    assert degrees == [4] * 12 + [8] * 13
+    for v in pattern.vertices:
+        sectors = v.fold.sector_angles
+        assert abs(sectors[::2].sum() - np.pi) < 1e-12           # Kawasaki
+        assert np.allclose(sectors, 2 * np.pi / v.fold.n)
+
+
+@pytest.mark.parametrize('count, angle', [(4, 0.3), (4, 1.0), (6, 0.5)])
+def test_a_huffman_like_grid_is_solved_with_its_crosses_folding_about_a_line(count, angle):
+    pattern, system, edge = _grid(count)
+    state = solve_pattern(system, {edge: angle}, rng=0)
+    check_state(pattern, state, {edge: angle})
+    directions = vertex_directions(pattern, state.fold_angles[pattern.creases])
+    folding = 0
+    for flat, chart, points in zip(pattern.vertices, state.system.pattern.vertices,
+                                   directions):
+        assert tree_margin(chart.fold.tree, points) >= REGULAR    # the state is determined
+        if flat.fold.n != 4:
+            continue
+        rho = state.fold_angles[flat.edges]
+        line = int(np.argmax(np.abs(rho))) % 2                    # the line that folds
+        assert np.abs(rho[1 - line::2]).max() < 1e-9
+        assert abs(rho[line] - rho[line + 2]) < 1e-9
+        if abs(rho[line]) > 1e-6:
+            folding += 1
+            along = tree_margin(flat.fold.tree, points) < 1e-9    # its chord is that line
+            assert along == (flat.fold.tree.diagonals[0][0] % 2 == line)
+    assert folding > 0
+
+
+def test_recharting_keeps_the_fold_and_leaves_regular_charts_alone():
+    pattern, system, edge = _grid(4)
+    state = solve_pattern(system, {edge: 0.3}, rng=0)
+    assert recharted(state) is state                     # its charts are regular already
+    assert charts_at(state.system, state.fold_angles[pattern.creases]) is state.system
+    back = system.state(np.concatenate(system.flat.diagonals), system.flat.signs)
+    assert back.system is system
+    crosses = [k for k, v in enumerate(pattern.vertices) if v.fold.n == 4]
+    rho = state.fold_angles[pattern.creases]
+    charts = charts_at(system, rho)
+    changed = [k for k in crosses
+               if charts.pattern.vertices[k].fold is not pattern.vertices[k].fold]
+    assert changed
+    assert np.all(charts.pattern.exact <= pattern.exact)
+    for k, (v, points) in enumerate(zip(charts.pattern.vertices,
+                                        vertex_directions(pattern, rho))):
+        assert tree_margin(v.fold.tree, points) >= min(
+            KEEP, tree_margin(pattern.vertices[k].fold.tree, points))
+
+
+def test_a_state_carried_into_better_charts_keeps_its_fold_angles():
+    pattern, system, edge = _grid(4)
+    state = solve_pattern(system, {edge: 0.5}, rng=1)
+    rho = state.fold_angles[pattern.creases]
+    folds = []                                   # every vertex on its worst regular fan
+    for v, points in zip(pattern.vertices, vertex_directions(pattern, rho)):
+        fans = [v.fold.with_tree(f'fan:{k}') for k in range(v.fold.n)]
+        folds.append(min((f for f in fans if tree_margin(f.tree, points) >= REGULAR),
+                         key=lambda f: tree_margin(f.tree, points)))
+    poor = CoupledPattern(pattern.with_folds(folds))
+    start = poor.state(*vertex_start(poor, rho, 0.0, np.random.default_rng(0)))
+    assert np.abs(start.fold_angles - state.fold_angles).max() < 1e-9
+    assert margin(start) < KEEP
+    moved = recharted(start, 2 * state.fold_angles)
+    assert moved.system is not poor and margin(moved) >= KEEP
+    assert np.abs(moved.fold_angles - state.fold_angles).max() < 1e-9
+    check_state(pattern, moved, {edge: 0.5})
