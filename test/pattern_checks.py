@@ -34,7 +34,8 @@ def check_state(pattern, state, driven) -> np.ndarray:
     rho = state.fold_angles[pattern.creases]
     assert np.abs(pk.measured_fold_angles(pattern, coords) - rho).max() < 1e-9
     letters = pattern.doc.edges_assignment[pattern.creases]
-    assert np.all(rho[letters == 'M'] <= 1e-12) and np.all(rho[letters == 'V'] >= -1e-12)
+    # a crease held flat may sit a hair past 0: the assignment's tolerance is 1e-9 rad
+    assert np.all(rho[letters == 'M'] <= 1e-9) and np.all(rho[letters == 'V'] >= -1e-9)
     for e, angle in driven.items():
         assert abs(state.fold_angles[e] - angle) < 1e-9
     return rho

@@ -23,6 +23,7 @@ import scipy.sparse
 import scipy.sparse.linalg
 
 from fold_planner.errors import FoldInputError
+from fold_planner.patterns.gauss_newton import gauss_newton_step
 from fold_planner.patterns.crease_pattern import CreasePattern
 from fold_planner.patterns.stacked_angles import StackedAngles
 from fold_planner.planning.fold_jacobian import least_squares, ON_FACE
@@ -59,17 +60,15 @@ class PatternState:
     system: 'CoupledPattern'
 
 
-#: Gauss-Newton steps of a solve before the constrained solver takes over, the residual
-#: (rad) they must reach, and the damping of their normal equations (relative to their
-#: largest diagonal entry: directions the equations do not see stay put).
-NEWTON_ITERATIONS, NEWTON_TOLERANCE, NEWTON_DAMPING = 8, 1e-13, 1e-12
+#: Gauss-Newton steps of a solve before the constrained solver takes over, and the residual
+#: (rad) they must reach.
+NEWTON_ITERATIONS, NEWTON_TOLERANCE = 8, 1e-13
 #: Residual (rad) below which Gauss-Newton that stops improving has met rounding: done.
 NEWTON_FLOOR = 1e-11
 #: Tolerances (rad) a pattern's equations may be given.
 TOLERANCE_RANGE = (1e-12, 1e-3)
-#: Most unknowns whose Jacobians are assembled dense, and whose Gauss-Newton steps are
-#: solved dense (sparse matrices cost more below them).
-DENSE_NEWTON, DENSE_STEP = 400, 400
+#: Most unknowns whose Jacobians are assembled dense (sparse matrices cost more below).
+DENSE_NEWTON = 400
 
 #: Relative size of a singular value of the equations' Jacobian that counts for its rank:
 #: next to flat (fold angles of 1e-3 rad) a true null direction shows as about 1e-10.
@@ -115,7 +114,9 @@ class CoupledPattern:
         self._ends = np.array([[at[a], at[b]] for a, b in both], dtype=int).reshape(-1, 2)
 
     @property
-    def _floor(self) -> float:
+    def floor(self) -> float:
+        """rad: a residual the solve reaches at rounding (``NEWTON_FLOOR`` or a tenth of the
+        tolerance)."""
         return max(NEWTON_FLOOR, 0.1 * self.tolerance)
 
     @cached_property
@@ -192,14 +193,19 @@ class CoupledPattern:
         From ``guess`` (a predicted point, e.g. extrapolated along a path) or ``start``,
         Gauss-Newton steps that stay inside every DStretch are tried first
         (:meth:`_newton`); the constrained solver of the package finishes when they do not
-        converge."""
+        converge, and Gauss-Newton polishes its answer when it can."""
         driven = {} if driven is None else dict(driven)
         start = np.asarray(start, dtype=float)
         x, r = self.newton(start, signs, driven, guess)
         if r is not None:
             return x, r
-        return least_squares(self.residual_function(signs, driven), start, self.a, self.b,
+        x, r = least_squares(self.residual_function(signs, driven), start, self.a, self.b,
                              self.centre)
+        if np.max(np.abs(r), initial=0.0) > self.floor:           # polish where it can
+            polished, finer = self.newton(x, signs, driven)
+            if finer is not None and np.max(np.abs(finer)) < np.max(np.abs(r)):
+                return polished, finer
+        return x, r
 
     def newton(self, start: np.ndarray, signs: Sequence[np.ndarray], driven: Dict[int, float],
                guess: Optional[np.ndarray] = None) -> Tuple[np.ndarray, Optional[np.ndarray]]:
@@ -218,25 +224,29 @@ class CoupledPattern:
         return x, r
 
     def _newton(self, residual, x: np.ndarray):
-        """Gauss-Newton (:func:`_gauss_newton_step`) from ``x`` while every iterate is inside
-        every DStretch (all triangles regular): ``(x, r)`` once converged (to
-        ``NEWTON_TOLERANCE``, or stalled below ``NEWTON_FLOOR`` or a tenth of the
-        tolerance: rounding, or the least residual of a pattern that only nearly folds), else
-        ``(x, None)``."""
-        if not len(x) or np.min(self.b - self.a @ x, initial=np.inf) <= ON_FACE:
+        """Gauss-Newton (:func:`~fold_planner.patterns.gauss_newton.gauss_newton_step`)
+        from ``x`` while every iterate stays inside every DStretch, on the faces ``x`` is on
+        (its flat triangles stay flat) and strictly inside the others: ``(x, r)`` once
+        converged (to ``NEWTON_TOLERANCE``, or stalled below ``NEWTON_FLOOR`` or a tenth of
+        the tolerance: rounding, or the least residual of a pattern that only nearly folds),
+        else ``(x, None)``."""
+        if not len(x):
             return x, None
+        on = self.b - self.a @ x <= ON_FACE
+        held = self.a[np.flatnonzero(on)]
         r, jac = residual(x)
         size = before = np.max(np.abs(r), initial=0.0)
         for _ in range(NEWTON_ITERATIONS):
-            if size <= NEWTON_TOLERANCE or (size <= self._floor and size > 0.5 * before):
+            if size <= NEWTON_TOLERANCE or (size <= self.floor and size > 0.5 * before):
                 return x, r
-            x = x + _gauss_newton_step(jac, r)
-            if not np.all(np.isfinite(x)) or np.min(self.b - self.a @ x,
-                                                    initial=np.inf) <= ON_FACE:
+            x = x + gauss_newton_step(jac, r, held)
+            slack = self.b - self.a @ x
+            if not np.all(np.isfinite(x)) or np.any(np.where(on, slack < -ON_FACE,
+                                                             slack <= ON_FACE)):
                 return x, None
             r, jac = residual(x)
             before, size = size, np.max(np.abs(r), initial=0.0)
-        return x, (r if size <= self._floor else None)
+        return x, (r if size <= self.floor else None)
 
     def state(self, x: np.ndarray, signs: Sequence[np.ndarray],
               hinges: Optional[Dict[int, float]] = None) -> PatternState:
@@ -311,27 +321,3 @@ class CoupledPattern:
             values = np.linalg.svd(jac, compute_uv=False)
             rank = int(np.sum(values > RANK * values[0])) if values[0] > 0 else 0
         return int(len(x)) - rank + len(self.hinges())
-
-
-def _gauss_newton_step(jac, r: np.ndarray) -> np.ndarray:
-    """The step (d,) of the normal equations ``(J^T J + mu I) s = -J^T r``, ``mu``
-    ``NEWTON_DAMPING`` of their largest diagonal entry: by dense Cholesky up to
-    ``DENSE_STEP`` unknowns, else by sparse LU; NaN when the factorisation fails."""
-    if jac.shape[1] <= DENSE_STEP:
-        dense = jac if isinstance(jac, np.ndarray) else jac.toarray()
-        normal = dense.T @ dense
-        normal[np.diag_indices_from(normal)] += NEWTON_DAMPING * max(
-            float(np.diag(normal).max(initial=0.0)), 1e-300)
-        try:
-            factor = scipy.linalg.cho_factor(normal, check_finite=False)
-        except (np.linalg.LinAlgError, ValueError):
-            return np.full(jac.shape[1], np.nan)
-        return scipy.linalg.cho_solve(factor, -(dense.T @ r), check_finite=False)
-    normal = (jac.T @ jac).tocsc()
-    mu = NEWTON_DAMPING * max(float(normal.diagonal().max(initial=0.0)), 1e-300)
-    try:
-        lu = scipy.sparse.linalg.splu((normal + mu * scipy.sparse.identity(
-            normal.shape[0], format='csc')).tocsc())
-    except RuntimeError:
-        return np.full(jac.shape[1], np.nan)
-    return lu.solve(-(jac.T @ r))

@@ -116,11 +116,13 @@ class JointAngleSolver:
                     for n in self.layout), default=0.0)
 
     def bounded(self, driven: Dict[int, float], start: np.ndarray,
-                evaluations: int = 60) -> np.ndarray:
+                evaluations: int = 60, weight: float = 0.0) -> np.ndarray:
         """Least squares on every entry of ``M - I`` (:meth:`full_residual`) from ``start``
         with the driven creases (FOLD edge -> rad) held and every other crease kept on its
         assignment's side (M in [-pi, 0], V in [0, pi], U in [-pi, pi]): the crease angles
-        (rad) after at most ``evaluations`` trust-region steps (scipy's ``trf``, LSMR)."""
+        (rad) after at most ``evaluations`` trust-region steps (scipy's ``trf``, LSMR).
+        ``weight`` > 0 adds ``weight * (rho - start)`` to the residuals (a pull towards the
+        start, which keeps a path on its branch)."""
         rho = np.array(start, dtype=float)
         fixed = np.array([self.column[e] for e in driven], dtype=int)
         rho[fixed] = list(driven.values())
@@ -128,19 +130,27 @@ class JointAngleSolver:
         letters = self.pattern.doc.edges_assignment[self.pattern.creases][free]
         low = np.where(letters == 'V', 0.0, -np.pi)
         high = np.where(letters == 'M', 0.0, np.pi)
-
+        anchor = np.clip(rho[free], low, high)
+        near = weight * scipy.sparse.identity(len(free), format='csr')
         small = len(free) <= DENSE
-        dense = (lambda jac: jac.toarray()) if small else (lambda jac: jac)
 
         def at(x: np.ndarray) -> np.ndarray:
             out = rho.copy()
             out[free] = x
             return out
+
+        def residual(x: np.ndarray) -> np.ndarray:
+            r = self.full_residual(at(x), free)[0]
+            return np.concatenate([r, weight * (x - anchor)]) if weight else r
+
+        def jacobian(x: np.ndarray):
+            jac = self.full_residual(at(x), free)[1]
+            jac = scipy.sparse.vstack([jac, near], format='csr') if weight else jac
+            return jac.toarray() if small else jac
         found = scipy.optimize.least_squares(
-            lambda x: self.full_residual(at(x), free)[0], np.clip(rho[free], low, high),
-            jac=lambda x: dense(self.full_residual(at(x), free)[1]), bounds=(low, high),
-            method='trf', tr_solver='exact' if small else 'lsmr', xtol=1e-15, ftol=1e-15,
-            gtol=1e-15, max_nfev=evaluations)
+            residual, anchor, jac=jacobian, bounds=(low, high), method='trf',
+            tr_solver='exact' if small else 'lsmr', xtol=1e-15, ftol=1e-15, gtol=1e-15,
+            max_nfev=evaluations)
         return at(found.x)
 
     def solve(self, driven: Dict[int, float], tolerance: float = 1e-10,

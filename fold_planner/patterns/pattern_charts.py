@@ -19,12 +19,19 @@ from typing import Dict, List, Optional, Tuple
 import numpy as np
 
 from fold_planner.patterns.coupled import CoupledPattern, PatternState
+from fold_planner.errors import FoldInputError
+from fold_planner.geometry.spherical import unit
 from fold_planner.patterns.joint_start import bounded_start, vertex_directions, vertex_start
-from fold_planner.simplex.charts import chart_for, pair_margins, tree_margin
+from fold_planner.simplex.charts import best_triangulation, chart_for, pair_margins, tree_margin
 from fold_planner.simplex.kinematics import wrap
+from fold_planner.systems.vertex_fold import SingleVertexFold
 
-#: rad: a vertex's tree is kept while all its diagonals are this far from 0 and pi.
-KEEP = 1e-3
+#: A vertex's tree is kept while its room (:func:`room`) is at least ``KEEP``, or when
+#: another has less than ``BETTER`` times its room.
+KEEP, BETTER = 1e-3, 2.0
+#: Room below which every triangulation of a vertex is degenerate (all its creases nearly
+#: in one plane): its chart is then the one whose diagonals stay farthest from 0 and pi.
+FLAT = 1e-6
 #: rad: the fold angles of a state carried into other charts must be kept to this.
 KEPT = 1e-9
 
@@ -35,16 +42,45 @@ def margin(state: PatternState) -> float:
     return float(np.min(np.minimum(x, np.pi - x), initial=np.inf))
 
 
+def _volumes(points: np.ndarray):
+    """``(i, j, k) -> |det|`` of the unit directions of creases ``i, j, k`` (``points``
+    (n, 3)), for broadcast index arrays."""
+    p = unit(points)
+    return lambda i, j, k: np.abs(np.sum(p[i] * np.cross(p[j], p[k]), axis=-1))
+
+
+def room(tree, points: np.ndarray) -> float:
+    """How far a tree is from degenerate at crease directions ``points`` (n, 3): the least
+    of its diagonals' distances from 0 and pi (rad; super-singular at 0) and of its
+    triangles' volumes ``|det|`` (singular at 0: the state is on a face of DStretch, where
+    the coupled solve's Gauss-Newton does not go and a crease folds as the square root of
+    a diagonal)."""
+    return min(tree_margin(tree, points),
+               float(np.min(_volumes(points)(*tree.triangles.T), initial=np.inf)))
+
+
+def _chart(fold: SingleVertexFold, points: np.ndarray) -> SingleVertexFold:
+    """``fold`` when its room at crease directions ``points`` (n, 3) is ``KEEP``, else the
+    triangulation of the most room (if ``BETTER``), or, at a vertex with no room in any,
+    the one whose diagonals stay farthest from 0 and pi."""
+    own = room(fold.tree, points)
+    if own >= KEEP:
+        return fold
+    margins = pair_margins(points)
+    value, triangles = best_triangulation(margins.matrix(), _volumes(points))
+    if value < FLAT:
+        return chart_for(fold, [points], margins)[0]
+    return fold.with_tree([sorted(t) for t in triangles]) if value > BETTER * own else fold
+
+
 def charts_at(system: CoupledPattern, rho: np.ndarray) -> CoupledPattern:
-    """``system``, or a system over the same pattern with the vertices whose trees come
-    within ``KEEP`` of 0 or pi at crease angles ``rho`` (C,) in better charts."""
+    """``system``, or a system over the same pattern with the vertices whose trees have
+    less than ``KEEP`` of room at crease angles ``rho`` (C,) in better charts
+    (:func:`_chart`)."""
     pattern = system.pattern
     folds = []
     for vertex, points in zip(pattern.vertices, vertex_directions(pattern, rho)):
-        fold = vertex.fold
-        if tree_margin(fold.tree, points) < KEEP:
-            fold = chart_for(fold, [points], pair_margins(points))[0]
-        folds.append(fold)
+        folds.append(_chart(vertex.fold, points))
     if all(f is v.fold for f, v in zip(folds, pattern.vertices)):
         return system
     return CoupledPattern(pattern.with_folds(folds), system.tolerance)
@@ -71,8 +107,11 @@ def recharted(state: PatternState, ahead: Optional[np.ndarray] = None,
     if charts is system:
         return state
     rng = np.random.default_rng(0) if rng is None else rng
-    x, signs = vertex_start(charts, rho, 0.0, rng,
-                            ahead=None if ahead is None else ahead[creases])
+    try:
+        x, signs = vertex_start(charts, rho, 0.0, rng,
+                                ahead=None if ahead is None else ahead[creases])
+    except FoldInputError:              # it does not close in 3D: the path's checks say so
+        return state
     hinges = {e: float(state.fold_angles[e]) for e in system.hinges().tolist()}
     moved = charts.state(x, signs, hinges)
     if np.max(np.abs(wrap(moved.fold_angles - state.fold_angles)), initial=0.0) > KEPT:

@@ -19,10 +19,12 @@ import numpy as np
 from fold_planner import budget
 from fold_planner.errors import FoldInputError, NoPathError
 from fold_planner.patterns.coupled import CoupledPattern, PatternState
+from fold_planner.patterns.bounded_step import bounded_step
 from fold_planner.patterns.face_collision import first_penetrating
+from fold_planner.patterns.pattern_charts import recharted
 from fold_planner.patterns.pattern_kinematics import (closure_residual, panel_poses,
                                                       panel_tree, vertex_coords)
-from fold_planner.patterns.pattern_solve import solve_pattern
+from fold_planner.patterns.pattern_solve import off_assignment, solve_pattern
 from fold_planner.simplex.kinematics import wrap
 from fold_planner.tolerances import TOLERANCE
 
@@ -52,19 +54,6 @@ def _continuous(system: CoupledPattern, state: PatternState,
         return state
     rho[e[flip]] -= 2 * np.pi * np.sign(rho[e[flip]])
     return dataclasses.replace(state, fold_angles=rho)
-
-
-def off_assignment(pattern, state: PatternState) -> str:
-    """The first crease of ``state`` on the wrong side of its assignment (M <= 0 <= V, to
-    ``TOLERANCE``), or ''."""
-    rho = state.fold_angles[pattern.creases]
-    letters = pattern.doc.edges_assignment[pattern.creases]
-    for letter, bad in (('M', rho > TOLERANCE), ('V', rho < -TOLERANCE)):
-        hit = np.flatnonzero(bad & (letters == letter))
-        if hit.size:
-            e = int(pattern.creases[hit[0]])
-            return f'edge {e} ({letter}) reaches {np.degrees(rho[hit[0]]):+.3f} deg'
-    return ''
 
 
 def _broken(system: CoupledPattern, state: PatternState, last: PatternState,
@@ -136,21 +125,20 @@ def _predicted(solved: List[np.ndarray]) -> np.ndarray:
 
 
 def _first(system: CoupledPattern, driven: Dict[int, float], rng,
-           like: Optional[List[PatternState]]) -> Tuple[np.ndarray, Tuple[np.ndarray, ...]]:
-    """Stacked diagonals and signs of the first step: by Gauss-Newton from the first folded
-    state of ``like`` in its strata when that converges (diagonals move with the square of
-    the fold near flat), else :func:`solve_pattern` afresh."""
+           like: Optional[List[PatternState]]) -> PatternState:
+    """The first step: by Gauss-Newton from the first folded state of ``like`` in its
+    charts and strata when that converges (diagonals move with the square of the fold near
+    flat), else :func:`solve_pattern` afresh."""
     if like is not None and len(like) > 1:
-        x0, x1 = (np.concatenate(s.diagonals) if s.diagonals else np.zeros(0)
-                  for s in like[:2])
+        charts = like[1].system
+        x0, x1 = _stacked(charts.flat), _stacked(like[1])
         known = {e: like[1].fold_angles[e] for e in driven}
         share = min(1.0, max((a / known[e] for e, a in driven.items() if known[e]),
                              default=1.0))
-        x, r = system.newton(x1, like[1].signs, driven, x0 + share ** 2 * (x1 - x0))
+        x, r = charts.newton(x1, like[1].signs, driven, x0 + share ** 2 * (x1 - x0))
         if r is not None:
-            return x, like[1].signs
-    first = solve_pattern(system, driven, rng)
-    return np.concatenate(first.diagonals) if first.diagonals else np.zeros(0), first.signs
+            return charts.state(x, like[1].signs)
+    return solve_pattern(system, driven, rng)
 
 
 def fold_from_flat(system: CoupledPattern, goal: Dict[int, float], step: float = STEP,
@@ -183,37 +171,58 @@ def fold_from_flat(system: CoupledPattern, goal: Dict[int, float], step: float =
         return states
     steps = max(1, int(np.ceil(max(abs(a) for a in goal.values()) / step)))
     driven = {e: a for e, a in goal.items() if e not in free}
-    x, signs = _first(system, {e: a / steps for e, a in driven.items()}, rng, like)
-    states, why = _continued(system, states, (x, signs), goal, steps, JUMP * step)
+    first = _first(system, {e: a / steps for e, a in driven.items()}, rng, like)
+    states, why = _continued(first, states, goal, steps, JUMP * step, rng)
     hit = checked(system, states, physical)                    # before any stop
     if hit or why:
         raise NoPathError(f'goal: {hit or why}')
     return states
 
 
-def _continued(system: CoupledPattern, states: List[PatternState], first, goal: Dict,
-               steps: int, jump: float) -> Tuple[List[PatternState], str]:
+def _continued(first: PatternState, states: List[PatternState], goal: Dict, steps: int,
+               jump: float, rng) -> Tuple[List[PatternState], str]:
     """The path on from ``states`` (flat) in ``steps`` equal steps of the driven creases,
-    the first solved already (``first``: stacked diagonals and signs), and why it stopped
-    ('' when it reached the goal)."""
+    the first solved already (``first``), and why it stopped ('' when it reached the goal).
+
+    Each step is solved from the last in its strata; a step that has no configuration there
+    or breaks a rule is solved again in fold angles with the assignment as bounds
+    (:func:`~fold_planner.patterns.bounded_step.bounded_step`).  Where a vertex's tree
+    comes near degenerate (a diagonal near 0 or pi, a triangle near flat), the path goes on
+    in a chart with more room there (:func:`~fold_planner.patterns.pattern_charts.
+    recharted`)."""
+    system = first.system
     free = set(system.hinges().tolist())
-    driven = {e: a for e, a in goal.items() if e not in free}
-    x, signs = first
-    solved = [x]
+    rng = np.random.default_rng(rng)
+    solved, signs = [_stacked(first)], first.signs
     for k in range(1, steps + 1):
         budget.check()
         share = k / steps
+        driven = {e: a * share for e, a in goal.items() if e not in free}
+        hinges = {e: a * share for e, a in goal.items() if e in free}
+        x, miss = solved[-1], 0.0
         if k > 1:
-            x, r = system.solve(x, signs, {e: a * share for e, a in driven.items()},
-                                _predicted(solved))
-            solved = solved[-2:] + [x]
-            if not np.max(np.abs(r), initial=0.0) <= system.tolerance:
-                return states, (f'the path stops at {share:.0%} of the way: no configuration '
-                                f'in the same strata (residual {np.max(np.abs(r)):.3g} rad)')
-        state = _continuous(system, system.quick_state(
-            x, signs, {e: a * share for e, a in goal.items() if e in free}), states[-1])
-        why = _broken(system, state, states[-1], jump)
+            x, r = system.solve(x, signs, driven, _predicted(solved))
+            solved, miss = solved[-2:] + [x], float(np.max(np.abs(r), initial=0.0))
+        state = _continuous(system, system.quick_state(x, signs, hinges), states[-1]) \
+            if miss <= system.tolerance else None
+        why = _broken(system, state, states[-1], jump) if state is not None else \
+            f'no configuration in the same strata (residual {miss:.3g} rad)'
         if why:
-            return states, f'the path stops at {share:.0%} of the way: {why}'
+            state = bounded_step(system, driven, states[-1], states[-2] if k > 1 else None,
+                                 hinges, rng)
+            state = None if state is None else _continuous(system, state, states[-1])
+            if state is None or _broken(state.system, state, states[-1], jump):
+                return states, (f'the path stops at {share:.0%} of the way: {why}, nor is '
+                                'it met with the assignment as bounds')
+            system, solved, signs = state.system, [_stacked(state)], state.signs
         states.append(state)
+        moved = recharted(state, 2 * state.fold_angles - states[-2].fold_angles, rng) \
+            if k < steps else state
+        if moved is not state:
+            system, solved, signs = moved.system, [_stacked(moved)], moved.signs
     return states, ''
+
+
+def _stacked(state: PatternState) -> np.ndarray:
+    """The stacked diagonals of ``state``."""
+    return np.concatenate(state.diagonals) if state.diagonals else np.zeros(0)

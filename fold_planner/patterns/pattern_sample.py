@@ -22,8 +22,8 @@ from fold_planner.errors import FoldInputError, PlanningError
 from fold_planner.patterns.coupled import CoupledPattern, PatternState
 from fold_planner.patterns.crease_pattern import CreasePattern
 from fold_planner.patterns.exact_forest import ExactForest, exact_forest
-from fold_planner.patterns.pattern_path import checked, off_assignment
-from fold_planner.patterns.pattern_solve import solve_pattern
+from fold_planner.patterns.pattern_path import checked
+from fold_planner.patterns.pattern_solve import off_assignment, solve_pattern
 from fold_planner.tolerances import IK_TOLERANCE
 
 #: Largest fold angle drawn for the driven crease, rad.
@@ -92,4 +92,4 @@ def _draw(system: CoupledPattern, forest: Optional[ExactForest], rng: np.random.
                                         * rng.uniform(0.0, MAX_DRAW)}, rng, tries=2)
     except PlanningError:
         return None
-    return system.state(np.concatenate(solved.diagonals), solved.signs, hinges)
+    return solved.system.state(np.concatenate(solved.diagonals), solved.signs, hinges)

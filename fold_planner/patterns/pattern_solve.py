@@ -24,10 +24,16 @@ from fold_planner.patterns.pattern_charts import charted_start
 from fold_planner.planning.goals import goal_state
 from fold_planner.planning.targets import FoldAngleGoal
 from fold_planner.simplex.sampling import random_signs
+from fold_planner.tolerances import TOLERANCE
 from fold_planner.systems.vertex_fold import Deformations, SingleVertexFold
 
 #: Fresh starts tried before a goal is reported unreachable.
 TRIES = 8
+#: rad: a crease the coupled solve leaves at most this far on the wrong side of its
+#: assignment is held flat and the solve repeated, at most ``HOLDS`` times: fold-angle
+#: starts keep such creases at their bound, and the solve moves them by about the start's
+#: residual.
+HELD, HOLDS = 1e-6, 2
 #: Decimals (rad) to which a vertex's start goal is the same as one already solved: the
 #: start is then reused (the coupled solve corrects the difference).
 START_DIGITS = 9
@@ -109,10 +115,48 @@ def start_state(system: CoupledPattern, driven: Dict[int, float],
     return x, [signs[k] for k in order]
 
 
+def wrong_side(pattern, state: PatternState) -> np.ndarray:
+    """How far every crease (C,) of ``state`` is on the wrong side of its assignment, rad
+    (0 where M <= 0 <= V holds)."""
+    rho = state.fold_angles[pattern.creases]
+    letters = pattern.doc.edges_assignment[pattern.creases]
+    return np.where(letters == 'M', np.maximum(rho, 0.0),
+                    np.where(letters == 'V', np.maximum(-rho, 0.0), 0.0))
+
+
+def off_assignment(pattern, state: PatternState) -> str:
+    """The first crease of ``state`` on the wrong side of its assignment (M <= 0 <= V, to
+    ``TOLERANCE``), or ''."""
+    hit = np.flatnonzero(wrong_side(pattern, state) > TOLERANCE)
+    if not hit.size:
+        return ''
+    e = int(pattern.creases[hit[0]])
+    return (f'edge {e} ({pattern.doc.edges_assignment[e]}) reaches '
+            f'{np.degrees(state.fold_angles[e]):+.3f} deg')
+
+
+def kept_solve(system: CoupledPattern, x: np.ndarray, signs, driven: Dict[int, float]
+               ) -> Tuple[np.ndarray, np.ndarray]:
+    """:meth:`CoupledPattern.solve` from ``x``; creases it leaves at most ``HELD`` rad on
+    the wrong side of their assignment are then held flat (driven to 0) and it solves again
+    (at most ``HOLDS`` times).  ``(x, r)`` as the solve's."""
+    x, r = system.solve(x, signs, driven)
+    for _ in range(HOLDS):
+        if not np.max(np.abs(r), initial=0.0) <= system.tolerance:
+            break
+        over = wrong_side(system.pattern, system.quick_state(x, signs))
+        if not over.max(initial=0.0) > TOLERANCE or over.max() > HELD:
+            break
+        near = system.pattern.creases[over > TOLERANCE].tolist()
+        driven = {**driven, **{e: 0.0 for e in near if e in system.seen}}
+        x, r = system.solve(x, signs, driven)
+    return x, r
+
+
 def solve_pattern(system: CoupledPattern, driven: Dict[int, float], rng=0,
                   tries: int = TRIES) -> PatternState:
-    """A configuration whose shared creases agree and whose driven creases (FOLD edge ->
-    rad) have their angles, every vertex inside its DStretch.
+    """A configuration whose shared creases agree, whose driven creases (FOLD edge -> rad)
+    have their angles and which keeps the assignment, every vertex inside its DStretch.
 
     Tries alternate the vertex-by-vertex start (:func:`start_state`) and a start from a
     fold-angle solution in charts regular there
@@ -122,15 +166,16 @@ def solve_pattern(system: CoupledPattern, driven: Dict[int, float], rng=0,
     Raises
     ------
     GoalUnreachableError
-        No try met the equations to ``system.tolerance``; the message gives the least
-        residual found (rad) and, if every try failed at a vertex, why.
+        No try met the equations to ``system.tolerance`` and kept the assignment (M <= 0
+        <= V); the message gives the least residual found (rad), why every try failed at
+        a vertex, or a crease a configuration found has on the wrong side.
     """
     rng = np.random.default_rng(rng)
     for e in driven:
         if e not in system.seen:
             raise FoldInputError(f'driven: edge {e} is no crease at an interior vertex (a '
                                  'hinge between boundary vertices is set, not solved)')
-    best, why = np.inf, None
+    best, why, off = np.inf, None, ''
     for attempt in range(tries):
         try:
             charts, x0, signs = (system,) + start_state(system, driven, rng) \
@@ -138,18 +183,23 @@ def solve_pattern(system: CoupledPattern, driven: Dict[int, float], rng=0,
         except (PlanningError, SuperSingularError) as err:
             why = err
             continue
-        x, r = charts.solve(x0, signs, driven)
+        x, r = kept_solve(charts, x0, signs, driven)
         miss = float(np.max(np.abs(r), initial=0.0))
         if miss <= system.tolerance:
             state = charts.state(x, signs)
             if state.coupling_residual <= system.tolerance:
-                return state
+                off = off_assignment(system.pattern, state)
+                if not off:
+                    return state
+                continue
             miss = state.coupling_residual
         best = min(best, miss)
     detail = f'the least residual found is {best:.3g} rad' if np.isfinite(best) else \
-        f'no start: {why}'
-    raise GoalUnreachableError(f'goal: no configuration meets it and closes every vertex '
-                               f'in {tries} tries ({detail})')
+        f'no start: {why}' if why is not None else ''
+    if off:
+        detail += ('; ' if detail else '') + f'a configuration found breaks the assignment: {off}'
+    raise GoalUnreachableError(f'goal: no configuration meets it, closes every vertex and '
+                               f'keeps the assignment in {tries} tries ({detail})')
 
 
 #: rad: how far from flat :func:`dof_at_flat` drives a crease.
@@ -170,5 +220,5 @@ def dof_at_flat(system: CoupledPattern, rng=0, creases: int = 3) -> Optional[int
             state = solve_pattern(system, {e: side * NEAR_FLAT}, rng, tries=2)
         except GoalUnreachableError:
             continue
-        return system.freedom(state)
+        return state.system.freedom(state)
     return None if pattern.vertices else len(system.hinges())

@@ -15,7 +15,7 @@ triangulations through a coarse polygon of MAX_DP creases, in O(n^2) time and
 O(MAX_DP^2 + n) memory: pair weights are computed on demand, :class:`PairWeights`).
 """
 
-from typing import Callable, List, Sequence, Tuple, Union
+from typing import Callable, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -105,13 +105,17 @@ def tree_margin(tree, points: np.ndarray):
     return float(margin) if margin.ndim == 0 else margin
 
 
-def best_triangulation(weight: np.ndarray) -> Tuple[float, List[Tuple[int, int, int]]]:
-    """The triangulation of the n-gon maximising the smallest weight of its diagonals.
+def best_triangulation(weight: np.ndarray, triangle: Optional[Callable] = None
+                       ) -> Tuple[float, List[Tuple[int, int, int]]]:
+    """The triangulation of the n-gon maximising the smallest weight of its diagonals (and
+    of its triangles).
 
     Parameters
     ----------
     weight : ndarray, shape (n, n)
         Weight of every diagonal ``(i, k)``, ``i < k`` (the upper triangle is read).
+    triangle : callable, optional
+        ``(i, j, k) -> weights`` of triangles ``i < j < k`` for broadcast index arrays.
 
     Returns
     -------
@@ -132,6 +136,8 @@ def best_triangulation(weight: np.ndarray) -> Tuple[float, List[Tuple[int, int, 
         k = i + size
         j = i + np.arange(1, size)[None, :]
         value = np.minimum(np.minimum(best[i, j], best[j, k]), np.minimum(w[i, j], w[j, k]))
+        if triangle is not None:
+            value = np.minimum(value, triangle(i, j, k))
         pick = np.argmax(value, axis=1)
         rows = np.arange(len(i))
         best[i[:, 0], k[:, 0]] = value[rows, pick]
