@@ -3,21 +3,27 @@ of their lines: the chord along that line stays at pi, so a tree with it as a di
 not determine the cross, and the configuration must be solved in the other chart.
 
 Checked independently of the solver: every state in 3D (faces rigid, dihedral angles,
-closure, assignment), and the closed form of a 90-90-90-90 vertex (it folds about one line:
-that line's two creases agree, the other two are flat).
+closure, assignment, no penetration), and the closed form of a 90-90-90-90 vertex (it folds
+about one line: that line's two creases agree, the other two are flat).  Plans from flat of
+the waterbomb tessellation, whose vertices are all super-singular at flat.
 """
 
 import numpy as np
 import pytest
 
-from pattern_checks import check_state
-from pattern_makers import huffman_grid
+from pattern_checks import check_state, placed
+from pattern_makers import huffman_grid, waterbomb
+from fold_planner.errors import FoldInputError
 from fold_planner.patterns.coupled import CoupledPattern
 from fold_planner.patterns.crease_pattern import crease_pattern
+from fold_planner.patterns.face_collision import penetrations
 from fold_planner.patterns.fold_format import read_fold
 from fold_planner.patterns.joint_start import vertex_directions, vertex_start
 from fold_planner.patterns.pattern_charts import charts_at, KEEP, margin, recharted
+from fold_planner.patterns.pattern_motion import plan_motion
+from fold_planner.patterns.pattern_path import fold_from_flat
 from fold_planner.patterns.pattern_solve import solve_pattern
+from fold_planner.planning.timing import RESOLUTION
 from fold_planner.simplex.charts import tree_margin
 from fold_planner.tolerances import REGULAR
 
@@ -100,3 +106,47 @@ def test_a_state_carried_into_better_charts_keeps_its_fold_angles():
     assert moved.system is not poor and margin(moved) >= KEEP
     assert np.abs(moved.fold_angles - state.fold_angles).max() < 1e-9
     check_state(pattern, moved, {edge: 0.5})
+
+
+def _checked_path(pattern, states, edge: int, angle: float) -> None:
+    """Every state of a path from flat to ``angle`` on ``edge`` checked in 3D, no two faces
+    penetrating."""
+    assert abs(states[-1].fold_angles[edge] - angle) < 1e-9
+    for state in states[1:]:
+        check_state(pattern, state, {})
+        assert not penetrations(pattern, placed(pattern, state)[0]).size
+
+
+@pytest.mark.parametrize('rows, letter, degrees', [(2, 'V', 30), (3, 'M', -30), (3, 'V', 30)])
+def test_a_waterbomb_folds_from_flat_keeping_its_assignment(rows, letter, degrees):
+    """Every vertex is super-singular at flat and the sheet has many free modes: steps that
+    would take a crease past 0 are solved with the assignment as bounds, creases held flat
+    where they must be."""
+    pattern = crease_pattern(read_fold(waterbomb(rows, rows)))
+    edge = int(next(e for e in pattern.shared if pattern.doc.edges_assignment[e] == letter))
+    states = fold_from_flat(CoupledPattern(pattern), {edge: np.radians(degrees)})
+    _checked_path(pattern, states, edge, np.radians(degrees))
+    assert len({id(s.system) for s in states}) > 1                 # it changed charts
+
+
+def test_a_waterbomb_motion_is_timed_within_the_resolution_and_refuses_a_wrong_side():
+    pattern = crease_pattern(read_fold(waterbomb(2, 2)))
+    edge = int(next(e for e in pattern.shared if pattern.doc.edges_assignment[e] == 'M'))
+    motion = plan_motion(pattern, {edge: np.radians(-20)})
+    assert motion.target_error < 1e-9
+    _checked_path(pattern, motion.states, edge, np.radians(-20))
+    assert np.abs(np.diff(motion.positions, axis=0)).max() <= RESOLUTION * (1 + 1e-9)
+    with pytest.raises(FoldInputError, match=f'edge {edge} \\(M\\) at \\+20 deg breaks'):
+        plan_motion(pattern, {edge: np.radians(20)})
+
+
+@pytest.mark.parametrize('count, degrees', [(4, 45), (6, -30)])
+def test_a_huffman_like_grid_folds_from_flat_with_its_crosses_about_a_line(count, degrees):
+    pattern, system, edge = _grid(count)
+    states = fold_from_flat(system, {edge: np.radians(degrees)})
+    _checked_path(pattern, states, edge, np.radians(degrees))
+    crosses = [v for v in pattern.vertices if v.fold.n == 4]
+    for state in states[1:]:
+        for v in crosses:
+            rho = state.fold_angles[v.edges]
+            assert min(np.abs(rho[0::2]).max(), np.abs(rho[1::2]).max()) < 1e-9

@@ -6,7 +6,6 @@ import pytest
 import scipy.sparse
 
 from pattern_makers import fold_document, miura
-from fold_planner.patterns.coupled import CoupledPattern
 from fold_planner.patterns.crease_pattern import crease_pattern
 from fold_planner.patterns.fold_format import read_fold
 from fold_planner.patterns.pattern_motion import MIN_POINTS, plan_motion
@@ -54,9 +53,9 @@ def test_stacked_angles_equal_every_vertex_own_linearisation(miura_3x3):
 
 
 def test_the_solver_angles_of_a_state_equal_its_forward_kinematics(miura_3x3, folded):
-    system = CoupledPattern(miura_3x3)
     for state in folded[1].states[1::7]:
-        x = np.concatenate(state.diagonals)
+        x, system = np.concatenate(state.diagonals), state.system    # the state's charts
+        assert system.pattern.doc is miura_3x3.doc
         quick = system.quick_state(x, state.signs)
         sure = system.state(x, state.signs)
         assert np.abs(wrap(quick.fold_angles - sure.fold_angles)).max() < 1e-12

@@ -1,19 +1,26 @@
 """Per-configuration charts of a crease pattern: every interior vertex over a construction
-tree whose diagonals keep away from 0 and pi where the pattern is (DESIGN.md section 3,
-"Super-singular deformations").
+tree with room where the pattern is (DESIGN.md section 3, "Super-singular deformations").
 
 A vertex with creases that run on straight through it (a degree-4 cross, the waterbomb's
 base centres, the degree-8 vertices of a square grid with diagonals) has chords of pi in
 the flat state.  When the sheet folds about such a line, the chord along it stays at pi,
 and a tree with that chord as a diagonal does not determine the vertex: the two halves
 turn freely about the line, so the coupled solve in that chart cannot describe the fold.
-The tree chosen for the flat pattern cannot know which lines will fold; a configuration
-does.  :func:`charts_at` keeps every vertex whose tree is at least ``KEEP`` rad from 0 and
-pi there and gives every other vertex the triangulation whose diagonals stay farthest from
-0 and pi (:func:`~fold_planner.simplex.charts.chart_for`); :func:`recharted` carries a
-state into those charts, checking that its fold angles are kept.
+A tree triangle whose three creases lie in one plane (a crease held flat between two
+others) puts the state on a face of DStretch, where the fold angles go like the square
+root of a diagonal and the solve's Gauss-Newton steps stop.  The tree chosen for the flat
+pattern cannot know which lines will fold or stay flat; a configuration does.
+
+A tree's *room* at a configuration (:func:`room`) is the least of its diagonals' distances
+from 0 and pi and of its triangles' volumes.  :func:`charts_at` keeps every vertex whose
+tree has ``KEEP`` of room there and gives every other vertex the triangulation with the
+most room (by the max-min dynamic programme of
+:func:`~fold_planner.simplex.charts.best_triangulation`, diagonals and triangles weighed);
+:func:`recharted` carries a state into those charts, checking that its fold angles are
+kept.
 """
 
+from functools import lru_cache
 from typing import Dict, List, Optional, Tuple
 
 import numpy as np
@@ -34,6 +41,8 @@ KEEP, BETTER = 1e-3, 2.0
 FLAT = 1e-6
 #: rad: the fold angles of a state carried into other charts must be kept to this.
 KEPT = 1e-9
+#: rad: a vertex with a crease folded by more than this may have a better chart.
+FOLDED = 1e-9
 
 
 def margin(state: PatternState) -> float:
@@ -73,23 +82,52 @@ def _chart(fold: SingleVertexFold, points: np.ndarray) -> SingleVertexFold:
     return fold.with_tree([sorted(t) for t in triangles]) if value > BETTER * own else fold
 
 
-def charts_at(system: CoupledPattern, rho: np.ndarray) -> CoupledPattern:
+def charts_at(system: CoupledPattern, rho: np.ndarray,
+              only: Optional[np.ndarray] = None) -> CoupledPattern:
     """``system``, or a system over the same pattern with the vertices whose trees have
     less than ``KEEP`` of room at crease angles ``rho`` (C,) in better charts
-    (:func:`_chart`)."""
+    (:func:`_chart`); ``only`` (bool (V,)): the vertices to look at (all by default)."""
     pattern = system.pattern
-    folds = []
-    for vertex, points in zip(pattern.vertices, vertex_directions(pattern, rho)):
-        folds.append(_chart(vertex.fold, points))
+    only = np.ones(len(pattern.vertices), bool) if only is None else only
+    if not only.any():
+        return system
+    folds = [_chart(v.fold, points) if look else v.fold for v, points, look in
+             zip(pattern.vertices, vertex_directions(pattern, rho), only)]
     if all(f is v.fold for f, v in zip(folds, pattern.vertices)):
         return system
     return CoupledPattern(pattern.with_folds(folds), system.tolerance)
 
 
+def crowded(state: PatternState) -> np.ndarray:
+    """The vertices (bool (V,)) of ``state`` whose trees may have less than ``KEEP`` of
+    room, from its diagonals alone: a diagonal within ``KEEP`` of 0 or pi, or a slack of
+    DStretch below ``KEEP ** 2`` (a triangle that close to flat has about the square root
+    of its slack as volume); a vertex with no crease folded has no better chart."""
+    system = state.system
+    x = np.concatenate(state.diagonals) if state.diagonals else np.zeros(0)
+    owner, rows = _owners(system)
+    least = np.full(len(system.pattern.vertices), np.inf)
+    np.minimum.at(least, owner, np.minimum(x, np.pi - x) / KEEP)
+    np.minimum.at(least, rows, (system.b - system.a @ x) / KEEP ** 2)
+    folded = np.array([np.abs(state.fold_angles[v.edges]).max() > FOLDED
+                       for v in system.pattern.vertices], dtype=bool)
+    return (least < 1.0) & folded
+
+
+@lru_cache(maxsize=16)
+def _owners(system: CoupledPattern) -> Tuple[np.ndarray, np.ndarray]:
+    """The vertex of every diagonal and of every row of DStretch's inequalities."""
+    folds = [v.fold for v in system.pattern.vertices]
+    count = np.arange(len(folds))
+    return (np.repeat(count, [f.dof for f in folds]),
+            np.repeat(count, [f.stretch.matrix[0].shape[0] for f in folds]))
+
+
 def recharted(state: PatternState, ahead: Optional[np.ndarray] = None,
               rng: np.random.Generator = None) -> PatternState:
-    """``state`` in the charts of :func:`charts_at`, or ``state`` itself when its charts
-    are kept or carrying it over would change a fold angle by more than ``KEPT``.
+    """``state`` in the charts of :func:`charts_at` (for its :func:`crowded` vertices), or
+    ``state`` itself when its charts are kept or carrying it over would change a fold angle
+    by more than ``KEPT``.
 
     Parameters
     ----------
@@ -103,7 +141,7 @@ def recharted(state: PatternState, ahead: Optional[np.ndarray] = None,
     system = state.system
     creases = system.pattern.creases
     rho = state.fold_angles[creases]
-    charts = charts_at(system, rho)
+    charts = charts_at(system, rho, crowded(state))
     if charts is system:
         return state
     rng = np.random.default_rng(0) if rng is None else rng

@@ -24,7 +24,7 @@ from fold_planner.patterns.pattern_kinematics import panel_poses, panel_tree, ve
 from fold_planner.errors import NoPathError, PlanningError
 from fold_planner.patterns.exact_forest import exact_forest
 from fold_planner.patterns.joint_start import solver_of, vertex_start
-from fold_planner.patterns.pattern_path import chained, checked, fold_from_flat
+from fold_planner.patterns.pattern_path import chained, check_goal, checked, fold_from_flat
 from fold_planner.patterns.vertex_pattern import animation_document
 from fold_planner.planning import timing
 from fold_planner.planning.speed_profile import rest_to_rest
@@ -213,7 +213,8 @@ def plan_motion(pattern: CreasePattern, goal: Dict[int, float], max_velocity=1.0
     Raises
     ------
     FoldInputError
-        Bad limits or resolution, or a goal edge that is no crease.
+        Bad limits or resolution, a goal edge that is no crease, or a goal against a
+        crease's assignment.
     GoalUnreachableError, NoPathError
         No way to start folding, or a path that stops (why and where).
     """
@@ -222,6 +223,7 @@ def plan_motion(pattern: CreasePattern, goal: Dict[int, float], max_velocity=1.0
     amax = timing.limits(max_acceleration, len(creases), 'max_acceleration')
     resolution = min(timing.check_resolution(resolution), FRAME_STEP)
     system = CoupledPattern(pattern, tolerance)
+    goal = check_goal(system, goal)
     why = checked(system, list(back)[::-1], physical, 'the way back to flat') \
         if len(back) > 1 else ''
     if why:                      # planned as a linkage: the way back is not physical

@@ -26,7 +26,7 @@ from fold_planner.patterns.pattern_kinematics import (closure_residual, panel_po
                                                       panel_tree, vertex_coords)
 from fold_planner.patterns.pattern_solve import off_assignment, solve_pattern
 from fold_planner.simplex.kinematics import wrap
-from fold_planner.tolerances import TOLERANCE
+from fold_planner.tolerances import ANGLE_TOLERANCE_DEG, TOLERANCE
 
 #: Largest step of a driven crease between two states, rad.
 STEP = 0.05
@@ -141,6 +141,29 @@ def _first(system: CoupledPattern, driven: Dict[int, float], rng,
     return solve_pattern(system, driven, rng)
 
 
+def check_goal(system: CoupledPattern, goal: Dict[int, float]) -> Dict[int, float]:
+    """``goal`` (FOLD edge -> rad) as ints and floats.
+
+    Raises
+    ------
+    FoldInputError
+        An edge that is no crease, or an angle on the wrong side of its assignment.
+    """
+    goal = {int(e): float(a) for e, a in goal.items()}
+    free = set(system.hinges().tolist())
+    letters = system.pattern.doc.edges_assignment
+    for e, angle in goal.items():
+        if e not in free and e not in system.seen:
+            raise FoldInputError(f'goal: edge {e} is no crease of the pattern')
+        side = {'M': -1.0, 'V': 1.0}.get(str(letters[e]), 0.0)
+        if side * angle < -np.radians(ANGLE_TOLERANCE_DEG):               # FOLD rounding
+            rule = 'mountain crease must stay <= 0' if side < 0 else \
+                'valley crease must stay >= 0'
+            raise FoldInputError(f'goal: edge {e} ({letters[e]}) at {np.degrees(angle):+.6g} '
+                                 f'deg breaks its assignment: a {rule}')
+    return goal
+
+
 def fold_from_flat(system: CoupledPattern, goal: Dict[int, float], step: float = STEP,
                    rng=0, physical: bool = True,
                    like: Optional[List[PatternState]] = None) -> List[PatternState]:
@@ -154,18 +177,15 @@ def fold_from_flat(system: CoupledPattern, goal: Dict[int, float], step: float =
     Raises
     ------
     FoldInputError
-        A goal edge that is no crease.
+        A goal edge that is no crease, or a goal against a crease's assignment.
     GoalUnreachableError
         The first step has no configuration (the pattern cannot start folding that way).
     NoPathError
         A later step cannot be reached in the same strata, or its state breaks a rule;
         the message says where (share of the way) and why.
     """
-    goal = {int(e): float(a) for e, a in goal.items()}
+    goal = check_goal(system, goal)
     free = set(system.hinges().tolist())
-    for e in goal:
-        if e not in free and e not in system.seen:
-            raise FoldInputError(f'goal: edge {e} is no crease of the pattern')
     states = [flat_state(system)]
     if not any(goal.values()):                           # flat meets it: no motion
         return states
