@@ -135,16 +135,20 @@ def test_info_of_a_pattern_with_many_vertices(tmp_path):
     assert json.loads(single.stdout)['interior_vertices'] == 1
 
 
-def test_plan_of_many_vertices_writes_a_rigid_animation(tmp_path):
-    from pattern_makers import miura
+@pytest.mark.parametrize('maker, degrees', [('miura', 100), ('waterbomb', 30)])
+def test_plan_of_many_vertices_writes_a_rigid_animation(tmp_path, maker, degrees):
+    """Miura-ori (1 DOF) and the waterbomb tessellation (every vertex super-singular at
+    flat, many free modes), 6 interior vertices each."""
+    import pattern_makers
     from fold_planner.patterns import pattern_kinematics as pk
     from fold_planner.patterns.crease_pattern import crease_pattern
-    source = miura(3, 4)
-    path = write(tmp_path, source, 'miura.fold')
+    source = {'miura': lambda: pattern_makers.miura(3, 4),
+              'waterbomb': lambda: pattern_makers.waterbomb(2, 2)}[maker]()
+    path = write(tmp_path, source, f'{maker}.fold')
     pattern = crease_pattern(read_fold(path))
     edge = int(pattern.vertices[0].edges[0])
     sign = 1 if pattern.doc.edges_assignment[edge] == 'V' else -1
-    out = run('pattern', 'plan', path, '--goal-fold-angles-deg', f'{edge}:{sign * 100}',
+    out = run('pattern', 'plan', path, '--goal-fold-angles-deg', f'{edge}:{sign * degrees}',
               '--max-velocity', '0.5', '--out', str(tmp_path / 'o.fold'), '--json')
     assert out.returncode == 0, out.stderr
     report = json.loads(out.stdout)
@@ -166,10 +170,11 @@ def test_plan_of_many_vertices_writes_a_rigid_animation(tmp_path):
             assert np.abs(d3 - d2).max() < 1e-9
         measured = pk.measured_fold_angles(pattern, xyz)
         assert np.abs(measured - doc.edges_fold_angle[pattern.creases]).max() < 1e-9
-    assert frames[-1]['edges_foldAngle'][edge] == pytest.approx(sign * 100, abs=1e-9)
-    wrong = run('pattern', 'plan', path, '--goal-fold-angles-deg', f'{edge}:{-sign * 100}',
+    assert frames[-1]['edges_foldAngle'][edge] == pytest.approx(sign * degrees, abs=1e-9)
+    wrong = run('pattern', 'plan', path, '--goal-fold-angles-deg', f'{edge}:{-sign * degrees}',
                 '--out', str(tmp_path / 'x.fold'))
     assert wrong.returncode == 2 and wrong.stderr.count('\n') == 1
+    assert 'breaks its assignment' in wrong.stderr
     still = run('pattern', 'plan', path, '--goal', 'flat', '--out', str(tmp_path / 'f.fold'))
     assert still.returncode == 0 and 'reached: True' in still.stdout
 
