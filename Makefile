@@ -25,6 +25,10 @@ endif
 export ROS_DOMAIN_ID
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export ROS_PYTHON_CHECK_FIELDS ?= 1
+# One BLAS thread per process: the matrices are small, and the busy-waiting threads of
+# several processes on 2 cores made a waterbomb path 6x slower (measured, 44 s vs 8 s).
+export OPENBLAS_NUM_THREADS ?= 1
+export OMP_NUM_THREADS ?= 1
 # Always the venv (ignore a sourced /opt/ros setup).
 export AMENT_PREFIX_PATH := $(VENV)
 

@@ -138,6 +138,10 @@ def test_a_waterbomb_motion_is_timed_within_the_resolution_and_refuses_a_wrong_s
     assert np.abs(np.diff(motion.positions, axis=0)).max() <= RESOLUTION * (1 + 1e-9)
     with pytest.raises(FoldInputError, match=f'edge {edge} \\(M\\) at \\+20 deg breaks'):
         plan_motion(pattern, {edge: np.radians(20)})
+    with pytest.raises(FoldInputError, match=f'edge {edge} at nan rad is not a finite'):
+        plan_motion(pattern, {edge: float('nan')})
+    rounded = plan_motion(pattern, {edge: 1e-9})            # a writer's rounding of 0: flat
+    assert rounded.target_error == pytest.approx(1e-9) and len(rounded.states) == 1
 
 
 @pytest.mark.parametrize('count, degrees', [(4, 45), (6, -30)])

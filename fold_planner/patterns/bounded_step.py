@@ -27,7 +27,7 @@ from typing import Dict, Optional
 
 import numpy as np
 
-from fold_planner.errors import GoalUnreachableError
+from fold_planner.errors import FoldInputError, GoalUnreachableError
 from fold_planner.patterns.coupled import CoupledPattern, PatternState
 from fold_planner.patterns.joint_start import bounded_start, polished, solver_of, vertex_start
 from fold_planner.patterns.pattern_charts import charts_at
@@ -73,7 +73,10 @@ def bounded_step(system: CoupledPattern, driven: Dict[int, float], last: Pattern
     if not closure <= CLOSE:
         return None
     charts = charts_at(system, rho)
-    x, signs = vertex_start(charts, rho, closure, rng, ahead=2 * rho - here)
+    try:
+        x, signs = vertex_start(charts, rho, closure, rng, ahead=2 * rho - here)
+    except FoldInputError:                      # the placed panels miss a sector angle
+        return None
     miss = np.max(np.abs(charts.residual_function(signs, driven)(x)[0]), initial=0.0)
     off = off_assignment(charts.pattern, charts.quick_state(x, signs))
     if miss > charts.floor or off:

@@ -7,7 +7,8 @@ it) lies on faces of its vertex's DStretch, where a free step would leave the po
 the fold angles go like the square root of the slack.  Along those faces the fold angles
 are smooth, so the step is taken in them: ``H s = 0`` for the rows ``H`` of the faces held,
 by the KKT system ``[[J^T J + mu I, H^T], [H, -mu I]]`` (the small ``-mu I`` keeps it regular
-when rows of ``H`` depend on one another).
+when rows of ``H`` depend on one another; the rows are scaled to the size of ``J^T J``
+first, so that it holds them at any scale), then projected on ``H s = 0`` exactly.
 """
 
 import numpy as np
@@ -33,7 +34,8 @@ def gauss_newton_step(jac, r: np.ndarray, held=None) -> np.ndarray:
         mu = _damping(np.diag(normal))
         normal[np.diag_indices_from(normal)] += mu
         if count:
-            return _dense_held(normal, -(dense.T @ r), held.toarray(), mu)
+            rows = _scaled(held, np.max(np.diag(normal))).toarray()
+            return _dense_held(normal, -(dense.T @ r), rows, mu)
         try:
             factor = scipy.linalg.cho_factor(normal, check_finite=False)
         except (np.linalg.LinAlgError, ValueError):
@@ -45,6 +47,7 @@ def gauss_newton_step(jac, r: np.ndarray, held=None) -> np.ndarray:
     system = normal + mu * scipy.sparse.identity(normal.shape[0], format='csc')
     rhs = -(jac.T @ r)
     if count:
+        held = _scaled(held, normal.diagonal().max())
         system = scipy.sparse.bmat([[system, held.T], [held, -mu * scipy.sparse.identity(
             count)]], format='csc')
         rhs = np.concatenate([rhs, np.zeros(count)])
@@ -54,6 +57,15 @@ def gauss_newton_step(jac, r: np.ndarray, held=None) -> np.ndarray:
         return np.full(jac.shape[1], np.nan)
     step = lu.solve(rhs)[:jac.shape[1]]
     return _in_faces(step, held.toarray()) if count else step
+
+
+def _scaled(held, size: float):
+    """The rows of ``held`` (scipy.sparse) scaled to norm ``size`` (the normal matrix's
+    largest diagonal entry), so that ``-mu I`` holds them as tightly at any scale of ``J``
+    (the faces and the step in them do not change)."""
+    held = scipy.sparse.csr_matrix(held)
+    norms = np.sqrt(np.asarray(held.multiply(held).sum(axis=1)).ravel())
+    return scipy.sparse.diags(max(float(size), 1e-300) / np.maximum(norms, 1e-300)) @ held
 
 
 def _damping(diagonal: np.ndarray) -> float:

@@ -223,12 +223,12 @@ def plan_motion(pattern: CreasePattern, goal: Dict[int, float], max_velocity=1.0
     amax = timing.limits(max_acceleration, len(creases), 'max_acceleration')
     resolution = min(timing.check_resolution(resolution), FRAME_STEP)
     system = CoupledPattern(pattern, tolerance)
-    goal = check_goal(system, goal)
+    wanted = check_goal(system, goal)            # the miss is measured from ``goal`` itself
     why = checked(system, list(back)[::-1], physical, 'the way back to flat') \
         if len(back) > 1 else ''
     if why:                      # planned as a linkage: the way back is not physical
         raise NoPathError(f'goal: {why}')
-    forward = _path(system, goal, resolution, rng, physical)
+    forward = _path(system, wanted, resolution, rng, physical)
     pieces = [list(back)[::-1]] if len(back) > 1 else []
     if len(forward) > 1 or not pieces:
         pieces.append(forward)

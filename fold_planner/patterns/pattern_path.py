@@ -142,12 +142,15 @@ def _first(system: CoupledPattern, driven: Dict[int, float], rng,
 
 
 def check_goal(system: CoupledPattern, goal: Dict[int, float]) -> Dict[int, float]:
-    """``goal`` (FOLD edge -> rad) as ints and floats.
+    """``goal`` (FOLD edge -> rad) as ints and floats; an angle within
+    ``ANGLE_TOLERANCE_DEG`` past 0 on the wrong side of its assignment (a FOLD writer's
+    rounding) is 0.
 
     Raises
     ------
     FoldInputError
-        An edge that is no crease, or an angle on the wrong side of its assignment.
+        An edge that is no crease, an angle that is not finite, or one on the wrong side of
+        its assignment.
     """
     goal = {int(e): float(a) for e, a in goal.items()}
     free = set(system.hinges().tolist())
@@ -155,12 +158,16 @@ def check_goal(system: CoupledPattern, goal: Dict[int, float]) -> Dict[int, floa
     for e, angle in goal.items():
         if e not in free and e not in system.seen:
             raise FoldInputError(f'goal: edge {e} is no crease of the pattern')
+        if not np.isfinite(angle):
+            raise FoldInputError(f'goal: edge {e} at {angle!r} rad is not a finite angle')
         side = {'M': -1.0, 'V': 1.0}.get(str(letters[e]), 0.0)
-        if side * angle < -np.radians(ANGLE_TOLERANCE_DEG):               # FOLD rounding
+        if side * angle < -np.radians(ANGLE_TOLERANCE_DEG):
             rule = 'mountain crease must stay <= 0' if side < 0 else \
                 'valley crease must stay >= 0'
             raise FoldInputError(f'goal: edge {e} ({letters[e]}) at {np.degrees(angle):+.6g} '
                                  f'deg breaks its assignment: a {rule}')
+        if side * angle < 0:
+            goal[e] = 0.0
     return goal
 
 

@@ -180,8 +180,8 @@ def solve_pattern(system: CoupledPattern, driven: Dict[int, float], rng=0,
         try:
             charts, x0, signs = (system,) + start_state(system, driven, rng) \
                 if attempt % 2 == 0 else charted_start(system, driven, rng)
-        except (PlanningError, SuperSingularError) as err:
-            why = err
+        except (PlanningError, SuperSingularError, FoldInputError) as err:
+            why = err                   # FoldInputError: a start that misses its sectors
             continue
         x, r = kept_solve(charts, x0, signs, driven)
         miss = float(np.max(np.abs(r), initial=0.0))
