@@ -25,9 +25,9 @@ from fold_planner.patterns.pattern_kinematics import panel_poses, panel_tree, ve
 from fold_planner.simplex.kinematics import triangle_determinants
 from fold_planner.simplex.sampling import random_signs
 
-#: Closure (|M - I|) a fold-angle solution must reach to serve as a start, and the closure
-#: at which its rounds stop (the coupled solve then moves no crease by more than about it,
-#: so a crease next to 0 stays on its assignment's side).
+#: Closure (|M - I|) a fold-angle solution must reach to serve as a start (the coupled
+#: solve makes it exact), and the closure to which a path's bounded steps polish theirs
+#: (the coupled solve then moves no crease by more than about it).
 CLOSED, POLISHED = 1e-5, 1e-12
 #: Trust-region steps of one round of the fold-angle solve, and the most rounds (a round
 #: runs only while the last one halved the closure).
@@ -60,26 +60,25 @@ def _inside(fold, beta: np.ndarray) -> np.ndarray:
     return beta + high * towards
 
 
-def polished(solver: JointAngleSolver, driven: Dict[int, float], rho: np.ndarray
-             ) -> Tuple[np.ndarray, float]:
+def polished(solver: JointAngleSolver, driven: Dict[int, float], rho: np.ndarray,
+             closed: float = POLISHED) -> Tuple[np.ndarray, float]:
     """Rounds of the bounded fold-angle solve from crease angles ``rho`` (C,) with the
-    ``driven`` creases held, while each halves the closure, to ``POLISHED`` or ``ROUNDS``:
+    ``driven`` creases held, while each halves the closure, to ``closed`` or ``ROUNDS``:
     the crease angles and their closure."""
     closure = np.inf
     for _ in range(ROUNDS):
         budget.check()
         rho = solver.bounded(driven, rho, evaluations=EVALUATIONS)
         closure, last = solver.closure(rho), closure
-        if closure <= POLISHED or closure > 0.5 * last:
+        if closure <= closed or closure > 0.5 * last:
             break
     return rho, closure
 
 
 def bounded_start(system: CoupledPattern, driven: Dict[int, float],
                   rng: np.random.Generator) -> Tuple[np.ndarray, float]:
-    """Crease angles (C,) that close to ``CLOSED`` (rounds go on to ``POLISHED`` while each
-    halves the closure) with the ``driven`` creases held and the assignment kept, from a
-    random fold near flat, and their closure.
+    """Crease angles (C,) that close to ``CLOSED`` with the ``driven`` creases held and the
+    assignment kept, from a random fold near flat, and their closure.
 
     Raises
     ------
@@ -92,7 +91,7 @@ def bounded_start(system: CoupledPattern, driven: Dict[int, float],
     side = np.where(letters == 'M', -1.0, np.where(letters == 'V', 1.0, random_signs(
         rng, letters.shape).astype(float)))
     rho, closure = polished(solver_of(pattern), driven,
-                            side * rng.uniform(0.0, SHARE * size, len(letters)))
+                            side * rng.uniform(0.0, SHARE * size, len(letters)), CLOSED)
     if closure > CLOSED:
         raise GoalUnreachableError(f'goal: no fold-angle start (closure {closure:.3g})')
     return rho, closure

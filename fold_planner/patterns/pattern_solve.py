@@ -33,7 +33,7 @@ TRIES = 8
 #: assignment is held flat and the solve repeated, at most ``HOLDS`` times: fold-angle
 #: starts keep such creases at their bound, and the solve moves them by about the start's
 #: residual.
-HELD, HOLDS = 1e-6, 2
+HELD, HOLDS = 1e-4, 2
 #: Decimals (rad) to which a vertex's start goal is the same as one already solved: the
 #: start is then reused (the coupled solve corrects the difference).
 START_DIGITS = 9
