@@ -18,13 +18,11 @@ from functools import cached_property
 from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
-import scipy.linalg
 import scipy.sparse
-import scipy.sparse.linalg
 
 from fold_planner.errors import FoldInputError
-from fold_planner.patterns.gauss_newton import gauss_newton_step
 from fold_planner.patterns.crease_pattern import CreasePattern
+from fold_planner.patterns.gauss_newton import gauss_newton_step
 from fold_planner.patterns.stacked_angles import StackedAngles
 from fold_planner.planning.fold_jacobian import least_squares, ON_FACE
 from fold_planner.simplex.kinematics import wrap

@@ -3,8 +3,11 @@
 The driven creases go from 0 to their goals in equal steps of at most ``step`` rad; the
 first step is solved from scratch (:func:`~fold_planner.patterns.pattern_solve.solve_pattern`,
 which picks each vertex's stratum by its assignment), every later one from the previous
-state in the same strata (:meth:`CoupledPattern.solve`).  Every state of the path is
-checked, independently of how it was found: the equations hold (to the system's
+state in the same strata (:meth:`CoupledPattern.solve`); a step that leaves the
+assignment there is solved again in fold angles with the assignment as bounds
+(:mod:`~fold_planner.patterns.bounded_step`), and where a vertex's tree nears degenerate the
+path goes on in another chart (:mod:`~fold_planner.patterns.pattern_charts`).  Every state
+of the path is checked, independently of how it was found: the equations hold (to the system's
 tolerance), the shared creases agree, the assignment is kept, no crease passes +-pi, no
 crease turns by more than ``JUMP`` steps between two states (a jump would be another
 branch), the panels placed in 3D from every state's fold angles close (:func:`checked`,
@@ -18,8 +21,8 @@ import numpy as np
 
 from fold_planner import budget
 from fold_planner.errors import FoldInputError, NoPathError
-from fold_planner.patterns.coupled import CoupledPattern, PatternState
 from fold_planner.patterns.bounded_step import bounded_step
+from fold_planner.patterns.coupled import CoupledPattern, PatternState
 from fold_planner.patterns.face_collision import first_penetrating
 from fold_planner.patterns.pattern_charts import recharted
 from fold_planner.patterns.pattern_kinematics import (closure_residual, panel_poses,

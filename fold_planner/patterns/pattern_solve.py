@@ -24,8 +24,8 @@ from fold_planner.patterns.pattern_charts import charted_start
 from fold_planner.planning.goals import goal_state
 from fold_planner.planning.targets import FoldAngleGoal
 from fold_planner.simplex.sampling import random_signs
-from fold_planner.tolerances import TOLERANCE
 from fold_planner.systems.vertex_fold import Deformations, SingleVertexFold
+from fold_planner.tolerances import TOLERANCE
 
 #: Fresh starts tried before a goal is reported unreachable.
 TRIES = 8
