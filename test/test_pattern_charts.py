@@ -154,3 +154,26 @@ def test_a_huffman_like_grid_folds_from_flat_with_its_crosses_about_a_line(count
         for v in crosses:
             rho = state.fold_angles[v.edges]
             assert min(np.abs(rho[0::2]).max(), np.abs(rho[1::2]).max()) < 1e-9
+
+
+@pytest.mark.parametrize('maker', ['miura', 'grid'])
+def test_refining_a_path_keeps_its_points_and_meets_the_resolution(maker):
+    """Points inserted between a coarse path's (``plan``'s finer passes): the coarse states
+    stay, in order, every new one is checked in 3D, and no crease turns by more than asked
+    (a path with many free modes keeps its way instead of being planned again)."""
+    from pattern_makers import miura
+    from fold_planner.patterns.pattern_path import refined
+    if maker == 'miura':
+        pattern = crease_pattern(read_fold(miura(3, 3)))
+        edge = int(next(e for e in pattern.creases if pattern.doc.edges_assignment[e] == 'V'))
+        system = CoupledPattern(pattern)
+    else:
+        pattern, system, edge = _grid(4)
+    goal = {edge: np.radians(45)}
+    coarse = fold_from_flat(system, goal, 0.05)
+    fine = refined(coarse, goal, 0.02)
+    assert fine is not None and len(fine) > 2 * len(coarse)
+    assert [s for s in fine if any(s is c for c in coarse)] == coarse
+    rho = np.array([s.fold_angles[pattern.creases] for s in fine])
+    assert np.abs(np.diff(rho, axis=0)).max() <= 0.02
+    _checked_path(pattern, fine, edge, np.radians(45))

@@ -24,7 +24,8 @@ from fold_planner.patterns.pattern_kinematics import panel_poses, panel_tree, ve
 from fold_planner.errors import NoPathError, PlanningError
 from fold_planner.patterns.exact_forest import exact_forest
 from fold_planner.patterns.joint_start import solver_of, vertex_start
-from fold_planner.patterns.pattern_path import chained, check_goal, checked, fold_from_flat
+from fold_planner.patterns.pattern_path import (chained, check_goal, checked, fold_from_flat,
+                                                refined)
 from fold_planner.patterns.vertex_pattern import animation_document
 from fold_planner.planning import timing
 from fold_planner.planning.speed_profile import rest_to_rest
@@ -156,9 +157,10 @@ def _path(system: CoupledPattern, goal: Dict[int, float], resolution: float, rng
         turn = float(np.abs(wrap(np.diff(rho, axis=0))).max(initial=0.0))
         if turn <= resolution:
             break
+        finer = refined(states, goal, MARGIN * resolution)    # the same path, more points
         used = largest / (len(states) - 1)               # the driven creases' step taken
-        states = fold_from_flat(system, goal, used * MARGIN * resolution / turn, rng, False,
-                                states)
+        states = finer or fold_from_flat(system, goal, used * MARGIN * resolution / turn, rng,
+                                         False, states)
     else:
         raise PlanningError(f'resolution: no path found whose creases turn by at most '
                             f'{resolution:.3g} rad per point in {PASSES} passes')

@@ -24,10 +24,11 @@ from fold_planner.errors import FoldInputError, NoPathError
 from fold_planner.patterns.bounded_step import bounded_step
 from fold_planner.patterns.coupled import CoupledPattern, PatternState
 from fold_planner.patterns.face_collision import first_penetrating
+from fold_planner.patterns.joint_start import vertex_start
 from fold_planner.patterns.pattern_charts import recharted
 from fold_planner.patterns.pattern_kinematics import (closure_residual, panel_poses,
                                                       panel_tree, vertex_coords)
-from fold_planner.patterns.pattern_solve import off_assignment, solve_pattern
+from fold_planner.patterns.pattern_solve import kept_solve, off_assignment, solve_pattern
 from fold_planner.simplex.kinematics import wrap
 from fold_planner.tolerances import ANGLE_TOLERANCE_DEG, TOLERANCE
 
@@ -256,3 +257,69 @@ def _continued(first: PatternState, states: List[PatternState], goal: Dict, step
 def _stacked(state: PatternState) -> np.ndarray:
     """The stacked diagonals of ``state``."""
     return np.concatenate(state.diagonals) if state.diagonals else np.zeros(0)
+
+
+def refined(states: List[PatternState], goal: Dict[int, float], most: float,
+            jump: float = JUMP * STEP) -> Optional[List[PatternState]]:
+    """The path ``states`` from flat to ``goal`` (FOLD edge -> rad) with points inserted
+    where a crease turns by more than ``most`` rad between two: evenly along the straight
+    line between the two diagonals (DStretch is convex), each point moved back onto the
+    equations by the coupled solve with the goal's creases in proportion and the creases
+    flat at both ends held flat (one left a hair past 0 too,
+    :func:`~fold_planner.patterns.pattern_solve.kept_solve`), so the path keeps its way.
+    None when that does not serve: neighbours in different charts or strata, a point that
+    does not converge, or one that breaks a rule of the path."""
+    out = states[:1]
+    for last, state in zip(states, states[1:]):
+        system = state.system
+        creases = system.pattern.creases
+        turn = float(np.abs(wrap(state.fold_angles[creases] - last.fold_angles[creases]))
+                     .max(initial=0.0))
+        count = int(np.ceil(turn / most))
+        start = system.flat if last is states[0] else _in_charts(last, state)
+        if count > 1 and (start is None or not all(
+                np.all((a == b) | (a == 0)) for a, b in zip(start.signs, state.signs))):
+            return None
+        for share in np.arange(1, count) / count:
+            point = _between(start, state, share, goal, out[-1], jump)
+            if point is None:
+                return None
+            out.append(point)
+        out.append(state)
+    return out
+
+
+def _in_charts(a: PatternState, b: PatternState) -> Optional[PatternState]:
+    """``a`` in the charts of ``b`` (a singular triangle signed as in ``b``), or None when
+    they do not place it to ``TOLERANCE``."""
+    if a.system is b.system:
+        return a
+    system = b.system
+    try:
+        x, signs = vertex_start(system, a.fold_angles[system.pattern.creases], 0.0,
+                                np.random.default_rng(0), like=b.signs)
+    except FoldInputError:
+        return None
+    moved = system.quick_state(x, signs)
+    rho = system.pattern.creases
+    return moved if np.max(np.abs(wrap(moved.fold_angles[rho] - a.fold_angles[rho])),
+                           initial=0.0) <= TOLERANCE else None
+
+
+def _between(a: PatternState, b: PatternState, share: float, goal: Dict[int, float],
+             last: PatternState, jump: float) -> Optional[PatternState]:
+    """The point ``share`` of the way from ``a`` to ``b`` (one chart, ``b``'s strata) after
+    ``last``, or None (module docstring of :func:`refined`)."""
+    system = b.system
+    free = set(system.hinges().tolist())
+    angles = {e: (1 - share) * a.fold_angles[e] + share * b.fold_angles[e] for e in goal}
+    flat = np.maximum(np.abs(a.fold_angles), np.abs(b.fold_angles)) <= TOLERANCE
+    driven = {**{e: 0.0 for e in np.flatnonzero(flat).tolist() if e in system.seen},
+              **{e: v for e, v in angles.items() if e not in free}}
+    x = (1 - share) * _stacked(a) + share * _stacked(b)
+    x, r = kept_solve(system, x, b.signs, driven)
+    if not np.max(np.abs(r), initial=0.0) <= system.floor:      # as exact as its ends
+        return None
+    state = _continuous(system, system.quick_state(
+        x, b.signs, {e: v for e, v in angles.items() if e in free}), last)
+    return None if _broken(system, state, last, jump) else state
