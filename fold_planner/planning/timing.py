@@ -1,20 +1,18 @@
 """Time parametrisation: a piecewise-straight path in DStretch to a crease-angle trajectory.
 
-Each segment of the path is straight in shape parameters, ``beta(u) = (1 - u) a + u b``
-with fixed signs, and the trajectory comes to rest at every waypoint (the
-crease-angle path has a corner there).  Near a singular end the fold angles
-behave like ``sqrt(s + 1 - u)`` for a small slack ``s`` there: they move fast while
-the diagonals hardly move.  (Slacks are linear along a segment, so this happens
-only at its ends.)  The segment parameter is therefore warped,
-``u = sin^2(pi v / 2)``: ``1 - u ~ (1 - v)^2`` near the ends, so the fold angles
-are smooth functions of ``v`` however close to singular the ends are.  The grid
-in ``v`` equidistributes the fold-angle motion (largest crease change per step),
-refined where a pilot grid shows fast motion, and every step still longer than
-``resolution`` is then split: no fold angle moves more than ``resolution`` between
-points (measured, not estimated), and slow stretches get few points.  The first and last
-step of every segment are split into shorter ones (``_GRADING``), where the speed leaves
-and reaches rest.  A plan needing more than ``point_cap(n)`` points is refused as soon
-as the count is known, never coarsened.
+Each segment of the path is straight in shape parameters, ``beta(u) = (1 - u) a + u b`` with
+fixed signs, and the trajectory comes to rest at every waypoint (the crease-angle path has a
+corner there).  Near a singular end the fold angles behave like ``sqrt(s + 1 - u)`` for a
+small slack ``s`` there: they move fast while the diagonals hardly move.  (Slacks are linear
+along a segment, so this happens only at its ends.)  The segment parameter is therefore
+warped, ``u = sin^2(pi v / 2)``: ``1 - u ~ (1 - v)^2`` near the ends, so the fold angles are
+smooth functions of ``v`` however close to singular the ends are.  The grid in ``v``
+equidistributes the fold-angle motion (largest crease change per step), refined where a
+pilot grid shows fast motion, and every step still longer than ``resolution`` is then split:
+no fold angle moves more than ``resolution`` between points (measured, not estimated), and
+slow stretches get few points.  The first and last step of every segment are split into
+shorter ones (``_GRADING``), where the speed leaves and reaches rest.  A plan needing more
+than ``point_cap(n)`` points is refused as soon as the count is known, never coarsened.
 
 The timing of each segment (:mod:`fold_planner.planning.speed_profile`) runs along the
 joint-space arc length of its points: a speed profile under per-crease velocity and
