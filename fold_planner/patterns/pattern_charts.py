@@ -25,9 +25,9 @@ from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
-from fold_planner.patterns.coupled import CoupledPattern, PatternState
 from fold_planner.errors import FoldInputError
 from fold_planner.geometry.spherical import unit
+from fold_planner.patterns.coupled import CoupledPattern, PatternState
 from fold_planner.patterns.joint_start import bounded_start, vertex_directions, vertex_start
 from fold_planner.simplex.charts import best_triangulation, chart_for, pair_margins, tree_margin
 from fold_planner.simplex.kinematics import wrap
@@ -69,9 +69,9 @@ def room(tree, points: np.ndarray) -> float:
 
 
 def _chart(fold: SingleVertexFold, points: np.ndarray) -> SingleVertexFold:
-    """``fold`` when its room at crease directions ``points`` (n, 3) is ``KEEP``, else the
-    triangulation of the most room (if ``BETTER``), or, at a vertex with no room in any,
-    the one whose diagonals stay farthest from 0 and pi."""
+    """``fold`` when its room at crease directions ``points`` (n, 3) is at least ``KEEP``,
+    else the triangulation with the most room (if ``BETTER``), or, at a vertex with no room
+    in any, the one whose diagonals stay farthest from 0 and pi."""
     own = room(fold.tree, points)
     if own >= KEEP:
         return fold
@@ -124,7 +124,7 @@ def _owners(system: CoupledPattern) -> Tuple[np.ndarray, np.ndarray]:
 
 
 def recharted(state: PatternState, ahead: Optional[np.ndarray] = None,
-              rng: np.random.Generator = None) -> PatternState:
+              rng: Optional[np.random.Generator] = None) -> PatternState:
     """``state`` in the charts of :func:`charts_at` (for its :func:`crowded` vertices), or
     ``state`` itself when its charts are kept or carrying it over would change a fold angle
     by more than ``KEPT``.
