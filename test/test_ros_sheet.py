@@ -193,3 +193,37 @@ def test_topics_keep_their_rate_while_a_large_pattern_plans(tmp_path):
         gaps = np.diff([began] + during + [answers['end']])
         took = answers['end'] - began
         assert took > 0.3 and gaps.max() < 0.5, (took, gaps.max())
+
+
+def test_the_node_plans_a_waterbomb_tessellation_and_refuses_a_goal_against_its_assignment(
+        tmp_path):
+    """Every vertex super-singular at flat (6 of degree 6): DescribeFold, a plan from flat
+    over DDS that keeps the assignment at every point, and a goal on the wrong side of a
+    mountain crease answered ``success: false`` naming it, the node still serving."""
+    from pattern_makers import waterbomb
+    path = tmp_path / 'waterbomb.fold'
+    path.write_text(json.dumps(waterbomb(2, 2)))
+    pattern = crease_pattern(read_fold(str(path)))
+    ns = f'/sheet{next(_RUNS)}'
+    name = ns + '/fold_planner_node/'
+    letters = pattern.doc.edges_assignment[pattern.creases]
+    with running_node(ns, pattern_file=str(path)) as (_, probe):
+        res = probe.call(DescribeFold, name + 'describe_fold', DescribeFold.Request())
+        assert res.success and res.interior_vertices == 6, res.message
+        assert res.degrees_of_freedom == 11 and res.moves_from_flat
+        edge = int(next(e for e in pattern.shared if pattern.doc.edges_assignment[e] == 'M'))
+        goal = FoldGoal(type=FoldGoal.TYPE_FOLD_ANGLES, creases=[edge],
+                        fold_angles=[np.radians(-20.0)])
+        res = probe.call(PlanPath, name + 'plan_path', PlanPath.Request(goal=goal, **FAST),
+                         timeout=120.0)
+        assert res.success, res.message
+        q = np.array([p.positions for p in res.trajectory.points])
+        column = pattern.creases.tolist().index(edge)
+        assert q[-1, column] == pytest.approx(np.radians(-20.0))
+        assert np.all(q[:, letters == 'M'] <= 1e-9) and np.all(q[:, letters == 'V'] >= -1e-9)
+        wrong = FoldGoal(type=FoldGoal.TYPE_FOLD_ANGLES, creases=[edge],
+                         fold_angles=[np.radians(20.0)])
+        res = probe.call(PlanPath, name + 'plan_path', PlanPath.Request(goal=wrong))
+        assert not res.success and f'edge {edge} (M)' in res.message, res.message
+        res = probe.call(DescribeFold, name + 'describe_fold', DescribeFold.Request())
+        assert res.success
