@@ -19,13 +19,18 @@ from fold_planner.patterns.crease_pattern import crease_pattern
 from fold_planner.patterns.face_collision import penetrations
 from fold_planner.patterns.fold_format import read_fold
 from fold_planner.patterns.joint_start import vertex_directions, vertex_start
-from fold_planner.patterns.pattern_charts import charts_at, KEEP, margin, recharted
+from fold_planner.patterns.pattern_charts import charts_at, KEEP, recharted
 from fold_planner.patterns.pattern_motion import plan_motion
 from fold_planner.patterns.pattern_path import fold_from_flat
 from fold_planner.patterns.pattern_solve import solve_pattern
 from fold_planner.planning.timing import RESOLUTION
 from fold_planner.simplex.charts import tree_margin
 from fold_planner.tolerances import REGULAR
+
+
+def margin(state) -> float:
+    """How far the diagonals of ``state`` are from 0 and pi, rad."""
+    return float(np.min(np.minimum(state.stacked, np.pi - state.stacked), initial=np.inf))
 
 
 def _grid(count: int):

@@ -57,6 +57,11 @@ class PatternState:
     coupling_residual: float
     system: 'CoupledPattern'
 
+    @property
+    def stacked(self) -> np.ndarray:
+        """The diagonals of every vertex in turn, shape (D,), rad."""
+        return np.concatenate(self.diagonals) if self.diagonals else np.zeros(0)
+
 
 #: Gauss-Newton steps of a solve before the constrained solver takes over, and the residual
 #: (rad) they must reach.
@@ -110,6 +115,18 @@ class CoupledPattern:
         self._first = np.array([at[seen[0]] for seen in self.seen.values()], dtype=int)
         both = [seen for seen in self.seen.values() if len(seen) == 2]
         self._ends = np.array([[at[a], at[b]] for a, b in both], dtype=int).reshape(-1, 2)
+
+    @cached_property
+    def owners(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The vertex (index into ``pattern.vertices``) of every stacked diagonal (D,), of
+        every row of the stacked DStretch inequalities ``a x <= b`` (K,), and of every
+        vertex's creases in turn (sum of n,), with those creases' FOLD edges."""
+        vertices = self.pattern.vertices
+        count = np.arange(len(vertices))
+        edges = np.concatenate([v.edges for v in vertices]) if vertices else np.zeros(0, int)
+        return (np.repeat(count, np.diff(self.offsets)),
+                np.repeat(count, [v.fold.stretch.matrix[0].shape[0] for v in vertices]),
+                np.repeat(count, [v.fold.n for v in vertices]), edges.astype(int))
 
     @property
     def floor(self) -> float:
@@ -312,7 +329,7 @@ class CoupledPattern:
         """Degrees of freedom at ``state``: the parameters of every vertex less the rank of
         the shared creases' equations there (singular values above ``RANK`` of the
         largest), plus the free hinges."""
-        x = np.concatenate(state.diagonals) if state.diagonals else np.zeros(0)
+        x = state.stacked
         jac = self.residual_function(state.signs, {})(x)[1].toarray()
         rank = 0
         if jac.size:

@@ -122,7 +122,7 @@ class ExactForest:
     @property
     def flat(self) -> np.ndarray:
         """The stacked diagonals of the flat pattern (D,)."""
-        return np.concatenate(self.system.flat.diagonals)
+        return self.system.flat.stacked
 
     def _polytope(self, k: int) -> Tuple[np.ndarray, np.ndarray]:
         """``(A, b)`` of vertex ``k``'s DStretch with its children's ears in reach (kept:

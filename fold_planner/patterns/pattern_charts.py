@@ -20,7 +20,6 @@ most room (by the max-min dynamic programme of
 kept.
 """
 
-from functools import lru_cache
 from typing import Dict, List, Optional, Tuple
 
 import numpy as np
@@ -43,12 +42,6 @@ FLAT = 1e-6
 KEPT = 1e-9
 #: rad: a vertex with a crease folded by more than this may have a better chart.
 FOLDED = 1e-9
-
-
-def margin(state: PatternState) -> float:
-    """How far the diagonals of ``state`` are from 0 and pi, rad (inf without any)."""
-    x = np.concatenate(state.diagonals) if state.diagonals else np.zeros(0)
-    return float(np.min(np.minimum(x, np.pi - x), initial=np.inf))
 
 
 def _volumes(points: np.ndarray):
@@ -104,23 +97,14 @@ def crowded(state: PatternState) -> np.ndarray:
     DStretch below ``KEEP ** 2`` (a triangle that close to flat has about the square root
     of its slack as volume); a vertex with no crease folded has no better chart."""
     system = state.system
-    x = np.concatenate(state.diagonals) if state.diagonals else np.zeros(0)
-    owner, rows = _owners(system)
+    x = state.stacked
+    diagonal, row, crease, edges = system.owners
     least = np.full(len(system.pattern.vertices), np.inf)
-    np.minimum.at(least, owner, np.minimum(x, np.pi - x) / KEEP)
-    np.minimum.at(least, rows, (system.b - system.a @ x) / KEEP ** 2)
-    folded = np.array([np.abs(state.fold_angles[v.edges]).max() > FOLDED
-                       for v in system.pattern.vertices], dtype=bool)
-    return (least < 1.0) & folded
-
-
-@lru_cache(maxsize=16)
-def _owners(system: CoupledPattern) -> Tuple[np.ndarray, np.ndarray]:
-    """The vertex of every diagonal and of every row of DStretch's inequalities."""
-    folds = [v.fold for v in system.pattern.vertices]
-    count = np.arange(len(folds))
-    return (np.repeat(count, [f.dof for f in folds]),
-            np.repeat(count, [f.stretch.matrix[0].shape[0] for f in folds]))
+    np.minimum.at(least, diagonal, np.minimum(x, np.pi - x) / KEEP)
+    np.minimum.at(least, row, (system.b - system.a @ x) / KEEP ** 2)
+    folded = np.zeros(len(least))
+    np.maximum.at(folded, crease, np.abs(state.fold_angles[edges]))
+    return (least < 1.0) & (folded > FOLDED)
 
 
 def recharted(state: PatternState, ahead: Optional[np.ndarray] = None,
@@ -139,22 +123,32 @@ def recharted(state: PatternState, ahead: Optional[np.ndarray] = None,
         Signs of triangles singular at both.
     """
     system = state.system
-    creases = system.pattern.creases
-    rho = state.fold_angles[creases]
-    charts = charts_at(system, rho, crowded(state))
+    charts = charts_at(system, state.fold_angles[system.pattern.creases], crowded(state))
     if charts is system:
         return state
-    rng = np.random.default_rng(0) if rng is None else rng
+    moved = carried(state, charts, np.random.default_rng(0) if rng is None else rng,
+                    ahead=ahead)
+    return state if moved is None else moved
+
+
+def carried(state: PatternState, charts: CoupledPattern, rng: np.random.Generator,
+            ahead: Optional[np.ndarray] = None,
+            like: Optional[List[np.ndarray]] = None) -> Optional[PatternState]:
+    """``state`` in the charts ``charts`` (another system of its pattern) from its panels
+    placed in 3D, its hinges kept; a triangle singular there signed by its orientation at
+    ``ahead`` (fold angles (E,)), else by ``like`` (per-vertex signs), else by ``rng``.
+    None when a fold angle would change by more than ``KEPT`` (the charts do not place it)
+    or the placed panels miss a sector angle."""
+    creases = charts.pattern.creases
     try:
-        x, signs = vertex_start(charts, rho, 0.0, rng,
+        x, signs = vertex_start(charts, state.fold_angles[creases], 0.0, rng, like=like,
                                 ahead=None if ahead is None else ahead[creases])
     except FoldInputError:              # it does not close in 3D: the path's checks say so
-        return state
-    hinges = {e: float(state.fold_angles[e]) for e in system.hinges().tolist()}
+        return None
+    hinges = {e: float(state.fold_angles[e]) for e in charts.hinges().tolist()}
     moved = charts.state(x, signs, hinges)
-    if np.max(np.abs(wrap(moved.fold_angles - state.fold_angles)), initial=0.0) > KEPT:
-        return state
-    return moved
+    kept = np.max(np.abs(wrap(moved.fold_angles - state.fold_angles)), initial=0.0) <= KEPT
+    return moved if kept else None
 
 
 def charted_start(system: CoupledPattern, driven: Dict[int, float], rng: np.random.Generator

@@ -24,8 +24,7 @@ from fold_planner.errors import FoldInputError, NoPathError
 from fold_planner.patterns.bounded_step import bounded_step
 from fold_planner.patterns.coupled import CoupledPattern, PatternState
 from fold_planner.patterns.face_collision import first_penetrating
-from fold_planner.patterns.joint_start import vertex_start
-from fold_planner.patterns.pattern_charts import recharted
+from fold_planner.patterns.pattern_charts import carried, recharted
 from fold_planner.patterns.pattern_kinematics import (closure_residual, panel_poses,
                                                       panel_tree, vertex_coords)
 from fold_planner.patterns.pattern_solve import kept_solve, off_assignment, solve_pattern
@@ -135,7 +134,7 @@ def _first(system: CoupledPattern, driven: Dict[int, float], rng,
     flat), else :func:`solve_pattern` afresh."""
     if like is not None and len(like) > 1:
         charts = like[1].system
-        x0, x1 = _stacked(charts.flat), _stacked(like[1])
+        x0, x1 = charts.flat.stacked, like[1].stacked
         known = {e: like[1].fold_angles[e] for e in driven}
         share = min(1.0, max((a / known[e] for e, a in driven.items() if known[e]),
                              default=1.0))
@@ -224,7 +223,7 @@ def _continued(first: PatternState, states: List[PatternState], goal: Dict, step
     system = first.system
     free = set(system.hinges().tolist())
     rng = np.random.default_rng(rng)
-    solved, signs = [_stacked(first)], first.signs
+    solved, signs = [first.stacked], first.signs
     for k in range(1, steps + 1):
         budget.check()
         share = k / steps
@@ -245,18 +244,13 @@ def _continued(first: PatternState, states: List[PatternState], goal: Dict, step
             if state is None or _broken(state.system, state, states[-1], jump):
                 return states, (f'the path stops at {share:.0%} of the way: {why}, nor is '
                                 'it met with the assignment as bounds')
-            system, solved, signs = state.system, [_stacked(state)], state.signs
+            system, solved, signs = state.system, [state.stacked], state.signs
         states.append(state)
         moved = recharted(state, 2 * state.fold_angles - states[-2].fold_angles, rng) \
             if k < steps else state
         if moved is not state:
-            system, solved, signs = moved.system, [_stacked(moved)], moved.signs
+            system, solved, signs = moved.system, [moved.stacked], moved.signs
     return states, ''
-
-
-def _stacked(state: PatternState) -> np.ndarray:
-    """The stacked diagonals of ``state``."""
-    return np.concatenate(state.diagonals) if state.diagonals else np.zeros(0)
 
 
 def refined(states: List[PatternState], goal: Dict[int, float], most: float,
@@ -270,56 +264,51 @@ def refined(states: List[PatternState], goal: Dict[int, float], most: float,
     None when that does not serve: neighbours in different charts or strata, a point that
     does not converge, or one that breaks a rule of the path."""
     out = states[:1]
+    free = set(states[0].system.hinges().tolist())           # the same in every chart
     for last, state in zip(states, states[1:]):
-        system = state.system
-        creases = system.pattern.creases
+        creases = state.system.pattern.creases
         turn = float(np.abs(wrap(state.fold_angles[creases] - last.fold_angles[creases]))
                      .max(initial=0.0))
         count = int(np.ceil(turn / most))
-        start = system.flat if last is states[0] else _in_charts(last, state)
-        if count > 1 and (start is None or not all(
-                np.all((a == b) | (a == 0)) for a, b in zip(start.signs, state.signs))):
-            return None
-        for share in np.arange(1, count) / count:
-            point = _between(start, state, share, goal, out[-1], jump)
-            if point is None:
+        if count > 1:
+            start = state.system.flat if last is states[0] else _in_charts(last, state)
+            if start is None or not all(np.all((a == b) | (a == 0))
+                                        for a, b in zip(start.signs, state.signs)):
                 return None
-            out.append(point)
+            inner = _between(start, state, np.arange(1, count) / count, goal, free, out[-1],
+                             jump)
+            if inner is None:
+                return None
+            out += inner
         out.append(state)
     return out
 
 
 def _in_charts(a: PatternState, b: PatternState) -> Optional[PatternState]:
     """``a`` in the charts of ``b`` (a singular triangle signed as in ``b``), or None when
-    they do not place it to ``TOLERANCE``."""
-    if a.system is b.system:
-        return a
-    system = b.system
-    try:
-        x, signs = vertex_start(system, a.fold_angles[system.pattern.creases], 0.0,
-                                np.random.default_rng(0), like=b.signs)
-    except FoldInputError:
-        return None
-    moved = system.quick_state(x, signs)
-    rho = system.pattern.creases
-    return moved if np.max(np.abs(wrap(moved.fold_angles[rho] - a.fold_angles[rho])),
-                           initial=0.0) <= TOLERANCE else None
+    they do not place it (:func:`~fold_planner.patterns.pattern_charts.carried`)."""
+    return a if a.system is b.system else carried(a, b.system, np.random.default_rng(0),
+                                                  like=b.signs)
 
 
-def _between(a: PatternState, b: PatternState, share: float, goal: Dict[int, float],
-             last: PatternState, jump: float) -> Optional[PatternState]:
-    """The point ``share`` of the way from ``a`` to ``b`` (one chart, ``b``'s strata) after
-    ``last``, or None (module docstring of :func:`refined`)."""
+def _between(a: PatternState, b: PatternState, shares: np.ndarray, goal: Dict[int, float],
+             free: set, last: PatternState, jump: float) -> Optional[List[PatternState]]:
+    """The points ``shares`` of the way from ``a`` to ``b`` (one chart, ``b``'s strata)
+    after ``last`` (``free``: the hinges), or None (see :func:`refined`)."""
     system = b.system
-    free = set(system.hinges().tolist())
-    angles = {e: (1 - share) * a.fold_angles[e] + share * b.fold_angles[e] for e in goal}
     flat = np.maximum(np.abs(a.fold_angles), np.abs(b.fold_angles)) <= TOLERANCE
-    driven = {**{e: 0.0 for e in np.flatnonzero(flat).tolist() if e in system.seen},
-              **{e: v for e, v in angles.items() if e not in free}}
-    x = (1 - share) * _stacked(a) + share * _stacked(b)
-    x, r = kept_solve(system, x, b.signs, driven)
-    if not np.max(np.abs(r), initial=0.0) <= system.floor:      # as exact as its ends
-        return None
-    state = _continuous(system, system.quick_state(
-        x, b.signs, {e: v for e, v in angles.items() if e in free}), last)
-    return None if _broken(system, state, last, jump) else state
+    held = {e: 0.0 for e in np.flatnonzero(flat).tolist() if e in system.seen}
+    out: List[PatternState] = []
+    for share in shares:
+        angles = {e: (1 - share) * a.fold_angles[e] + share * b.fold_angles[e] for e in goal}
+        driven = {**held, **{e: v for e, v in angles.items() if e not in free}}
+        x, r = kept_solve(system, (1 - share) * a.stacked + share * b.stacked, b.signs, driven)
+        if not np.max(np.abs(r), initial=0.0) <= system.floor:      # as exact as its ends
+            return None
+        state = _continuous(system, system.quick_state(
+            x, b.signs, {e: v for e, v in angles.items() if e in free}), last)
+        if _broken(system, state, last, jump):
+            return None
+        out.append(state)
+        last = state
+    return out

@@ -92,4 +92,4 @@ def _draw(system: CoupledPattern, forest: Optional[ExactForest], rng: np.random.
                                         * rng.uniform(0.0, MAX_DRAW)}, rng, tries=2)
     except PlanningError:
         return None
-    return solved.system.state(np.concatenate(solved.diagonals), solved.signs, hinges)
+    return solved.system.state(solved.stacked, solved.signs, hinges)
