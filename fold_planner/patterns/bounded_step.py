@@ -42,7 +42,8 @@ WEIGHTS, EVALUATIONS, CLOSE = (1e-1, 1e-3), 50, 1e-9
 
 def bounded_step(system: CoupledPattern, driven: Dict[int, float], last: PatternState,
                  before: Optional[PatternState], hinges: Dict[int, float],
-                 rng: np.random.Generator) -> Optional[PatternState]:
+                 rng: np.random.Generator, ahead: Optional[np.ndarray] = None
+                 ) -> Optional[PatternState]:
     """The state after ``last`` with the ``driven`` FOLD edges at their angles (rad), or
     None when the bounded solve does not close or the coupled solve does not converge.
 
@@ -58,12 +59,15 @@ def bounded_step(system: CoupledPattern, driven: Dict[int, float], last: Pattern
         FOLD edge -> rad, the free hinges' angles at the new state.
     rng : numpy.random.Generator
         Signs of triangles flat at the new state and where it heads.
+    ahead : ndarray, shape (C,), optional
+        rad, the predicted angles of ``pattern.creases`` (else from ``last`` and
+        ``before``).
     """
     creases = system.pattern.creases
     here = last.fold_angles[creases]
     try:
-        rho = bounded_start(system, driven, rng)[0] if before is None else \
-            2 * here - before.fold_angles[creases]
+        rho = ahead if ahead is not None else bounded_start(system, driven, rng)[0] \
+            if before is None else 2 * here - before.fold_angles[creases]
     except GoalUnreachableError:
         return None
     solver = solver_of(system.pattern)

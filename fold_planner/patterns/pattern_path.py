@@ -15,6 +15,7 @@ from the fold angles alone), and, for a physical path, no two faces penetrate.
 """
 
 import dataclasses
+import itertools
 from typing import Dict, List, Optional, Tuple
 
 import numpy as np
@@ -237,14 +238,18 @@ def _continued(first: PatternState, states: List[PatternState], goal: Dict, step
             if miss <= system.tolerance else None
         why = _broken(system, state, states[-1], jump) if state is not None else \
             f'no configuration in the same strata (residual {miss:.3g} rad)'
-        if why:
-            state = bounded_step(system, driven, states[-1], states[-2] if k > 1 else None,
-                                 hinges, rng)
-            state = None if state is None else _continuous(system, state, states[-1])
-            if state is None or _broken(state.system, state, states[-1], jump):
-                return states, (f'the path stops at {share:.0%} of the way: {why}, nor is '
-                                'it met with the assignment as bounds')
-            system, solved, signs = state.system, [state.stacked], state.signs
+        if why or miss > system.floor:            # or met only to the tolerance
+            bounded = bounded_step(system, driven, states[-1], states[-2] if k > 1 else None,
+                                   hinges, rng)
+            bounded = None if bounded is None else _continuous(system, bounded, states[-1])
+            if bounded is None or _broken(bounded.system, bounded, states[-1], jump) or \
+                    (not why and bounded.coupling_residual >= miss):
+                if why:
+                    return states, (f'the path stops at {share:.0%} of the way: {why}, nor '
+                                    'is it met with the assignment as bounds')
+            else:
+                state = bounded
+                system, solved, signs = state.system, [state.stacked], state.signs
         states.append(state)
         moved = recharted(state, 2 * state.fold_angles - states[-2].fold_angles, rng) \
             if k < steps else state
@@ -275,8 +280,9 @@ def refined(states: List[PatternState], goal: Dict[int, float], most: float,
             if start is None or not all(np.all((a == b) | (a == 0))
                                         for a, b in zip(start.signs, state.signs)):
                 return None
-            inner = _between(start, state, np.arange(1, count) / count, goal, free, out[-1],
-                             jump)
+            shares = np.arange(1, count) / count
+            inner = _between(start, state, shares, goal, free, out[-1], jump) or \
+                _bounded_between(last, state, shares, goal, free, out[-1], jump)
             if inner is None:
                 return None
             out += inner
@@ -294,20 +300,58 @@ def _in_charts(a: PatternState, b: PatternState) -> Optional[PatternState]:
 def _between(a: PatternState, b: PatternState, shares: np.ndarray, goal: Dict[int, float],
              free: set, last: PatternState, jump: float) -> Optional[List[PatternState]]:
     """The points ``shares`` of the way from ``a`` to ``b`` (one chart, ``b``'s strata)
-    after ``last`` (``free``: the hinges), or None (see :func:`refined`)."""
+    after ``last`` (``free``: the hinges), or None (see :func:`refined`).
+
+    From flat the diagonals go with the square of the share (fold angles grow as the root
+    of a diagonal's change there).  A point that does not converge with the creases flat at
+    both ends held is tried again with those flat at ``b`` held too: a crease that reaches
+    0 between ``a`` and ``b`` stays there (on a face of DStretch, by its assignment)."""
     system = b.system
-    flat = np.maximum(np.abs(a.fold_angles), np.abs(b.fold_angles)) <= TOLERANCE
-    held = {e: 0.0 for e in np.flatnonzero(flat).tolist() if e in system.seen}
+    flat_b = np.abs(b.fold_angles) <= TOLERANCE
+    holds = [np.flatnonzero(flat_b & (np.abs(a.fold_angles) <= TOLERANCE)),
+             np.flatnonzero(flat_b)]
+    holds = [{e: 0.0 for e in held.tolist() if e in system.seen} for held in holds]
     out: List[PatternState] = []
     for share in shares:
         angles = {e: (1 - share) * a.fold_angles[e] + share * b.fold_angles[e] for e in goal}
-        driven = {**held, **{e: v for e, v in angles.items() if e not in free}}
-        x, r = kept_solve(system, (1 - share) * a.stacked + share * b.stacked, b.signs, driven)
-        if not np.max(np.abs(r), initial=0.0) <= system.floor:      # as exact as its ends
+        along = share ** 2 if a is system.flat else share
+        state = None
+        chord = a.stacked + along * (b.stacked - a.stacked)
+        starts = [chord] + ([last.stacked] if last.system is system else [])
+        for held, start in itertools.product(
+                holds[:1] if len(holds[0]) == len(holds[1]) else holds, starts):
+            driven = {**held, **{e: v for e, v in angles.items() if e not in free}}
+            x, r = kept_solve(system, start, b.signs, driven)
+            if np.max(np.abs(r), initial=0.0) <= system.floor:       # as exact as its ends
+                state = _continuous(system, system.quick_state(
+                    x, b.signs, {e: v for e, v in angles.items() if e in free}), last)
+                break
+        if state is None or _broken(system, state, last, jump):
             return None
-        state = _continuous(system, system.quick_state(
-            x, b.signs, {e: v for e, v in angles.items() if e in free}), last)
-        if _broken(system, state, last, jump):
+        out.append(state)
+        last = state
+    return out
+
+
+def _bounded_between(a: PatternState, b: PatternState, shares: np.ndarray,
+                     goal: Dict[int, float], free: set, last: PatternState,
+                     jump: float) -> Optional[List[PatternState]]:
+    """:func:`_between` by bounded steps (:func:`~fold_planner.patterns.bounded_step.
+    bounded_step`), each from the fold angles on the straight line between ``a``'s and
+    ``b``'s, in whatever charts and strata have room there: for an interval whose
+    diagonals' chord leaves the strata (near flat, a vertex with free modes swings through
+    faces of its DStretch that its ends are both off)."""
+    creases = b.system.pattern.creases
+    turn = wrap(b.fold_angles[creases] - a.fold_angles[creases])
+    rng = np.random.default_rng(0)
+    out: List[PatternState] = []
+    for share in shares:
+        angles = {e: (1 - share) * a.fold_angles[e] + share * b.fold_angles[e] for e in goal}
+        state = bounded_step(last.system, {e: v for e, v in angles.items() if e not in free},
+                             last, None, {e: v for e, v in angles.items() if e in free}, rng,
+                             a.fold_angles[creases] + share * turn)
+        state = None if state is None else _continuous(state.system, state, last)
+        if state is None or _broken(state.system, state, last, jump):
             return None
         out.append(state)
         last = state
