@@ -13,7 +13,7 @@ import pytest
 
 from pattern_checks import check_state, placed
 from pattern_makers import huffman_grid, waterbomb
-from fold_planner.errors import FoldInputError
+from fold_planner.errors import FoldInputError, NoPathError
 from fold_planner.patterns.coupled import CoupledPattern
 from fold_planner.patterns.crease_pattern import crease_pattern
 from fold_planner.patterns.face_collision import penetrations
@@ -132,6 +132,17 @@ def test_a_waterbomb_folds_from_flat_keeping_its_assignment(rows, letter, degree
     states = fold_from_flat(CoupledPattern(pattern), {edge: np.radians(degrees)})
     _checked_path(pattern, states, edge, np.radians(degrees))
     assert len({id(s.system) for s in states}) > 1                 # it changed charts
+
+
+def test_a_waterbomb_path_that_stops_on_one_branch_from_flat_is_found_on_another():
+    """Edge 58 of the 3x3 waterbomb (V, 0.5 rad): the first branch from flat needs edge 0
+    (V) below 0 at 60% of the way; another start of the first step folds all the way."""
+    pattern = crease_pattern(read_fold(waterbomb(3, 3)))
+    system = CoupledPattern(pattern)
+    with pytest.raises(NoPathError, match='stops at 60% of the way'):
+        fold_from_flat(system, {58: 0.5}, tries=1)
+    states = fold_from_flat(system, {58: 0.5})
+    _checked_path(pattern, states, 58, 0.5)
 
 
 def test_a_waterbomb_motion_is_timed_within_the_resolution_and_refuses_a_wrong_side():

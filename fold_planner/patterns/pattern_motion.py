@@ -149,9 +149,9 @@ def _path(system: CoupledPattern, goal: Dict[int, float], resolution: float, rng
     fine = min(resolution, largest / (MIN_POINTS - 1)) if largest else resolution
     step = min(COARSE * resolution, largest / (MIN_POINTS - 1)) if largest else resolution
     try:
-        states = fold_from_flat(system, goal, step, rng, physical=False)
+        states = fold_from_flat(system, goal, step, rng, physical)
     except PlanningError:                            # perhaps too coarse: at the fine step
-        states = fold_from_flat(system, goal, fine, rng, physical=False)
+        states = fold_from_flat(system, goal, fine, rng, physical)
     for _ in range(PASSES):
         rho = np.array([s.fold_angles[system.pattern.creases] for s in states])
         turn = float(np.abs(wrap(np.diff(rho, axis=0))).max(initial=0.0))
@@ -160,7 +160,7 @@ def _path(system: CoupledPattern, goal: Dict[int, float], resolution: float, rng
         finer = refined(states, goal, MARGIN * resolution)    # the same path, more points
         used = largest / (len(states) - 1)               # the driven creases' step taken
         states = finer or fold_from_flat(system, goal, used * MARGIN * resolution / turn, rng,
-                                         False, states)
+                                         physical, states)
     else:
         raise PlanningError(f'resolution: no path found whose creases turn by at most '
                             f'{resolution:.3g} rad per point in {PASSES} passes')

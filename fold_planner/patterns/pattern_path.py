@@ -36,6 +36,9 @@ from fold_planner.tolerances import ANGLE_TOLERANCE_DEG, TOLERANCE
 STEP = 0.05
 #: A crease that turns by more than this many steps between two states has jumped.
 JUMP = 10.0
+#: Branches from flat a path tries (its first step from other starts) before it says where
+#: it stops.
+TRIES = 4
 #: Largest disagreement of the panels placed from a state's fold angles across the creases
 #: the panel tree does not cross, relative to the pattern's size (or m, below 1 m).
 CLOSED = 1e-8
@@ -102,6 +105,22 @@ def checked(system: CoupledPattern, states: List[PatternState], physical: bool =
     state's fold angles must close (``CLOSED``, or ten times the system's tolerance, of
     the pattern's size; else a bug, raised as RuntimeError), and with ``physical`` no two
     faces may penetrate.  Where it first penetrates, or ''."""
+    return _penetrates(what, _penetration(system, states, physical, what), len(states))
+
+
+def _penetrates(what: str, hit: Optional[Tuple[int, Tuple[int, int]]], count: int) -> str:
+    """The message of a penetration ``hit`` (state, faces) on a path of ``count`` states
+    called ``what``, or '' for None."""
+    if hit is None:
+        return ''
+    k, (f, g) = hit
+    return f'{what} stops at {k / max(count - 1, 1):.0%} of the way: faces {f} and {g} penetrate'
+
+
+def _penetration(system: CoupledPattern, states: List[PatternState], physical: bool,
+                 what: str) -> Optional[Tuple[int, Tuple[int, int]]]:
+    """:func:`checked`'s checks: the first state whose faces penetrate and the two faces,
+    or None."""
     pattern = system.pattern
     tree = panel_tree(pattern)
     rho = np.array([s.fold_angles for s in states])
@@ -112,12 +131,7 @@ def checked(system: CoupledPattern, states: List[PatternState], physical: bool =
     if open_.size:
         raise RuntimeError(f'{what}: state {open_[0]} does not close: its panels miss by '
                            f'{miss[open_[0]]:.3g} m')
-    hit = first_penetrating(pattern, vertex_coords(pattern, rot, shift)) if physical else None
-    if hit is None:
-        return ''
-    k, (f, g) = hit
-    return (f'{what} stops at {k / max(len(states) - 1, 1):.0%} of the way: faces {f} and '
-            f'{g} penetrate')
+    return first_penetrating(pattern, vertex_coords(pattern, rot, shift)) if physical else None
 
 
 def _predicted(solved: List[np.ndarray]) -> np.ndarray:
@@ -176,14 +190,16 @@ def check_goal(system: CoupledPattern, goal: Dict[int, float]) -> Dict[int, floa
 
 
 def fold_from_flat(system: CoupledPattern, goal: Dict[int, float], step: float = STEP,
-                   rng=0, physical: bool = True,
-                   like: Optional[List[PatternState]] = None) -> List[PatternState]:
+                   rng=0, physical: bool = True, like: Optional[List[PatternState]] = None,
+                   tries: int = TRIES) -> List[PatternState]:
     """States from flat (first) to ``goal`` (FOLD edge -> rad, driven creases; last).
 
     Driven hinges (creases with no interior vertex) are set, the rest solved; with
     ``physical`` no two faces may penetrate at any state
     (:mod:`~fold_planner.patterns.face_collision`).  ``like``: another path to this goal
-    (e.g. a coarser one), whose strata this one keeps when it can.
+    (e.g. a coarser one), whose strata this one keeps when it can.  A path that stops or
+    penetrates is tried again on other branches from flat (its first step from other
+    starts), ``tries`` in all.
 
     Raises
     ------
@@ -192,22 +208,28 @@ def fold_from_flat(system: CoupledPattern, goal: Dict[int, float], step: float =
     GoalUnreachableError
         The first step has no configuration (the pattern cannot start folding that way).
     NoPathError
-        A later step cannot be reached in the same strata, or its state breaks a rule;
-        the message says where (share of the way) and why.
+        No try reached the goal: where (share of the way) and why the one that went
+        furthest stopped.
     """
     goal = check_goal(system, goal)
     free = set(system.hinges().tolist())
-    states = [flat_state(system)]
     if not any(goal.values()):                           # flat meets it: no motion
-        return states
+        return [flat_state(system)]
     steps = max(1, int(np.ceil(max(abs(a) for a in goal.values()) / step)))
-    driven = {e: a for e, a in goal.items() if e not in free}
-    first = _first(system, {e: a / steps for e, a in driven.items()}, rng, like)
-    states, why = _continued(first, states, goal, steps, JUMP * step, rng)
-    hit = checked(system, states, physical)                    # before any stop
-    if hit or why:
-        raise NoPathError(f'goal: {hit or why}')
-    return states
+    driven = {e: a / steps for e, a in goal.items() if e not in free}
+    rng = np.random.default_rng(rng)
+    furthest, stop = -1, ''
+    for attempt in range(max(1, tries)):
+        first = _first(system, driven, rng, like if attempt == 0 else None)
+        states, why = _continued(first, [flat_state(system)], goal, steps, JUMP * step, rng)
+        hit = _penetration(system, states, physical, 'the path')    # before any stop
+        if not (hit or why):
+            return states
+        reached = len(states) - 1 if hit is None else hit[0]
+        if reached > furthest:
+            furthest, stop = reached, _penetrates('the path', hit, len(states)) or why
+    raise NoPathError(f'goal: {stop}' + (f' (best of {tries} branches from flat)'
+                                         if tries > 1 else ''))
 
 
 def _continued(first: PatternState, states: List[PatternState], goal: Dict, steps: int,
