@@ -17,8 +17,10 @@ diagonals can take a mountain through 0.  Such a step is solved again here:
    (:func:`~fold_planner.patterns.pattern_charts.charts_at`), its diagonals and signs from
    the panels placed in 3D (a triangle flat there takes the side the motion heads for);
 3. the coupled solve in those charts makes the shared creases agree exactly, every vertex
-   inside its DStretch, a crease left a hair on the wrong side of its assignment held flat
-   (:func:`~fold_planner.patterns.pattern_solve.kept_solve`).
+   inside its DStretch, a crease left a hair on the wrong side of its assignment held
+   flat (:func:`~fold_planner.patterns.pattern_solve.kept_solve`); where that still leaves
+   one on the wrong side, again with the creases the bounded solve left at their bound
+   (within ``TOLERANCE`` of 0 on their side) held flat.
 
 The caller checks the state as any other of the path.
 """
@@ -32,6 +34,7 @@ from fold_planner.patterns.coupled import CoupledPattern, PatternState
 from fold_planner.patterns.joint_start import bounded_start, polished, solver_of, vertex_start
 from fold_planner.patterns.pattern_charts import charts_at
 from fold_planner.patterns.pattern_solve import kept_solve, off_assignment
+from fold_planner.tolerances import TOLERANCE
 
 #: Weights of the pull towards the prediction in the rounds of a step's bounded least
 #: squares (free rounds follow, :func:`~fold_planner.patterns.joint_start.polished`), the
@@ -81,6 +84,16 @@ def bounded_step(system: CoupledPattern, driven: Dict[int, float], last: Pattern
         x, signs = vertex_start(charts, rho, closure, rng, ahead=2 * rho - here)
     except FoldInputError:                      # the placed panels miss a sector angle
         return None
+    state = _coupled(charts, x, signs, driven, hinges)
+    if state is None or off_assignment(charts.pattern, state):
+        state = _coupled(charts, x, signs, {**_at_bounds(charts, rho), **driven}, hinges)
+    return state
+
+
+def _coupled(charts: CoupledPattern, x: np.ndarray, signs, driven: Dict[int, float],
+             hinges: Dict[int, float]) -> Optional[PatternState]:
+    """Step 3 from the diagonals ``x`` and ``signs`` of the placed panels, or None where
+    the coupled solve does not reach the tolerance."""
     miss = np.max(np.abs(charts.residual_function(signs, driven)(x)[0]), initial=0.0)
     off = off_assignment(charts.pattern, charts.quick_state(x, signs))
     if miss > charts.floor or off:
@@ -90,3 +103,14 @@ def bounded_step(system: CoupledPattern, driven: Dict[int, float], last: Pattern
     if not miss <= charts.tolerance:
         return None
     return charts.quick_state(x, signs, hinges)
+
+
+def _at_bounds(system: CoupledPattern, rho: np.ndarray) -> Dict[int, float]:
+    """The M and V creases at interior vertices that the crease angles ``rho`` (C,) leave
+    within ``TOLERANCE`` of 0 on their side (on their bound), each held at 0 (FOLD edge ->
+    rad)."""
+    pattern = system.pattern
+    letters = pattern.doc.edges_assignment[pattern.creases]
+    side = np.where(letters == 'V', 1.0, np.where(letters == 'M', -1.0, 0.0))
+    edges = pattern.creases[(side != 0) & (side * rho <= TOLERANCE)].tolist()
+    return {e: 0.0 for e in edges if e in system.seen}
