@@ -16,7 +16,7 @@ import numpy as np
 
 from fold_planner.cli_args import (add_motion_arguments, motion_arguments, number,
                                    parse_fold_angles)
-from fold_planner.errors import FoldInputError
+from fold_planner.errors import FoldInputError, StoppedPathError
 from fold_planner.patterns import pattern_plan
 from fold_planner.patterns.coupled import CoupledPattern, TOLERANCE_RANGE
 from fold_planner.patterns.crease_pattern import CreasePattern, crease_pattern
@@ -206,7 +206,14 @@ def _plan_many(pattern: CreasePattern, args) -> str:
     else:
         goal = parse_fold_angles(args.goal_fold_angles_deg, '--goal-fold-angles-deg', True)
     tolerance = _tolerance(args)
-    motion = plan_motion(pattern, goal, **motion_arguments(args), tolerance=tolerance)
+    try:
+        motion = plan_motion(pattern, goal, **motion_arguments(args), tolerance=tolerance)
+    except StoppedPathError as err:
+        if err.motion is None:
+            raise
+        _write(args, motion_animation(pattern, err.motion))
+        raise StoppedPathError(f'{err}; the path up to there is written to {args.out}',
+                               err.path, err.motion) from None
     _write(args, motion_animation(pattern, motion))
     report = {'reached': motion.target_error <= max(REACHED, tolerance),
               'target_error_deg': float(np.degrees(motion.target_error)),

@@ -5,6 +5,8 @@ or the reason.
 outcome of a well-posed request (no path, an unreachable goal).  A bug is neither.
 """
 
+from typing import Any, Sequence
+
 
 class FoldInputError(ValueError):
     """Bad input: the message names the field and the value."""
@@ -33,3 +35,21 @@ class NoPathError(PlanningError):
 
 class GoalUnreachableError(PlanningError):
     """No deformation meets the goal (e.g. target fold angles out of reach)."""
+
+
+class StoppedPathError(NoPathError):
+    """A path that stops on its way; the message says where and why.
+
+    Attributes
+    ----------
+    path : list
+        The valid part of the path from its start (every rule of a path kept), its last
+        point the furthest configuration reached.
+    motion : object or None
+        That part timed (e.g. a :class:`~fold_planner.patterns.pattern_motion.
+        PatternMotion`), where the planner could time it.
+    """
+
+    def __init__(self, message: str, path: Sequence[Any] = (), motion: Any = None) -> None:
+        super().__init__(message)
+        self.path, self.motion = list(path), motion

@@ -190,6 +190,31 @@ def test_faces_may_not_penetrate_along_a_path():
                               physical=False)) == 54
 
 
+def test_a_goal_past_a_penetration_gives_the_furthest_configuration_reached():
+    """The three squares to 150 deg: the plan stops where the outer squares meet (120 deg,
+    the equilateral prism) and says how far that is from the goal; its valid part is
+    kept, timed within the resolution and free of penetration."""
+    from fold_planner.errors import StoppedPathError
+    from fold_planner.patterns.face_collision import penetrations
+    from fold_planner.patterns.pattern_motion import plan_motion
+    coords = np.array([[0, 0], [1, 0], [2, 0], [3, 0], [0, 1], [1, 1], [2, 1], [3, 1]])
+    doc = fold_document(coords, [[0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6]], lambda u, v: 'V')
+    pattern = crease_pattern(read_fold(doc))
+    hinges = pattern.creases.tolist()
+    with pytest.raises(StoppedPathError, match='faces 0 and 2 penetrate.* the furthest '
+                       'configuration reached .* misses the goal by 3[0-4].* deg') as err:
+        plan_motion(pattern, dict.fromkeys(hinges, np.radians(150)))
+    last = np.degrees(err.value.path[-1].fold_angles[hinges])
+    assert np.all((last <= 120) & (last > 120 - np.degrees(0.08)))
+    motion = err.value.motion
+    assert motion.states[-1] is err.value.path[-1] and motion.positions[0] == pytest.approx(0)
+    assert np.abs(np.diff(motion.positions, axis=0)).max() <= 0.02 * (1 + 1e-9)
+    assert motion.target_error == pytest.approx(np.radians(150) - np.radians(last).min())
+    for state in motion.states:
+        check_state(pattern, state, {})
+        assert penetrations(pattern, placed(pattern, state)[0]).size == 0
+
+
 def _sectors(pattern, vertex) -> np.ndarray:
     """Sector angles (rad) around an interior vertex, measured from the flat coordinates."""
     flat = pattern.doc.flat_coords
@@ -230,3 +255,39 @@ def test_the_waterbomb_tessellation_is_solved_from_a_bounded_fold_angle_start():
     assert np.min(charts.b - charts.a @ x) >= 0.0
     state = solve_pattern(system, {edge: 1.0}, rng=0)
     check_state(pattern, state, {edge: 1.0})
+
+
+def test_a_flat_facet_crease_splits_a_panel_that_stays_flat(tmp_path):
+    """A Miura-ori 3x3 with one panel cut by an F diagonal folds as the uncut one (the F
+    crease is no joint), both halves of the panel coplanar at every point of a plan; the
+    picture draws F apart from M and V."""
+    from fold_planner.patterns.pattern_motion import motion_animation, plan_motion
+    from fold_planner.patterns.picture import draw
+    doc = miura(3, 3)
+    a, b, c, d = doc['faces_vertices'][4]
+    doc['faces_vertices'][4:5] = [[a, b, c], [a, c, d]]
+    doc['edges_vertices'].append([a, c])
+    doc['edges_assignment'].append('F')
+    cut, whole = crease_pattern(read_fold(doc)), crease_pattern(read_fold(miura(3, 3)))
+    assert cut.creases.tolist() == whole.creases.tolist()
+    edge = int(next(e for e in whole.creases if whole.doc.edges_assignment[e] == 'V'))
+    ours = solve_pattern(CoupledPattern(cut), {edge: 0.9}, rng=0).fold_angles
+    plain = solve_pattern(CoupledPattern(whole), {edge: 0.9}, rng=0).fold_angles
+    assert np.abs(ours[:len(plain)] - plain).max() < 1e-9
+    motion = plan_motion(cut, {edge: 2.0})
+    assert motion.target_error < 1e-9
+    for state in motion.states:
+        check_state(cut, state, {})
+        xyz = placed(cut, state)[0]
+        normals = [np.cross(xyz[q] - xyz[p], xyz[r] - xyz[p]) for p, q, r in ((a, b, c),
+                                                                              (a, c, d))]
+        cosine = normals[0] @ normals[1] / np.linalg.norm(normals[0]) / np.linalg.norm(
+            normals[1])
+        assert cosine > 1 - 1e-12
+    picture = tmp_path / 'cut.png'
+    draw(motion_animation(cut, motion), str(picture))
+    from PIL import Image
+    with Image.open(picture) as image:
+        pixels = np.asarray(image.convert('RGB'), dtype=int)
+    green = (pixels[..., 1] > 120) & (pixels[..., 0] < 90) & (pixels[..., 2] < 90)
+    assert green.sum() > 20

@@ -179,6 +179,30 @@ def test_plan_of_many_vertices_writes_a_rigid_animation(tmp_path, maker, degrees
     assert still.returncode == 0 and 'reached: True' in still.stdout
 
 
+def test_a_plan_that_stops_writes_the_path_to_the_furthest_configuration(tmp_path):
+    """Three squares in a row, both hinges to 150 deg: the outer squares meet at 120 deg.
+    The plan exits 2 with one line saying so, and writes the valid part of the path."""
+    from pattern_makers import fold_document
+    coords = np.array([[0, 0], [1, 0], [2, 0], [3, 0], [0, 1], [1, 1], [2, 1], [3, 1]])
+    path = write(tmp_path, fold_document(coords, [[0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6]],
+                                         lambda u, v: 'V'), 'squares.fold')
+    hinges = [e for e, (u, v) in enumerate(read_fold(path).edges_vertices) if {u, v} in
+              ({1, 5}, {2, 6})]
+    goal = ','.join(f'{e}:150' for e in hinges)
+    out = run('pattern', 'plan', path, '--goal-fold-angles-deg', goal,
+              '--out', str(tmp_path / 'o.fold'))
+    lines = out.stderr.strip().splitlines()
+    assert out.returncode == 2 and out.stdout == '' and len(lines) == 1
+    assert 'penetrate' in lines[0] and 'furthest configuration reached' in lines[0]
+    assert f"written to {tmp_path / 'o.fold'}" in lines[0]
+    with open(tmp_path / 'o.fold', encoding='utf-8') as stream:
+        frames = json.load(stream)['file_frames']
+    last = np.array(frames[-1]['edges_foldAngle'])[hinges]
+    assert np.all((last <= 120) & (last > 115))
+    angles = np.radians([f['edges_foldAngle'] for f in frames])
+    assert np.abs(np.diff(angles, axis=0)).max() <= 0.05 + 1e-12
+
+
 def test_plan_draws_a_picture_when_asked(tmp_path):
     from pattern_makers import miura
     path = write(tmp_path, miura(2, 3), 'miura.fold')

@@ -78,6 +78,8 @@ def _dense_held(normal: np.ndarray, rhs: np.ndarray, held: np.ndarray,
     """The dense KKT step of the module docstring."""
     count, size = held.shape
     kkt = np.block([[normal, held.T], [held, -mu * np.eye(count)]])
+    if not np.any(rhs):          # nothing to correct (no equation sees these unknowns)
+        return np.zeros(size)
     try:
         step = scipy.linalg.solve(kkt, np.concatenate([rhs, np.zeros(count)]),
                                   check_finite=False)[:size]

@@ -14,18 +14,18 @@ by the planner's own profile (:func:`~fold_planner.planning.speed_profile.rest_t
 """
 
 from dataclasses import dataclass
-from typing import Any, Dict, List, Optional, Sequence
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
 from fold_planner.patterns.coupled import CoupledPattern, PatternState
 from fold_planner.patterns.crease_pattern import CreasePattern
 from fold_planner.patterns.pattern_kinematics import panel_poses, panel_tree, vertex_coords
-from fold_planner.errors import NoPathError, PlanningError
+from fold_planner.errors import NoPathError, PlanningError, StoppedPathError
 from fold_planner.patterns.exact_forest import exact_forest
 from fold_planner.patterns.joint_start import solver_of, vertex_start
 from fold_planner.patterns.pattern_path import (chained, check_goal, checked, fold_from_flat,
-                                                refined)
+                                                kept, refined)
 from fold_planner.patterns.vertex_pattern import animation_document
 from fold_planner.planning import timing
 from fold_planner.planning.speed_profile import rest_to_rest
@@ -100,9 +100,10 @@ def _exact_path(system: CoupledPattern, goal: Dict[int, float], resolution: floa
 
     Raises
     ------
-    NoPathError
-        The path breaks a rule of a path (where and why); other paths are not searched (a
-        continuation driving every crease at once takes minutes and rarely finds one)."""
+    StoppedPathError
+        The path breaks a rule of a path (where and why, and the part before); other paths
+        are not searched (a continuation driving every crease at once takes minutes and
+        rarely finds one)."""
     forest = exact_forest(system)
     creases = system.pattern.creases
     if forest is None or set(goal) != set(creases.tolist()) or not any(goal.values()):
@@ -131,9 +132,9 @@ def _exact_path(system: CoupledPattern, goal: Dict[int, float], resolution: floa
     else:
         return None
     states, why = chained(system, states)
-    why = why or checked(system, states, physical)
-    if why:
-        raise NoPathError(f'goal: the exact path from flat: {why}')
+    states, hit = kept(system, states, physical)
+    if why or hit:
+        raise StoppedPathError(f'goal: the exact path from flat: {hit or why}', states)
     return states
 
 
@@ -153,8 +154,7 @@ def _path(system: CoupledPattern, goal: Dict[int, float], resolution: float, rng
     except PlanningError:                            # perhaps too coarse: at the fine step
         states = fold_from_flat(system, goal, fine, rng, physical)
     for _ in range(PASSES):
-        rho = np.array([s.fold_angles[system.pattern.creases] for s in states])
-        turn = float(np.abs(wrap(np.diff(rho, axis=0))).max(initial=0.0))
+        turn = _turn(states, system.pattern.creases)
         if turn <= resolution:
             break
         finer = refined(states, goal, MARGIN * resolution)    # the same path, more points
@@ -164,9 +164,9 @@ def _path(system: CoupledPattern, goal: Dict[int, float], resolution: float, rng
     else:
         raise PlanningError(f'resolution: no path found whose creases turn by at most '
                             f'{resolution:.3g} rad per point in {PASSES} passes')
-    why = checked(system, states, physical)
+    states, why = kept(system, states, physical)
     if why:
-        raise NoPathError(f'goal: {why}')
+        raise StoppedPathError(f'goal: {why}', states)
     return states
 
 
@@ -217,8 +217,15 @@ def plan_motion(pattern: CreasePattern, goal: Dict[int, float], max_velocity=1.0
     FoldInputError
         Bad limits or resolution, a goal edge that is no crease, or a goal against a
         crease's assignment.
-    GoalUnreachableError, NoPathError
-        No way to start folding, or a path that stops (why and where).
+    GoalUnreachableError
+        No way to start folding.
+    NoPathError
+        The way back to flat penetrates.
+    StoppedPathError
+        A path that stops: where and why, and the furthest configuration reached with its
+        measured miss of the goal; ``path`` is the valid part of the path from flat,
+        ``motion`` that part timed (after the way back) where it could be refined to
+        ``resolution``, else None.
     """
     creases = pattern.creases
     vmax = timing.limits(max_velocity, len(creases), 'max_velocity')
@@ -230,17 +237,61 @@ def plan_motion(pattern: CreasePattern, goal: Dict[int, float], max_velocity=1.0
         if len(back) > 1 else ''
     if why:                      # planned as a linkage: the way back is not physical
         raise NoPathError(f'goal: {why}')
-    forward = _path(system, wanted, resolution, rng, physical)
     pieces = [list(back)[::-1]] if len(back) > 1 else []
-    if len(forward) > 1 or not pieces:
-        pieces.append(forward)
-    states, times, q, vel, acc, bound = _timed(pieces, creases, vmax, amax, resolution)
-    tree = panel_tree(pattern)
+    try:
+        forward = _path(system, wanted, resolution, rng, physical)
+    except StoppedPathError as err:
+        raise _stopped(system, err, goal, pieces, (vmax, amax, resolution)) from None
+    return _motion(pattern, pieces + [forward] if len(forward) > 1 or not pieces else pieces,
+                   goal, (vmax, amax, resolution))
+
+
+def _motion(pattern: CreasePattern, pieces: List[List[PatternState]], goal: Dict[int, float],
+            limits) -> PatternMotion:
+    """The timed motion along consecutive paths (``limits``: the velocity and acceleration
+    limits (C,) and the resolution, as :func:`_timed`), its miss of ``goal`` measured."""
+    states, times, q, vel, acc, bound = _timed(pieces, pattern.creases, *limits)
     coords = vertex_coords(pattern, *panel_poses(pattern, np.array([s.fold_angles
-                                                                    for s in states]), tree))
-    miss = max((abs(float(wrap(states[-1].fold_angles[e] - a))) for e, a in goal.items()),
-               default=0.0)
-    return PatternMotion(states, times, q, vel, acc, coords, miss, bound)
+                                                                    for s in states]),
+                                                 panel_tree(pattern)))
+    return PatternMotion(states, times, q, vel, acc, coords, _miss(states[-1], goal)[0], bound)
+
+
+def _miss(state: PatternState, goal: Dict[int, float]) -> Tuple[float, int]:
+    """rad, the largest miss of a goal crease at ``state``, and that crease (-1 for none)."""
+    misses = {e: abs(float(wrap(state.fold_angles[e] - a))) for e, a in goal.items()}
+    worst = max(misses, key=misses.get, default=-1)
+    return misses.get(worst, 0.0), worst
+
+
+def _stopped(system: CoupledPattern, err: StoppedPathError, goal: Dict[int, float],
+             pieces: List[List[PatternState]], limits) -> StoppedPathError:
+    """``err`` of a path to ``goal`` after ``pieces`` (the way back to flat), with the
+    furthest configuration reached: its measured miss in the message, and the valid part
+    of the path timed as ``motion`` where its creases turn by at most the resolution per
+    point (refined as in :func:`_path`; else None)."""
+    path: Optional[List[PatternState]] = err.path
+    if len(err.path) < 2:
+        return err
+    creases, resolution = system.pattern.creases, limits[2]
+    for _ in range(PASSES):
+        if path is None or _turn(path, creases) <= resolution:
+            break
+        path = refined(path, goal, MARGIN * resolution)
+    motion = _motion(system.pattern, pieces + [path], goal, limits) \
+        if path is not None and _turn(path, creases) <= resolution else None
+    miss, e = _miss(err.path[-1], goal)
+    steps = len(err.path) - 1
+    return StoppedPathError(
+        f'{err}; the furthest configuration reached ({steps} step{"s" * (steps > 1)} from flat) '
+        f'misses the goal by {np.degrees(miss):.3g} deg (edge {e} at '
+        f'{np.degrees(err.path[-1].fold_angles[e]):.3g} deg)', err.path, motion)
+
+
+def _turn(states: List[PatternState], creases: np.ndarray) -> float:
+    """rad, the largest turn of a crease between two consecutive states."""
+    rho = np.array([s.fold_angles[creases] for s in states])
+    return float(np.abs(wrap(np.diff(rho, axis=0))).max(initial=0.0))
 
 
 def motion_animation(pattern: CreasePattern, motion: PatternMotion) -> Dict[str, Any]:

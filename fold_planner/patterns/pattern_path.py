@@ -21,7 +21,7 @@ from typing import Dict, List, Optional, Tuple
 import numpy as np
 
 from fold_planner import budget
-from fold_planner.errors import FoldInputError, NoPathError
+from fold_planner.errors import FoldInputError, StoppedPathError
 from fold_planner.patterns.bounded_step import bounded_step
 from fold_planner.patterns.coupled import CoupledPattern, PatternState
 from fold_planner.patterns.face_collision import first_penetrating
@@ -105,7 +105,16 @@ def checked(system: CoupledPattern, states: List[PatternState], physical: bool =
     state's fold angles must close (``CLOSED``, or ten times the system's tolerance, of
     the pattern's size; else a bug, raised as RuntimeError), and with ``physical`` no two
     faces may penetrate.  Where it first penetrates, or ''."""
-    return _penetrates(what, _penetration(system, states, physical, what), len(states))
+    return kept(system, states, physical, what)[1]
+
+
+def kept(system: CoupledPattern, states: List[PatternState], physical: bool = True,
+         what: str = 'the path') -> Tuple[List[PatternState], str]:
+    """:func:`checked`, and the states before the first that penetrates (all of them when
+    none does)."""
+    hit = _penetration(system, states, physical, what)
+    return (states, '') if hit is None else \
+        (states[:hit[0]], _penetrates(what, hit, len(states)))
 
 
 def _penetrates(what: str, hit: Optional[Tuple[int, Tuple[int, int]]], count: int) -> str:
@@ -207,9 +216,9 @@ def fold_from_flat(system: CoupledPattern, goal: Dict[int, float], step: float =
         A goal edge that is no crease, or a goal against a crease's assignment.
     GoalUnreachableError
         The first step has no configuration (the pattern cannot start folding that way).
-    NoPathError
+    StoppedPathError
         No try reached the goal: where (share of the way) and why the one that went
-        furthest stopped.
+        furthest stopped, and its valid part (``path``).
     """
     goal = check_goal(system, goal)
     free = set(system.hinges().tolist())
@@ -218,18 +227,17 @@ def fold_from_flat(system: CoupledPattern, goal: Dict[int, float], step: float =
     steps = max(1, int(np.ceil(max(abs(a) for a in goal.values()) / step)))
     driven = {e: a / steps for e, a in goal.items() if e not in free}
     rng = np.random.default_rng(rng)
-    furthest, stop = -1, ''
+    furthest: List[PatternState] = []
     for attempt in range(max(1, tries)):
         first = _first(system, driven, rng, like if attempt == 0 else None)
         states, why = _continued(first, [flat_state(system)], goal, steps, JUMP * step, rng)
-        hit = _penetration(system, states, physical, 'the path')    # before any stop
+        valid, hit = kept(system, states, physical)
         if not (hit or why):
             return states
-        reached = len(states) - 1 if hit is None else hit[0]
-        if reached > furthest:
-            furthest, stop = reached, _penetrates('the path', hit, len(states)) or why
-    raise NoPathError(f'goal: {stop}' + (f' (best of {tries} branches from flat)'
-                                         if tries > 1 else ''))
+        if len(valid) > len(furthest):
+            furthest, stop = valid, hit or why              # a penetration before any stop
+    raise StoppedPathError(f'goal: {stop}' + (f' (best of {tries} branches from flat)'
+                                              if tries > 1 else ''), furthest)
 
 
 def _continued(first: PatternState, states: List[PatternState], goal: Dict, steps: int,
@@ -252,14 +260,15 @@ def _continued(first: PatternState, states: List[PatternState], goal: Dict, step
         share = k / steps
         driven = {e: a * share for e, a in goal.items() if e not in free}
         hinges = {e: a * share for e, a in goal.items() if e in free}
-        x, miss = solved[-1], 0.0
+        x, r = solved[-1], np.zeros(0)
         if k > 1:
             x, r = system.solve(x, signs, driven, _predicted(solved))
-            solved, miss = solved[-2:] + [x], float(np.max(np.abs(r), initial=0.0))
+            solved = solved[-2:] + [x]
+        miss = float(np.max(np.abs(r), initial=0.0))
         state = _continuous(system, system.quick_state(x, signs, hinges), states[-1]) \
             if miss <= system.tolerance else None
         why = _broken(system, state, states[-1], jump) if state is not None else \
-            f'no configuration in the same strata (residual {miss:.3g} rad)'
+            f'no configuration in the same strata ({_worst(system, r, driven)})'
         if why or miss > system.floor:            # or met only to the tolerance
             bounded = bounded_step(system, driven, states[-1], states[-2] if k > 1 else None,
                                    hinges, rng)
@@ -278,6 +287,19 @@ def _continued(first: PatternState, states: List[PatternState], goal: Dict, step
         if moved is not state:
             system, solved, signs = moved.system, [moved.stacked], moved.signs
     return states, ''
+
+
+def _worst(system: CoupledPattern, r: np.ndarray, driven: Dict[int, float]) -> str:
+    """The largest residual ``r`` of :meth:`CoupledPattern.solve` (rad) and its equation: a
+    shared crease and the two interior vertices that disagree on it, or a driven crease."""
+    k = int(np.argmax(np.abs(r)))
+    shared = system.pattern.shared.tolist()
+    if k >= len(shared):
+        return f'residual {abs(r[k]):.3g} rad at driven edge {list(driven)[k - len(shared)]}'
+    (u, _), (v, _) = system.seen[shared[k]]
+    vertices = system.pattern.vertices
+    return (f'residual {abs(r[k]):.3g} rad: vertices {vertices[u].vertex} and '
+            f'{vertices[v].vertex} disagree on edge {shared[k]}')
 
 
 def refined(states: List[PatternState], goal: Dict[int, float], most: float,

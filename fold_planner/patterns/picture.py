@@ -1,5 +1,5 @@
-"""A picture of a folding: the crease pattern (mountain red, valley blue, flat facets and free
-creases grey, border black) beside a few frames of the folding in 3D, drawn from a FOLD
+"""A picture of a folding: the crease pattern (mountain red, valley blue, flat facets (F) green
+and dashed, unassigned creases grey, border black) beside a few frames of the folding in 3D, drawn from a FOLD
 animation (:func:`~fold_planner.patterns.vertex_pattern.animation_document`).  matplotlib
 is imported only here, when a picture is asked for."""
 
@@ -10,8 +10,10 @@ import numpy as np
 from fold_planner.errors import FoldInputError
 
 #: Line colours of the crease pattern by assignment.
-COLOURS = {'M': '#d62728', 'V': '#1f57c4', 'B': 'black'}
+COLOURS = {'M': '#d62728', 'V': '#1f57c4', 'F': '#2ca02c', 'B': 'black'}
 _OTHER = '#999999'
+#: Line styles by assignment (solid for the others).
+STYLES = {'F': '--'}
 #: Frames of the folding drawn beside the crease pattern.
 FRAMES = 4
 
@@ -21,10 +23,10 @@ def _crease_pattern(ax, doc: Dict[str, Any]) -> None:
     xy = np.asarray(doc['vertices_coords'], dtype=float)[:, :2]
     for (u, v), letter in zip(doc['edges_vertices'], doc.get('edges_assignment') or ()):
         ax.plot(*xy[[u, v]].T, color=COLOURS.get(letter, _OTHER),
-                linewidth=1.6 if letter in 'MV' else 1.0)
+                linestyle=STYLES.get(letter, '-'), linewidth=1.6 if letter in 'MV' else 1.0)
     ax.set_aspect('equal')
     ax.set_axis_off()
-    ax.set_title('crease pattern (M red, V blue)')
+    ax.set_title('crease pattern (M red, V blue, F green dashed)')
 
 
 def _folded(ax, doc: Dict[str, Any], frame: Dict[str, Any]) -> None:
