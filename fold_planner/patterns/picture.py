@@ -1,7 +1,8 @@
-"""A picture of a folding: the crease pattern (mountain red, valley blue, flat facets (F) green
-and dashed, unassigned creases grey, border black) beside a few frames of the folding in 3D, drawn from a FOLD
-animation (:func:`~fold_planner.patterns.vertex_pattern.animation_document`).  matplotlib
-is imported only here, when a picture is asked for."""
+"""A picture of a folding: the crease pattern (mountain red, valley blue, flat facets (F)
+green and dashed, unassigned creases grey, border black) beside a few frames of the folding
+in 3D, drawn from a FOLD animation
+(:func:`~fold_planner.patterns.vertex_pattern.animation_document`).  matplotlib is imported
+only here, when a picture is asked for."""
 
 from typing import Any, Dict, Optional
 
