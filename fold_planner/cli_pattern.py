@@ -32,7 +32,8 @@ from fold_planner.tolerances import IK_TOLERANCE, REACHED
 
 def add_parser(sub) -> None:
     """Add the ``pattern`` command to the subparsers ``sub`` of the main parser."""
-    pattern = sub.add_parser('pattern', help='one-vertex FOLD crease patterns')
+    pattern = sub.add_parser('pattern',
+                             help='FOLD crease patterns (any number of interior vertices)')
     kinds = pattern.add_subparsers(dest='pattern_command', required=True,
                                    parser_class=type(pattern))
     for name, text in (('info', 'describe the interior vertices of a FOLD file'),
@@ -40,7 +41,9 @@ def add_parser(sub) -> None:
                        ('plan', 'plan a fold path from flat and write it as a FOLD file')):
         cmd = kinds.add_parser(name, help=text)
         cmd.add_argument('file', help='a FOLD file (spec 1.1 or 1.2)')
-        cmd.add_argument('--tree', default='fan:0', help="construction tree of the vertex")
+        cmd.add_argument('--tree', default=None, help="info, plan of one interior vertex: its "
+                         "construction tree (default fan:0; with several, each vertex gets "
+                         "the tree whose ears are its shared creases)")
         cmd.add_argument('--json', action='store_true', help='machine-readable output (rad)')
     sample = kinds.choices['sample']
     sample.add_argument('--count', type=int, default=1, help='configurations to draw')
@@ -64,22 +67,27 @@ def add_parser(sub) -> None:
 
 def _run(args) -> str:
     doc = pattern_plan.read_document(args.file)
+    many = crease_pattern(doc)
+    if args.tree is not None and (args.pattern_command == 'sample' or len(many.vertices) != 1):
+        raise FoldInputError(f'--tree: chooses the tree of info or plan of a pattern with one '
+                             f'interior vertex; this {args.pattern_command} has '
+                             f'{len(many.vertices)} (each gets the tree whose ears are its '
+                             'shared creases)')
+    tree = args.tree or 'fan:0'
     if args.pattern_command == 'sample':
-        return _sample(crease_pattern(doc), args)
+        return _sample(many, args)
     if args.pattern_command == 'info':
-        many = crease_pattern(doc)
         if len(many.vertices) != 1:
             return _info_many(many, args.json)
-        return _info(pattern_plan.load(doc, args.tree), args.json)
+        return _info(pattern_plan.load(doc, tree), args.json)
     if (args.goal is None) == (args.goal_fold_angles_deg is None):
         raise FoldInputError('goal: give exactly one of --goal target|flat or '
                              '--goal-fold-angles-deg EDGE:ANGLE,...')
     if not args.out:
         raise FoldInputError('--out: give the FOLD file to write the animation to')
-    many = crease_pattern(doc)
     if len(many.vertices) != 1:
         return _plan_many(many, args)
-    loaded = pattern_plan.load(doc, args.tree)
+    loaded = pattern_plan.load(doc, tree)
     if args.goal == 'flat':
         goal, wanted = 'flat', FoldAngleGoal(dict.fromkeys(range(loaded.fold.n), 0.0))
     else:
@@ -174,6 +182,8 @@ def _info_many(pattern: CreasePattern, as_json: bool) -> str:
                  'assignment': v.fold.assignment, 'tree': v.fold.tree.label,
                  'closure_error': v.closure_error} for v in pattern.vertices]
     info = {'interior_vertices': len(pattern.vertices), 'creases': len(pattern.creases),
+            'crease_edges': pattern.creases.tolist(),
+            'assignment': ''.join(pattern.doc.edges_assignment[pattern.creases]),
             'shared_creases': pattern.shared.tolist(),
             'exact_couplings': pattern.exact_couplings,
             'numerical_couplings': pattern.numerical_couplings,
@@ -218,7 +228,8 @@ def _plan_many(pattern: CreasePattern, args) -> str:
     report = {'reached': motion.target_error <= max(REACHED, tolerance),
               'target_error_deg': float(np.degrees(motion.target_error)),
               'points': len(motion.times), 'frames': len(motion.times),
-              'duration': motion.duration, 'interior_vertices': len(pattern.vertices),
+              'duration': motion.duration, 'time_optimal_bound': motion.time_optimal_bound,
+              'interior_vertices': len(pattern.vertices),
               'coupling_residual': motion.coupling_residual}
     if args.json:
         return json.dumps(report)

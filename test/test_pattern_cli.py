@@ -126,6 +126,10 @@ def test_info_of_a_pattern_with_many_vertices(tmp_path):
     assert out.returncode == 0, out.stderr
     info = json.loads(out.stdout)
     assert info['interior_vertices'] == 9 and info['creases'] == 24
+    doc = read_fold(path)
+    edges = info['crease_edges']                  # the FOLD edges that fold, M or V here
+    assert len(edges) == 24 and info['assignment'] == ''.join(doc.edges_assignment[edges])
+    assert set(info['assignment']) == {'M', 'V'}
     assert info['exact_couplings'] + info['numerical_couplings'] == 12
     assert info['dof_at_flat'] == 1
     assert len(info['vertices']) == 9 and all(v['n'] == 4 for v in info['vertices'])
@@ -133,6 +137,9 @@ def test_info_of_a_pattern_with_many_vertices(tmp_path):
     assert table.returncode == 0 and table.stdout.startswith('9 interior vertices')
     single = run('pattern', 'info', write(tmp_path, fb.vertex_90x4('UVUV')), '--json')
     assert json.loads(single.stdout)['interior_vertices'] == 1
+    tree = run('pattern', 'info', path, '--tree', 'fan:1')      # no silent no-op
+    lines = tree.stderr.strip().splitlines()
+    assert tree.returncode == 2 and len(lines) == 1 and lines[0].startswith('error: --tree:')
 
 
 @pytest.mark.parametrize('maker, degrees', [('miura', 100), ('waterbomb', 30)])
@@ -153,6 +160,7 @@ def test_plan_of_many_vertices_writes_a_rigid_animation(tmp_path, maker, degrees
     assert out.returncode == 0, out.stderr
     report = json.loads(out.stdout)
     assert report['reached'] and report['interior_vertices'] == 6
+    assert 0 < report['time_optimal_bound'] <= report['duration']
     with open(tmp_path / 'o.fold', encoding='utf-8') as stream:
         frames = json.load(stream)['file_frames']
     assert len(frames) == report['frames'] >= 2

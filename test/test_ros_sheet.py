@@ -227,3 +227,38 @@ def test_the_node_plans_a_waterbomb_tessellation_and_refuses_a_goal_against_its_
         assert not res.success and f'edge {edge} (M)' in res.message, res.message
         res = probe.call(DescribeFold, name + 'describe_fold', DescribeFold.Request())
         assert res.success
+
+
+def test_the_node_plans_to_the_file_target_and_says_how_far_a_blocked_goal_gets(tmp_path):
+    """The README's bird-base tree (all couplings exact) to its own target over DDS: the
+    trajectory ends at its edges_foldAngle.  Three squares hinged in a row to 150 deg: the
+    outer squares meet at 120 deg, answered ``success: false`` with the furthest
+    configuration reached, the node still serving."""
+    import pathlib
+    from pattern_makers import fold_document
+    path = pathlib.Path(__file__).parents[1] / 'examples' / 'bird_tree.fold'   # the README's
+    pattern = crease_pattern(read_fold(str(path)))
+    target = pattern.doc.edges_fold_angle[pattern.creases]
+    ns = f'/sheet{next(_RUNS)}'
+    name = ns + '/fold_planner_node/'
+    with running_node(ns, pattern_file=str(path)) as (_, probe):
+        res = probe.call(PlanPath, name + 'plan_path', PlanPath.Request(
+            goal=FoldGoal(type=FoldGoal.TYPE_TARGET), **FAST), timeout=60.0)
+        assert res.success, res.message
+        assert np.abs(np.array(res.trajectory.points[-1].positions) - target).max() < 1e-9
+        assert res.ik_residual < 1e-9
+    squares = tmp_path / 'squares.fold'
+    coords = np.array([[0, 0], [1, 0], [2, 0], [3, 0], [0, 1], [1, 1], [2, 1], [3, 1]])
+    squares.write_text(json.dumps(fold_document(
+        coords, [[0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6]], lambda u, v: 'V')))
+    hinges = crease_pattern(read_fold(str(squares))).creases.tolist()
+    with running_node(ns + 'b', pattern_file=str(squares)) as (_, probe):
+        goal = FoldGoal(type=FoldGoal.TYPE_FOLD_ANGLES, creases=hinges,
+                        fold_angles=[np.radians(150.0)] * 2)
+        res = probe.call(PlanPath, name.replace(ns, ns + 'b') + 'plan_path',
+                         PlanPath.Request(goal=goal, **FAST), timeout=60.0)
+        assert not res.success and 'furthest configuration reached' in res.message
+        assert 'penetrate' in res.message
+        res = probe.call(DescribeFold, ns + 'b/fold_planner_node/describe_fold',
+                         DescribeFold.Request())
+        assert res.success and res.interior_vertices == 0

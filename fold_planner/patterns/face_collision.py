@@ -7,13 +7,15 @@ Every other pair is tested triangle against triangle (Moeller's interval test): 
 triangles *penetrate* when each crosses the other's plane and their segments on the line of
 the two planes overlap by more than ``tol``.  Triangles in one plane (stacked layers of a
 flat-folded state) and triangles that only touch (at a shared vertex or along a line) do
-not penetrate.  A bounding-box test first keeps only pairs that can meet.
+not penetrate.  A broad phase first keeps only pairs that can meet: bounding spheres that
+meet (a k-d tree per state), then bounding boxes.
 """
 
 from functools import lru_cache
 from typing import Optional, Tuple
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from fold_planner.patterns.crease_pattern import CreasePattern
 from fold_planner.patterns.fold_format import FoldFileError
@@ -91,6 +93,25 @@ def _interval(p: np.ndarray, d: np.ndarray, line: np.ndarray) -> Tuple[np.ndarra
     return lo, hi
 
 
+def _near(p: np.ndarray, pairs: np.ndarray, tol: float) -> Tuple[np.ndarray, np.ndarray]:
+    """The broad phase: the candidate ``pairs`` (k, 2; sorted, i < j) of triangles ``p``
+    (N, T, 3, 3) whose bounding spheres about their centroids meet, found by a k-d tree per
+    state: the states (m,) and the indices (m,) into ``pairs``."""
+    count = p.shape[1]
+    codes = pairs[:, 0] * count + pairs[:, 1]                # ascending, as triu_indices
+    centres = p.mean(axis=2)
+    reach = 2 * float(np.linalg.norm(p - centres[:, :, None], axis=-1).max(initial=0.0)) + tol
+    states, found = [], []
+    for n, centre in enumerate(centres):
+        near = cKDTree(centre).query_pairs(reach, output_type='ndarray')
+        code = near[:, 0] * count + near[:, 1]
+        at = np.minimum(np.searchsorted(codes, code), max(len(codes) - 1, 0))
+        at = at[codes[at] == code] if len(codes) else at[:0]
+        states.append(np.full(len(at), n))
+        found.append(at)
+    return np.concatenate(states).astype(int), np.concatenate(found).astype(int)
+
+
 def _hits(pattern: CreasePattern, coords: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
     """Penetrating triangle pairs of a batch of vertex positions (N, V, 3), m: the state
     index (k,) and the two faces (k, 2) of each."""
@@ -99,10 +120,11 @@ def _hits(pattern: CreasePattern, coords: np.ndarray) -> Tuple[np.ndarray, np.nd
     tol = CONTACT * float(np.ptp(pattern.doc.flat_coords, axis=0).max())
     p = x[:, tris]                                                    # (N, T, 3, 3)
     low, high = p.min(axis=2), p.max(axis=2)
-    i, j = pairs[:, 0], pairs[:, 1]
-    state, pair = np.nonzero(np.all((low[:, i] <= high[:, j] + tol)
-                                    & (low[:, j] <= high[:, i] + tol), axis=2))
-    i, j = i[pair], j[pair]
+    state, pair = _near(p, pairs, tol)
+    i, j = pairs[pair, 0], pairs[pair, 1]
+    boxes = np.all((low[state, i] <= high[state, j] + tol)
+                   & (low[state, j] <= high[state, i] + tol), axis=1)
+    state, i, j = state[boxes], i[boxes], j[boxes]
     a, b = p[state, i], p[state, j]
     cross_a, da = _crossing(a, b, tol)
     cross_b, db = _crossing(b, a, tol)
