@@ -7,10 +7,13 @@ placed faces, the assignment, and Miura-ori's closed form (all zigzag creases fo
 ``tan(|rho_straight| / 2) = cos(gamma) tan(|rho_zigzag| / 2)``).
 """
 
+import itertools
+
 import numpy as np
 import pytest
 
 from pattern_checks import check_rigid, check_state, placed
+import pattern_makers
 from pattern_makers import fold_document, miura
 from fold_planner.patterns import pattern_kinematics as pk
 from fold_planner.patterns.coupled import CoupledPattern
@@ -291,3 +294,46 @@ def test_a_flat_facet_crease_splits_a_panel_that_stays_flat(tmp_path):
         pixels = np.asarray(image.convert('RGB'), dtype=int)
     green = (pixels[..., 1] > 120) & (pixels[..., 0] < 90) & (pixels[..., 2] < 90)
     assert green.sum() > 20
+
+
+def _crossings(coords: np.ndarray, faces) -> set:
+    """Independently of the package: faces (pairs) one of whose triangles (fans) has an edge
+    crossing the inside of a triangle of the other, for faces that share no edge."""
+    tris = [(f, face[0], face[k], face[k + 1]) for f, face in enumerate(faces)
+            for k in range(1, len(face) - 1)]
+    found = set()
+    for (f, *a), (g, *b) in itertools.product(tris, tris):
+        if f == g or len(set(faces[f]) & set(faces[g])) >= 2:
+            continue
+        p, q = coords[a], coords[b]
+        normal = np.cross(q[1] - q[0], q[2] - q[0])
+        for u, v in ((0, 1), (1, 2), (2, 0)):
+            du, dv = (p[u] - q[0]) @ normal, (p[v] - q[0]) @ normal
+            if du * dv >= 0:
+                continue
+            x = p[u] + du / (du - dv) * (p[v] - p[u])           # where it crosses the plane
+            w = [np.cross(q[(k + 1) % 3] - q[k], x - q[k]) @ normal for k in range(3)]
+            if min(w) > 1e-9 * (normal @ normal):
+                found.add((min(f, g), max(f, g)))
+    return found
+
+
+@pytest.mark.parametrize('make', [lambda: miura(3, 3), lambda: pattern_makers.waterbomb(2, 2),
+                                  lambda: pattern_makers.huffman_grid(2)])
+def test_face_penetrations_are_every_pair_of_faces_that_cross(make):
+    """Panels placed by the panel tree from random crease angles (not closed: faces pass
+    through each other): the faces the broad and narrow phases find penetrating are exactly
+    the pairs an edge of one crosses the inside of the other."""
+    from fold_planner.patterns.face_collision import penetrations
+    pattern = crease_pattern(read_fold(make()))
+    rng = np.random.default_rng(5)
+    tree = pk.panel_tree(pattern)
+    seen = 0
+    for _ in range(10):
+        rho = np.zeros(len(pattern.doc.edges_vertices))
+        rho[pattern.creases] = rng.uniform(-3.0, 3.0, len(pattern.creases))
+        coords = pk.vertex_coords(pattern, *pk.panel_poses(pattern, rho, tree))
+        expected = _crossings(coords, pattern.doc.faces_vertices)
+        assert set(map(tuple, penetrations(pattern, coords).tolist())) == expected
+        seen += len(expected)
+    assert seen >= 5                                       # the test has teeth
