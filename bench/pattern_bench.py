@@ -1,7 +1,9 @@
 """Crease patterns with many vertices against the joint-angle baseline, same run.
 
 * **Solve**: time to a configuration closed at every vertex with one driven crease at
-  1 rad (Miura-ori 11x11; the waterbomb tessellation 10x10, 266 degree-6 vertices), ours
+  1 rad (Miura-ori of 11x11 cells of 2x2 panels, 441 vertices: the size of the issue's
+  reference, 1323 equations in the baseline; the waterbomb tessellation 10x10, 266 degree-6
+  vertices, 798 equations), ours
   (:func:`solve_pattern`: every vertex in its DStretch, closure exact by construction, the
   shared creases solved) against the fold-angle solver
   :class:`~fold_planner.patterns.joint_angles.JointAngleSolver` (Newton on the crease
@@ -11,7 +13,8 @@
 * **Exact draws** of the bird-base-like tree (every shared crease an exact coupling): a
   configuration with no equation solving (:class:`ExactForest`), its measured coupling
   residual, beside the solves above on the same pattern.
-* **Plan**: flat to 120 deg on one valley crease of a 10x10 Miura-ori
+* **Plan**: flat to 120 deg on one valley crease of a Miura-ori of 10x10 panels (81
+  vertices) and of 10x10 cells (20x20 panels, 361 vertices)
   (:func:`plan_motion`: assignment, +-pi, penetration checked, timed) against the
   baseline's continuation (the driven crease in the same steps, Newton from the last
   point), which checks nothing.
@@ -35,9 +38,11 @@ from fold_planner.patterns.pattern_motion import plan_motion
 from fold_planner.patterns.pattern_solve import solve_pattern
 
 #: name, generator, arguments, timed runs.
-PATTERNS = (('Miura-ori 11x11', miura, (11, 11), 3),
+PATTERNS = (('Miura-ori 11x11 cells (22x22 panels)', miura, (22, 22), 3),
             ('waterbomb 10x10', waterbomb, (10, 10), 1),
             ('bird-base-like tree', bird_tree, (), 3))
+#: Miura-ori plans: panels per side.
+PLANS = (10, 20)
 #: Exact draws timed.
 DRAWS = 20
 DRIVEN = 1.0
@@ -137,8 +142,9 @@ def run() -> Dict[str, object]:
     for name, make, args, repeat in PATTERNS:
         results[name] = _solve(crease_pattern(read_fold(make(*args))), repeat)
         print(f'patterns: {name} done', flush=True)
-    results['plan Miura-ori 10x10'] = _plan(10)
-    print('patterns: plan done', flush=True)
+    for rows in PLANS:
+        results[f'plan Miura-ori {rows}x{rows}'] = _plan(rows)
+        print(f'patterns: plan {rows}x{rows} done', flush=True)
     return results
 
 
@@ -151,12 +157,14 @@ def _cell(side: Dict[str, object]) -> str:
 
 def table(results: Dict[str, object]) -> str:
     """Markdown tables of :func:`run`."""
-    lines = ['| pattern | vertices / creases | couplings exact / numerical | ours | '
-             'joint-angle Newton | baseline / ours |', '|---|---|---|---|---|---|']
+    lines = ['| pattern | vertices / creases / baseline equations | couplings exact / '
+             'numerical | ours | joint-angle Newton | baseline / ours |',
+             '|---|---|---|---|---|---|']
     for name, *_ in PATTERNS:
         r = results[name]
         ratio = r['baseline']['seconds'] / r['ours']['seconds']
-        lines.append(f"| {name} | {r['vertices']} / {r['creases']} | {r['exact_couplings']} / "
+        lines.append(f"| {name} | {r['vertices']} / {r['creases']} / "
+                     f"{r['equations_baseline']} | {r['exact_couplings']} / "
                      f"{r['numerical_couplings']} | {_cell(r['ours'])} | "
                      f"{_cell(r['baseline'])} | {ratio:.2f}x |")
     for name, *_ in PATTERNS:
@@ -165,13 +173,14 @@ def table(results: Dict[str, object]) -> str:
             lines.append(f"| {name}, exact draw (no equation solving) | | | "
                          f"{draw['seconds'] * 1e3:.1f} ms, coupling residual "
                          f"{draw['residual']:.1e} rad | | |")
-    p = results['plan Miura-ori 10x10']
     lines += ['', '| plan | points | ours (checked, timed) | baseline continuation | '
-              'baseline / ours |', '|---|---|---|---|---|',
-              f"| Miura-ori {p['rows']}x{p['rows']}, flat to 120 deg | {p['points']} | "
-              f"{p['ours_s']:.2f} s | {p['baseline_s']:.2f} s, assignment at the end "
-              f"{'kept' if p['baseline_end']['assignment_kept'] else 'broken'} | "
-              f"{p['baseline_s'] / p['ours_s']:.2f}x |"]
+              'baseline / ours |', '|---|---|---|---|---|']
+    for rows in PLANS:
+        p = results[f'plan Miura-ori {rows}x{rows}']
+        lines.append(f"| Miura-ori {rows}x{rows} panels, flat to 120 deg | {p['points']} | "
+                     f"{p['ours_s']:.2f} s | {p['baseline_s']:.2f} s, assignment at the end "
+                     f"{'kept' if p['baseline_end']['assignment_kept'] else 'broken'} | "
+                     f"{p['baseline_s'] / p['ours_s']:.2f}x |")
     return '\n'.join(lines)
 
 

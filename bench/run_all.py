@@ -17,8 +17,9 @@ Every figure is a ratio to its baseline with the absolute times beside it:
   start-up (``engine_bench.py``), and its systems: Approach One against Approach Two, planar
   and spatial loops (``systems_bench.py``);
 * crease patterns with many vertices against a joint-angle Newton solver: closed
-  configurations of a Miura-ori 11x11 and a waterbomb tessellation 10x10, and a
-  flat-to-120-deg plan of a 10x10 Miura-ori (``pattern_bench.py``).
+  configurations of a Miura-ori of 11x11 cells (441 vertices) and a waterbomb tessellation
+  10x10, and flat-to-120-deg plans of Miura-ori of 10x10 and 20x20 panels
+  (``pattern_bench.py``).
 """
 
 import json
