@@ -337,3 +337,34 @@ def test_face_penetrations_are_every_pair_of_faces_that_cross(make):
         assert set(map(tuple, penetrations(pattern, coords).tolist())) == expected
         seen += len(expected)
     assert seen >= 5                                       # the test has teeth
+
+
+def test_two_groups_of_vertices_fold_apart_and_an_undriven_group_stays_flat():
+    """Two degree-4 vertices that share no crease (faces between them: a diamond): two
+    groups, each one degree of freedom.  A goal on one group leaves the other exactly flat
+    (vertex 8 has a straight line of creases through it, so its first step is solved from
+    a fold-angle start, which folded vertex 9 a little before); goals on both reach both."""
+    from fold_planner.patterns.exact_forest import exact_forest
+    from fold_planner.patterns.pattern_motion import plan_motion
+    from fold_planner.patterns.pattern_solve import dof_at_flat
+    coords = np.array([[0, 0], [2, 0], [4, 0], [4, 1], [4, 2], [2, 2], [0, 2], [0, 1], [1, 1],
+                       [3, 1.1]])
+    faces = [[0, 1, 8], [8, 1, 9, 5], [8, 5, 6, 7], [0, 8, 7], [1, 2, 9], [9, 2, 3],
+             [9, 3, 4, 5]]
+    pattern = crease_pattern(read_fold(fold_document(coords, faces, lambda u, v: 'U')))
+    a, b = pattern.vertices
+    assert (a.vertex, b.vertex, len(pattern.shared)) == (8, 9, 0)
+    system = CoupledPattern(pattern)
+    assert dof_at_flat(system) == 2 and exact_forest(system) is not None
+    edge = int(a.edges[0])
+    motion = plan_motion(pattern, {edge: 1.2})
+    assert motion.target_error < 1e-9
+    for state in motion.states:
+        check_state(pattern, state, {})
+        assert np.all(state.fold_angles[b.edges] == 0.0)
+    goal = {edge: 1.2, int(b.edges[0]): -0.9}
+    motion = plan_motion(pattern, goal)
+    assert motion.target_error < 1e-9
+    for state in motion.states:
+        check_state(pattern, state, {})
+    check_state(pattern, motion.states[-1], goal)

@@ -21,6 +21,7 @@ from typing import Dict, List, Optional, Tuple
 import numpy as np
 
 from fold_planner import budget
+from fold_planner.disjoint_sets import DisjointSets
 from fold_planner.errors import FoldInputError, StoppedPathError
 from fold_planner.patterns.bounded_step import bounded_step
 from fold_planner.patterns.coupled import CoupledPattern, PatternState
@@ -224,6 +225,7 @@ def fold_from_flat(system: CoupledPattern, goal: Dict[int, float], step: float =
     free = set(system.hinges().tolist())
     if not any(goal.values()):                           # flat meets it: no motion
         return [flat_state(system)]
+    goal = {**idle(system, goal), **goal}
     steps = max(1, int(np.ceil(max(abs(a) for a in goal.values()) / step)))
     driven = {e: a / steps for e, a in goal.items() if e not in free}
     rng = np.random.default_rng(rng)
@@ -238,6 +240,19 @@ def fold_from_flat(system: CoupledPattern, goal: Dict[int, float], step: float =
             furthest, stop = valid, hit or why              # a penetration before any stop
     raise StoppedPathError(f'goal: {stop}' + (f' (best of {tries} branches from flat)'
                                               if tries > 1 else ''), furthest)
+
+
+def idle(system: CoupledPattern, goal: Dict[int, float]) -> Dict[int, float]:
+    """Every crease of a group of interior vertices (joined by shared creases) that has no
+    crease in ``goal``, held flat (FOLD edge -> 0): a group the goal does not drive stays
+    flat instead of taking whatever small fold the first step's start gives it."""
+    pattern = system.pattern
+    groups = DisjointSets(len(pattern.vertices))
+    for u, v in pattern.shared_ends.tolist():
+        groups.union(u, v)
+    moved = {groups.find(k) for e in goal for k, _ in system.seen.get(e, ())}
+    return {e: 0.0 for k, vertex in enumerate(pattern.vertices)
+            if groups.find(k) not in moved for e in vertex.edges.tolist()}
 
 
 def _continued(first: PatternState, states: List[PatternState], goal: Dict, steps: int,
