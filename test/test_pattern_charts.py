@@ -178,7 +178,7 @@ def test_refining_a_path_keeps_its_points_and_meets_the_resolution(maker):
     stay, in order, every new one is checked in 3D, and no crease turns by more than asked
     (a path with many free modes keeps its way instead of being planned again)."""
     from pattern_makers import miura
-    from fold_planner.patterns.pattern_path import refined
+    from fold_planner.patterns.path_refinement import refined
     if maker == 'miura':
         pattern = crease_pattern(read_fold(miura(3, 3)))
         edge = int(next(e for e in pattern.creases if pattern.doc.edges_assignment[e] == 'V'))

@@ -24,8 +24,9 @@ from fold_planner.patterns.pattern_kinematics import panel_poses, panel_tree, ve
 from fold_planner.errors import NoPathError, PlanningError, StoppedPathError
 from fold_planner.patterns.exact_forest import exact_forest
 from fold_planner.patterns.joint_start import solver_of, vertex_start
+from fold_planner.patterns.path_refinement import refined
 from fold_planner.patterns.pattern_path import (chained, check_goal, checked, fold_from_flat,
-                                                kept, refined)
+                                                kept)
 from fold_planner.patterns.vertex_pattern import animation_document
 from fold_planner.planning import timing
 from fold_planner.planning.speed_profile import rest_to_rest

@@ -15,7 +15,6 @@ from the fold angles alone), and, for a physical path, no two faces penetrate.
 """
 
 import dataclasses
-import itertools
 from typing import Dict, List, Optional, Tuple
 
 import numpy as np
@@ -26,10 +25,10 @@ from fold_planner.errors import FoldInputError, StoppedPathError
 from fold_planner.patterns.bounded_step import bounded_step
 from fold_planner.patterns.coupled import CoupledPattern, PatternState
 from fold_planner.patterns.face_collision import first_penetrating
-from fold_planner.patterns.pattern_charts import carried, recharted
+from fold_planner.patterns.pattern_charts import recharted
 from fold_planner.patterns.pattern_kinematics import (closure_residual, panel_poses,
                                                       panel_tree, vertex_coords)
-from fold_planner.patterns.pattern_solve import kept_solve, off_assignment, solve_pattern
+from fold_planner.patterns.pattern_solve import off_assignment, solve_pattern
 from fold_planner.simplex.kinematics import wrap
 from fold_planner.tolerances import ANGLE_TOLERANCE_DEG, TOLERANCE
 
@@ -51,8 +50,8 @@ def flat_state(system: CoupledPattern) -> PatternState:
     return system.flat
 
 
-def _continuous(system: CoupledPattern, state: PatternState,
-                last: PatternState) -> PatternState:
+def continuous(system: CoupledPattern, state: PatternState,
+               last: PatternState) -> PatternState:
     """``state`` with a crease fully folded (within ``TOLERANCE`` of +-pi, which ``wrap``
     reads as +pi) given the sign it came from: a mountain at -pi stays -pi."""
     rho = state.fold_angles.copy()
@@ -64,8 +63,8 @@ def _continuous(system: CoupledPattern, state: PatternState,
     return dataclasses.replace(state, fold_angles=rho)
 
 
-def _broken(system: CoupledPattern, state: PatternState, last: PatternState,
-            limit: float) -> str:
+def broken(system: CoupledPattern, state: PatternState, last: PatternState,
+           limit: float) -> str:
     """Why ``state`` may not follow ``last`` on a path, or ''."""
     pattern = system.pattern
     rho = state.fold_angles[pattern.creases]
@@ -92,8 +91,8 @@ def chained(system: CoupledPattern, states: List[PatternState], jump: float = JU
     and why ('' for none)."""
     out = states[:1]
     for k, state in enumerate(states[1:], 1):
-        state = _continuous(system, state, out[-1])
-        why = _broken(system, state, out[-1], jump)
+        state = continuous(system, state, out[-1])
+        why = broken(system, state, out[-1], jump)
         if why:
             return out, f'the path stops at {k / (len(states) - 1):.0%} of the way: {why}'
         out.append(state)
@@ -280,15 +279,15 @@ def _continued(first: PatternState, states: List[PatternState], goal: Dict, step
             x, r = system.solve(x, signs, driven, _predicted(solved))
             solved = solved[-2:] + [x]
         miss = float(np.max(np.abs(r), initial=0.0))
-        state = _continuous(system, system.quick_state(x, signs, hinges), states[-1]) \
+        state = continuous(system, system.quick_state(x, signs, hinges), states[-1]) \
             if miss <= system.tolerance else None
-        why = _broken(system, state, states[-1], jump) if state is not None else \
+        why = broken(system, state, states[-1], jump) if state is not None else \
             f'no configuration in the same strata ({_worst(system, r, driven)})'
         if why or miss > system.floor:            # or met only to the tolerance
             bounded = bounded_step(system, driven, states[-1], states[-2] if k > 1 else None,
                                    hinges, rng)
-            bounded = None if bounded is None else _continuous(system, bounded, states[-1])
-            if bounded is None or _broken(bounded.system, bounded, states[-1], jump) or \
+            bounded = None if bounded is None else continuous(system, bounded, states[-1])
+            if bounded is None or broken(bounded.system, bounded, states[-1], jump) or \
                     (not why and bounded.coupling_residual >= miss):
                 if why:
                     return states, (f'the path stops at {share:.0%} of the way: {why}, nor '
@@ -315,103 +314,3 @@ def _worst(system: CoupledPattern, r: np.ndarray, driven: Dict[int, float]) -> s
     vertices = system.pattern.vertices
     return (f'residual {abs(r[k]):.3g} rad: vertices {vertices[u].vertex} and '
             f'{vertices[v].vertex} disagree on edge {shared[k]}')
-
-
-def refined(states: List[PatternState], goal: Dict[int, float], most: float,
-            jump: float = JUMP * STEP) -> Optional[List[PatternState]]:
-    """The path ``states`` from flat to ``goal`` (FOLD edge -> rad) with points inserted
-    where a crease turns by more than ``most`` rad between two: evenly along the straight
-    line between the two diagonals (DStretch is convex), each point moved back onto the
-    equations by the coupled solve with the goal's creases in proportion and the creases
-    flat at both ends held flat (one left a hair past 0 too,
-    :func:`~fold_planner.patterns.pattern_solve.kept_solve`), so the path keeps its way.
-    None when that does not serve: neighbours in different charts or strata, a point that
-    does not converge, or one that breaks a rule of the path."""
-    out = states[:1]
-    free = set(states[0].system.hinges().tolist())           # the same in every chart
-    for last, state in zip(states, states[1:]):
-        creases = state.system.pattern.creases
-        turn = float(np.abs(wrap(state.fold_angles[creases] - last.fold_angles[creases]))
-                     .max(initial=0.0))
-        count = int(np.ceil(turn / most))
-        if count > 1:
-            start = state.system.flat if last is states[0] else _in_charts(last, state)
-            if start is None or not all(np.all((a == b) | (a == 0))
-                                        for a, b in zip(start.signs, state.signs)):
-                return None
-            shares = np.arange(1, count) / count
-            inner = _between(start, state, shares, goal, free, out[-1], jump) or \
-                _bounded_between(last, state, shares, goal, free, out[-1], jump)
-            if inner is None:
-                return None
-            out += inner
-        out.append(state)
-    return out
-
-
-def _in_charts(a: PatternState, b: PatternState) -> Optional[PatternState]:
-    """``a`` in the charts of ``b`` (a singular triangle signed as in ``b``), or None when
-    they do not place it (:func:`~fold_planner.patterns.pattern_charts.carried`)."""
-    return a if a.system is b.system else carried(a, b.system, np.random.default_rng(0),
-                                                  like=b.signs)
-
-
-def _between(a: PatternState, b: PatternState, shares: np.ndarray, goal: Dict[int, float],
-             free: set, last: PatternState, jump: float) -> Optional[List[PatternState]]:
-    """The points ``shares`` of the way from ``a`` to ``b`` (one chart, ``b``'s strata)
-    after ``last`` (``free``: the hinges), or None (see :func:`refined`).
-
-    From flat the diagonals go with the square of the share (fold angles grow as the root
-    of a diagonal's change there).  A point that does not converge with the creases flat at
-    both ends held is tried again with those flat at ``b`` held too: a crease that reaches
-    0 between ``a`` and ``b`` stays there (on a face of DStretch, by its assignment)."""
-    system = b.system
-    flat_b = np.abs(b.fold_angles) <= TOLERANCE
-    holds = [np.flatnonzero(flat_b & (np.abs(a.fold_angles) <= TOLERANCE)),
-             np.flatnonzero(flat_b)]
-    holds = [{e: 0.0 for e in held.tolist() if e in system.seen} for held in holds]
-    out: List[PatternState] = []
-    for share in shares:
-        angles = {e: (1 - share) * a.fold_angles[e] + share * b.fold_angles[e] for e in goal}
-        along = share ** 2 if a is system.flat else share
-        state = None
-        chord = a.stacked + along * (b.stacked - a.stacked)
-        starts = [chord] + ([last.stacked] if last.system is system else [])
-        for held, start in itertools.product(
-                holds[:1] if len(holds[0]) == len(holds[1]) else holds, starts):
-            driven = {**held, **{e: v for e, v in angles.items() if e not in free}}
-            x, r = kept_solve(system, start, b.signs, driven)
-            if np.max(np.abs(r), initial=0.0) <= system.floor:       # as exact as its ends
-                state = _continuous(system, system.quick_state(
-                    x, b.signs, {e: v for e, v in angles.items() if e in free}), last)
-                break
-        if state is None or _broken(system, state, last, jump):
-            return None
-        out.append(state)
-        last = state
-    return out
-
-
-def _bounded_between(a: PatternState, b: PatternState, shares: np.ndarray,
-                     goal: Dict[int, float], free: set, last: PatternState,
-                     jump: float) -> Optional[List[PatternState]]:
-    """:func:`_between` by bounded steps (:func:`~fold_planner.patterns.bounded_step.
-    bounded_step`), each from the fold angles on the straight line between ``a``'s and
-    ``b``'s, in whatever charts and strata have room there: for an interval whose
-    diagonals' chord leaves the strata (near flat, a vertex with free modes swings through
-    faces of its DStretch that its ends are both off)."""
-    creases = b.system.pattern.creases
-    turn = wrap(b.fold_angles[creases] - a.fold_angles[creases])
-    rng = np.random.default_rng(0)
-    out: List[PatternState] = []
-    for share in shares:
-        angles = {e: (1 - share) * a.fold_angles[e] + share * b.fold_angles[e] for e in goal}
-        state = bounded_step(last.system, {e: v for e, v in angles.items() if e not in free},
-                             last, None, {e: v for e, v in angles.items() if e in free}, rng,
-                             a.fold_angles[creases] + share * turn)
-        state = None if state is None else _continuous(state.system, state, last)
-        if state is None or _broken(state.system, state, last, jump):
-            return None
-        out.append(state)
-        last = state
-    return out
