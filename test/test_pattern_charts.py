@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from pattern_checks import check_state, placed
-from pattern_makers import huffman_grid, waterbomb
+from pattern_makers import huffman_grid, miura, waterbomb
 from fold_planner.errors import FoldInputError, NoPathError
 from fold_planner.patterns.coupled import CoupledPattern
 from fold_planner.patterns.crease_pattern import crease_pattern
@@ -143,6 +143,37 @@ def test_a_waterbomb_path_that_stops_on_one_branch_from_flat_is_found_on_another
         fold_from_flat(system, {58: 0.5}, tries=1)
     states = fold_from_flat(system, {58: 0.5})
     _checked_path(pattern, states, 58, 0.5)
+
+
+@pytest.mark.parametrize('make, letter, degrees', [
+    (lambda: miura(3, 3), 'V', (70, 40, 120)), (lambda: waterbomb(2, 2), 'M', (-20, -35)),
+    (lambda: huffman_grid(4), None, (45, 20, 60))])
+def test_motions_between_folded_states_go_straight_without_unfolding(make, letter, degrees):
+    """From flat to the first angle, then straight on to each next one (never through flat):
+    every state checked in 3D with no penetration, the driven crease moving monotonically
+    between the two angles, and the path from flat carried on."""
+    pattern = crease_pattern(read_fold(make()))
+    edge = 18 if letter is None else int(next(e for e in pattern.shared
+                                              if pattern.doc.edges_assignment[e] == letter))
+    motion = plan_motion(pattern, {edge: np.radians(degrees[0])})
+    for a, b in zip(degrees, degrees[1:]):
+        back = motion.path_from_flat
+        motion = plan_motion(pattern, {edge: np.radians(b)}, back=back)
+        assert motion.origin == back and motion.target_error < 1e-9
+        _checked_path(pattern, motion.states, edge, np.radians(b))
+        q = np.degrees(motion.positions[:, pattern.creases.tolist().index(edge)])
+        assert np.all(np.diff(q) * np.sign(b - a) >= -1e-9)
+        assert np.abs(np.diff(motion.positions, axis=0)).max() <= RESOLUTION * (1 + 1e-9)
+    assert not np.any(motion.path_from_flat[0].fold_angles)
+    if letter == 'M':
+        # -35 to -10 deg: the straight path stops (a valley crease would go below 0 at the
+        # end), so the motion goes back through flat the way it came, and on
+        back = motion.path_from_flat
+        motion = plan_motion(pattern, {edge: np.radians(-10)}, back=back)
+        assert motion.target_error < 1e-9
+        _checked_path(pattern, motion.states, edge, np.radians(-10))
+        if not motion.origin:
+            assert np.allclose(motion.positions[len(back) - 1], 0.0)
 
 
 def test_a_waterbomb_motion_is_timed_within_the_resolution_and_refuses_a_wrong_side():

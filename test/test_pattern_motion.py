@@ -63,9 +63,10 @@ def test_the_solver_angles_of_a_state_equal_its_forward_kinematics(miura_3x3, fo
 
 
 @pytest.mark.parametrize('kept', [2, 3, MIN_POINTS, None])
-def test_motions_from_a_folded_state_go_back_the_way_it_came(miura_3x3, folded, kept):
-    """From the state at point ``kept - 1`` of a motion (the node's state after a cancel),
-    back to flat at rest, then to another goal; short pieces are timed too."""
+def test_motions_from_a_folded_state_go_on_or_back_the_way_it_came(miura_3x3, folded, kept):
+    """From the state at point ``kept - 1`` of a motion (the node's state after a cancel):
+    straight on to another goal, or back to flat the way it came, at rest at both ends;
+    short pieces are timed too."""
     edge, motion = folded
     back = motion.states[:kept] if kept else motion.states
     other = int(next(e for e in miura_3x3.creases if miura_3x3.doc.edges_assignment[e] == 'M'))
@@ -75,13 +76,15 @@ def test_motions_from_a_folded_state_go_back_the_way_it_came(miura_3x3, folded, 
         assert np.all(np.diff(again.times) > 0)
         assert again.duration >= again.time_optimal_bound > 0
         assert np.allclose(again.positions[0], back[-1].fold_angles[miura_3x3.creases])
-        flat = len(back) - 1                       # at rest at flat, then on
-        assert np.allclose(again.positions[flat], 0.0)
-        assert np.allclose(again.velocities[[0, flat, -1]], 0.0)
-        if goal:
-            assert again.target_error < 1e-9
-        else:
-            assert len(again.states) == len(back)
+        assert np.allclose(again.velocities[[0, -1]], 0.0)
+        if goal:                                   # straight on, never through flat
+            assert again.target_error < 1e-9 and again.origin == tuple(back)
+            assert not np.any(np.all(np.abs(again.positions[1:]) < 1e-9, axis=1))
+            path = again.path_from_flat
+            assert path[0] is back[0] and path[-1] is again.states[-1]
+        else:                                      # back the way it came, at rest at flat
+            assert len(again.states) == len(back) and not again.origin
+            assert np.allclose(again.positions[-1], 0.0)
         assert np.abs(np.diff(again.positions, axis=0)).max() <= RESOLUTION * (1 + 1e-9)
 
 

@@ -63,7 +63,7 @@ def check_published(pattern, joints: JointState, poses: PoseArray) -> None:
     assert np.all(rho[letters == 'M'] <= 1e-12) and np.all(rho[letters == 'V'] >= -1e-12)
 
 
-def test_the_node_serves_a_miura_ori_and_folds_it_to_a_goal_and_back(sheet):
+def test_the_node_serves_a_miura_ori_and_folds_it_to_a_goal_on_and_back(sheet):
     path, pattern = sheet
     ns = f'/sheet{next(_RUNS)}'
     node_name = ns + '/fold_planner_node/'
@@ -105,6 +105,18 @@ def test_the_node_serves_a_miura_ori_and_folds_it_to_a_goal_and_back(sheet):
         probe.wait_for(lambda: len(poses) > count + 1)       # published at rest at the goal
         assert node.current.deformation.fold_angles[column] == pytest.approx(np.radians(70))
         check_published(pattern, joints[-1], poses[-1])
+        # on to 40 deg: straight from the folded state, never through flat
+        on = FoldGoal(type=FoldGoal.TYPE_FOLD_ANGLES, creases=[edge],
+                      fold_angles=[np.radians(40.0)])
+        res = probe.call(PlanPath, node_name + 'plan_path', PlanPath.Request(goal=on, **FAST))
+        assert res.success, res.message
+        q = np.array([p.positions[column] for p in res.trajectory.points])
+        assert q[0] == pytest.approx(np.radians(70.0)) and q.min() > np.radians(40.0) - 1e-9
+        handle = probe.send_goal(ExecutePath, node_name + 'execute_path',
+                                 ExecutePath.Goal(goal=on, **FAST), [])
+        response = probe.result(handle)
+        assert response.status == GoalStatus.STATUS_SUCCEEDED, response.result.message
+        assert node.current.deformation.fold_angles[column] == pytest.approx(np.radians(40))
         # back to flat, the way it came
         handle = probe.send_goal(ExecutePath, node_name + 'execute_path', ExecutePath.Goal(
             goal=FoldGoal(type=FoldGoal.TYPE_FLAT), **FAST), [])

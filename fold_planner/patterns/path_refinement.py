@@ -43,7 +43,8 @@ def refined(states: List[PatternState], goal: Dict[int, float], most: float,
                      .max(initial=0.0))
         count = int(np.ceil(turn / most))
         if count > 1:
-            start = state.system.flat if last is states[0] else _in_charts(last, state)
+            start = state.system.flat if last is states[0] and not np.any(
+                last.fold_angles) else _in_charts(last, state)       # from flat, or on
             if start is None or not all(np.all((a == b) | (a == 0))
                                         for a, b in zip(start.signs, state.signs)):
                 return None

@@ -7,8 +7,10 @@ segment`); one that breaks a rule of a path is reported (no other path is search
 Otherwise the path is :func:`~fold_planner.patterns.pattern_path.fold_from_flat` with steps
 small enough that no crease turns by more than ``resolution`` between two points (tried once
 ``COARSE`` times coarser on the driven creases, then again scaled by the largest turn seen).  A
-motion from a folded state first goes back to flat the way that state was reached (the
-reversed path of ``back``, checked again in 3D), at rest at flat.
+motion from a folded state goes straight to the goal where that path keeps every rule
+(:func:`~fold_planner.patterns.pattern_path.fold_between`); else, and for the goal flat, it
+first goes back to flat the way that state was reached (the reversed path of ``back``,
+checked again in 3D), at rest at flat.
 Its crease angles are timed rest to rest under per-crease velocity and acceleration limits
 by the planner's own profile (:func:`~fold_planner.planning.speed_profile.rest_to_rest`).
 """
@@ -25,8 +27,8 @@ from fold_planner.errors import NoPathError, PlanningError, StoppedPathError
 from fold_planner.patterns.exact_forest import exact_forest
 from fold_planner.patterns.joint_start import solver_of, vertex_start
 from fold_planner.patterns.path_refinement import refined
-from fold_planner.patterns.pattern_path import (chained, check_goal, checked, fold_from_flat,
-                                                kept)
+from fold_planner.patterns.pattern_path import (chained, check_goal, checked, fold_between,
+                                                fold_from_flat, kept)
 from fold_planner.patterns.vertex_pattern import animation_document
 from fold_planner.planning import timing
 from fold_planner.planning.speed_profile import rest_to_rest
@@ -49,11 +51,16 @@ NEAR_TARGET, DENSE = 1e-3, 2
 #: Passes that shrink the step until no crease turns by more than the resolution, and the
 #: margin they aim below it (the largest turn is not quite proportional to the step).
 PASSES, MARGIN = 4, 0.97
+#: Longest path from flat (states) that a motion from a folded state straight to its goal
+#: extends (its ``origin``); beyond it the motion goes back through flat, which starts the
+#: path anew, so that a node's memory of how it got where it is stays bounded.
+HISTORY = 5000
 
 
 @dataclass(frozen=True, eq=False)
 class PatternMotion:
-    """A timed path of a pattern from flat.
+    """A timed path of a pattern: from flat, from a folded state back through flat, or
+    from a folded state straight to the goal.
 
     Attributes
     ----------
@@ -69,6 +76,10 @@ class PatternMotion:
     time_optimal_bound : float
         s, a lower bound on any motion along this path within the limits (per rest-to-rest
         piece, the bang-bang time of the crease that moves furthest).
+    origin : tuple of PatternState
+        The path from flat to the first state of a motion from a folded state straight to
+        the goal (its last is ``states[0]``); empty when the motion starts at flat or goes
+        back through it.
     """
 
     states: List[PatternState]
@@ -79,6 +90,7 @@ class PatternMotion:
     coords: np.ndarray
     target_error: float
     time_optimal_bound: float
+    origin: Tuple[PatternState, ...] = ()
 
     @property
     def coupling_residual(self) -> float:
@@ -89,6 +101,15 @@ class PatternMotion:
     def duration(self) -> float:
         """s."""
         return float(self.times[-1])
+
+    @property
+    def path_from_flat(self) -> Tuple[PatternState, ...]:
+        """The path from flat to the last state (``back`` of the next motion): ``origin``
+        and the states after the first, or the states from the last at flat on."""
+        if self.origin:
+            return self.origin + tuple(self.states[1:])
+        at = max((k for k, s in enumerate(self.states) if not np.any(s.fold_angles)), default=0)
+        return tuple(self.states[at:])
 
 
 def _exact_path(system: CoupledPattern, goal: Dict[int, float], resolution: float,
@@ -208,8 +229,9 @@ def plan_motion(pattern: CreasePattern, goal: Dict[int, float], max_velocity=1.0
                 max_acceleration=2.0, resolution: float = timing.RESOLUTION,
                 rng=0, back: Sequence[PatternState] = (), physical: bool = True,
                 tolerance: float = IK_TOLERANCE) -> PatternMotion:
-    """Fold ``pattern`` from flat to ``goal`` (FOLD edge -> rad) in time; from the last state
-    of ``back`` (a path from flat, e.g. a former motion's states) back to flat first.  With
+    """Fold ``pattern`` to ``goal`` (FOLD edge -> rad) in time: from flat, or from the last
+    state of ``back`` (a path from flat, e.g. a former motion's ``path_from_flat``) straight
+    to the goal where that path keeps every rule, else back to flat first.  With
     ``physical`` no two faces penetrate (the assignment and +-pi hold either way);
     ``tolerance`` (rad) as in :class:`CoupledPattern`.
 
@@ -238,24 +260,52 @@ def plan_motion(pattern: CreasePattern, goal: Dict[int, float], max_velocity=1.0
         if len(back) > 1 else ''
     if why:                      # planned as a linkage: the way back is not physical
         raise NoPathError(f'goal: {why}')
+    limits = (vmax, amax, resolution)
+    direct = _direct(back[-1], wanted, resolution, rng, physical) \
+        if 1 < len(back) <= HISTORY and wanted else None
+    if direct is not None:
+        return _motion(pattern, [direct], goal, limits, tuple(back))
     pieces = [list(back)[::-1]] if len(back) > 1 else []
     try:
         forward = _path(system, wanted, resolution, rng, physical)
     except StoppedPathError as err:
-        raise _stopped(system, err, goal, pieces, (vmax, amax, resolution)) from None
+        raise _stopped(system, err, goal, pieces, limits) from None
     return _motion(pattern, pieces + [forward] if len(forward) > 1 or not pieces else pieces,
-                   goal, (vmax, amax, resolution))
+                   goal, limits)
+
+
+def _direct(start: PatternState, goal: Dict[int, float], resolution: float, rng,
+            physical: bool) -> Optional[List[PatternState]]:
+    """A checked path from the folded ``start`` straight to ``goal``
+    (:func:`~fold_planner.patterns.pattern_path.fold_between`, steps of the resolution,
+    refined or planned again with smaller steps where another crease turns more, as
+    :func:`_path` does), or None where it stops (the caller goes through flat)."""
+    creases, step = start.system.pattern.creases, resolution
+    try:
+        states = fold_between(start, goal, step, rng, physical)
+        for _ in range(PASSES):
+            turn = _turn(states, creases)
+            if turn <= resolution:
+                return None if kept(start.system, states, physical)[1] else states
+            step *= MARGIN * resolution / turn
+            states = refined(states, goal, MARGIN * resolution) or \
+                fold_between(start, goal, step, rng, physical)
+    except PlanningError:
+        pass
+    return None
 
 
 def _motion(pattern: CreasePattern, pieces: List[List[PatternState]], goal: Dict[int, float],
-            limits) -> PatternMotion:
+            limits, origin: Tuple[PatternState, ...] = ()) -> PatternMotion:
     """The timed motion along consecutive paths (``limits``: the velocity and acceleration
-    limits (C,) and the resolution, as :func:`_timed`), its miss of ``goal`` measured."""
+    limits (C,) and the resolution, as :func:`_timed`), its miss of ``goal`` measured;
+    ``origin`` as :class:`PatternMotion` has it."""
     states, times, q, vel, acc, bound = _timed(pieces, pattern.creases, *limits)
     coords = vertex_coords(pattern, *panel_poses(pattern, np.array([s.fold_angles
                                                                     for s in states]),
                                                  panel_tree(pattern)))
-    return PatternMotion(states, times, q, vel, acc, coords, _miss(states[-1], goal)[0], bound)
+    return PatternMotion(states, times, q, vel, acc, coords, _miss(states[-1], goal)[0], bound,
+                         origin)
 
 
 def _miss(state: PatternState, goal: Dict[int, float]) -> Tuple[float, int]:

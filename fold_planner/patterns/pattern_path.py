@@ -241,41 +241,73 @@ def fold_from_flat(system: CoupledPattern, goal: Dict[int, float], step: float =
                                               if tries > 1 else ''), furthest)
 
 
-def idle(system: CoupledPattern, goal: Dict[int, float]) -> Dict[int, float]:
+def fold_between(start: PatternState, goal: Dict[int, float], step: float = STEP, rng=0,
+                 physical: bool = True) -> List[PatternState]:
+    """States from ``start`` (first; a folded state, in its charts and strata) straight to
+    ``goal`` (FOLD edge -> rad; last): the goal's creases move in equal steps of at most
+    ``step`` rad from their angles at ``start``, the rest solved as in
+    :func:`fold_from_flat` (a group of vertices with no goal crease stays where it is).
+    One branch is tried; the caller may go through flat instead.
+
+    Raises
+    ------
+    FoldInputError
+        As :func:`fold_from_flat`.
+    StoppedPathError
+        Where and why it stops, and its valid part (``path``).
+    """
+    system = start.system
+    goal = check_goal(system, goal)
+    base = start.fold_angles
+    goal = {**idle(system, goal, base), **goal}
+    steps = max(1, int(np.ceil(max(abs(a - base[e]) for e, a in goal.items()) / step)))
+    states, why = _continued(None, [start], goal, steps, JUMP * step, rng)
+    valid, hit = kept(system, states, physical)
+    if hit or why:
+        raise StoppedPathError(f'goal: from the folded start, {hit or why}', valid)
+    return states
+
+
+def idle(system: CoupledPattern, goal: Dict[int, float],
+         base: Optional[np.ndarray] = None) -> Dict[int, float]:
     """Every crease of a group of interior vertices (joined by shared creases) that has no
-    crease in ``goal``, held flat (FOLD edge -> 0): a group the goal does not drive stays
-    flat instead of taking whatever small fold the first step's start gives it."""
+    crease in ``goal``, held where it is (FOLD edge -> its angle in ``base``, rad by FOLD
+    edge; flat when None): a group the goal does not drive stays put instead of taking
+    whatever small fold the first step's start gives it."""
     pattern = system.pattern
     groups = DisjointSets(len(pattern.vertices))
     for u, v in pattern.shared_ends.tolist():
         groups.union(u, v)
     moved = {groups.find(k) for e in goal for k, _ in system.seen.get(e, ())}
-    return {e: 0.0 for k, vertex in enumerate(pattern.vertices)
-            if groups.find(k) not in moved for e in vertex.edges.tolist()}
+    return {e: 0.0 if base is None else float(base[e]) for k, vertex in
+            enumerate(pattern.vertices) if groups.find(k) not in moved
+            for e in vertex.edges.tolist()}
 
 
-def _continued(first: PatternState, states: List[PatternState], goal: Dict, steps: int,
-               jump: float, rng) -> Tuple[List[PatternState], str]:
-    """The path on from ``states`` (flat) in ``steps`` equal steps of the driven creases,
-    the first solved already (``first``), and why it stopped ('' when it reached the goal).
+def _continued(first: Optional[PatternState], states: List[PatternState], goal: Dict,
+               steps: int, jump: float, rng) -> Tuple[List[PatternState], str]:
+    """The path on from ``states`` (its start) in ``steps`` equal steps of the driven
+    creases from their angles at ``states[0]``, the first solved already (``first``; None
+    to solve it from the start too), and why it stopped ('' when it reached the goal).
 
     Each step is solved from the last in its strata; a step that has no configuration there
     or breaks a rule is solved again in fold angles with the assignment as bounds
-    (:func:`~fold_planner.patterns.bounded_step.bounded_step`).  Where a vertex's tree
-    comes near degenerate (a diagonal near 0 or pi, a triangle near flat), the path goes on
-    in a chart with more room there (:func:`~fold_planner.patterns.pattern_charts.
-    recharted`)."""
-    system = first.system
+    (:func:`_bounded`).  Where a vertex's tree comes near degenerate (a diagonal near 0 or
+    pi, a triangle near flat), the path goes on in a chart with more room there
+    (:func:`~fold_planner.patterns.pattern_charts.recharted`)."""
+    last = first or states[-1]
+    system, solved, signs = last.system, [last.stacked], last.signs
     free = set(system.hinges().tolist())
     rng = np.random.default_rng(rng)
-    solved, signs = [first.stacked], first.signs
+    base = states[0].fold_angles
     for k in range(1, steps + 1):
         budget.check()
         share = k / steps
-        driven = {e: a * share for e, a in goal.items() if e not in free}
-        hinges = {e: a * share for e, a in goal.items() if e in free}
+        at = {e: base[e] + (a - base[e]) * share for e, a in goal.items()}
+        driven = {e: v for e, v in at.items() if e not in free}
+        hinges = {e: v for e, v in at.items() if e in free}
         x, r = solved[-1], np.zeros(0)
-        if k > 1:
+        if k > 1 or first is None:
             x, r = system.solve(x, signs, driven, _predicted(solved))
             solved = solved[-2:] + [x]
         miss = float(np.max(np.abs(r), initial=0.0))
@@ -284,11 +316,8 @@ def _continued(first: PatternState, states: List[PatternState], goal: Dict, step
         why = broken(system, state, states[-1], jump) if state is not None else \
             f'no configuration in the same strata ({_worst(system, r, driven)})'
         if why or miss > system.floor:            # or met only to the tolerance
-            bounded = bounded_step(system, driven, states[-1], states[-2] if k > 1 else None,
-                                   hinges, rng)
-            bounded = None if bounded is None else continuous(system, bounded, states[-1])
-            if bounded is None or broken(bounded.system, bounded, states[-1], jump) or \
-                    (not why and bounded.coupling_residual >= miss):
+            bounded = _bounded(system, driven, states, hinges, rng, jump)
+            if bounded is None or (not why and bounded.coupling_residual >= miss):
                 if why:
                     return states, (f'the path stops at {share:.0%} of the way: {why}, nor '
                                     'is it met with the assignment as bounds')
@@ -301,6 +330,20 @@ def _continued(first: PatternState, states: List[PatternState], goal: Dict, step
         if moved is not state:
             system, solved, signs = moved.system, [moved.stacked], moved.signs
     return states, ''
+
+
+def _bounded(system: CoupledPattern, driven: Dict[int, float], states: List[PatternState],
+             hinges: Dict[int, float], rng, jump: float) -> Optional[PatternState]:
+    """The step after ``states`` by :func:`~fold_planner.patterns.bounded_step.
+    bounded_step` (its first from a folded start predicted at that start), or None where
+    it fails or breaks a rule of a path."""
+    last = states[-1]
+    before = states[-2] if len(states) > 1 else None
+    ahead = None if before is not None or not np.any(last.fold_angles) else \
+        last.fold_angles[system.pattern.creases]
+    state = bounded_step(system, driven, last, before, hinges, rng, ahead)
+    state = None if state is None else continuous(system, state, last)
+    return None if state is None or broken(state.system, state, last, jump) else state
 
 
 def _worst(system: CoupledPattern, r: np.ndarray, driven: Dict[int, float]) -> str:

@@ -9,8 +9,9 @@ folded faces as one TRIANGLE_LIST mesh and the creases as one LINE_LIST (mountai
 valley blue, free grey).  ``PlanPath`` (empty ``fold`` and ``start``) and ``ExecutePath``
 plan from the node's current state to ``target``, ``flat`` or ``fold_angles`` goals (their
 ``creases`` are FOLD edge indices) with
-:func:`~fold_planner.patterns.pattern_motion.plan_motion`: from a folded state, back to
-flat the way it was reached, then on to the goal.
+:func:`~fold_planner.patterns.pattern_motion.plan_motion`: from a folded state straight
+to the goal where that path keeps every rule, else (and to flat) back to flat the way it was
+reached, then on to the goal.
 """
 
 from dataclasses import dataclass
@@ -206,6 +207,8 @@ class SheetPlan:
     def pose_at(self, k: int) -> SheetPose:
         """The pose of point ``k``, with its path from flat."""
         states, j = self.motion.states, self._flat
+        if self.motion.origin:                       # straight from a folded start
+            return self._sheet.pose(self.motion.origin + tuple(states[1:k + 1]))
         path = states[j:k + 1] if k >= j else states[k:j + 1][::-1]
         return self._sheet.pose(tuple(path))
 
