@@ -230,10 +230,12 @@ def _plan_many(pattern: CreasePattern, args) -> str:
               'points': len(motion.times), 'frames': len(motion.times),
               'duration': motion.duration, 'time_optimal_bound': motion.time_optimal_bound,
               'interior_vertices': len(pattern.vertices),
-              'coupling_residual': motion.coupling_residual}
+              'coupling_residual': motion.coupling_residual,
+              'dof_at_end': motion.states[-1].system.freedom(motion.states[-1])}
     if args.json:
         return json.dumps(report)
     return '\n'.join([f"reached: {report['reached']} (largest target error "
                       f"{report['target_error_deg']:.3g} deg)",
-                      f"trajectory: {report['points']} points, {report['duration']:.3f} s",
+                      f"trajectory: {report['points']} points, {report['duration']:.3f} s; "
+                      f"{report['dof_at_end']} degrees of freedom at the end",
                       f"wrote {args.out}: {report['frames']} frames"])

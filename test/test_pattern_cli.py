@@ -161,6 +161,8 @@ def test_plan_of_many_vertices_writes_a_rigid_animation(tmp_path, maker, degrees
     report = json.loads(out.stdout)
     assert report['reached'] and report['interior_vertices'] == 6
     assert 0 < report['time_optimal_bound'] <= report['duration']
+    # Miura-ori: 1; the waterbomb: its 29 creases less 3 per vertex (as next to flat)
+    assert report['dof_at_end'] == (1 if maker == 'miura' else 29 - 3 * 6)
     with open(tmp_path / 'o.fold', encoding='utf-8') as stream:
         frames = json.load(stream)['file_frames']
     assert len(frames) == report['frames'] >= 2
