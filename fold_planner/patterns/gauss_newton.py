@@ -20,7 +20,7 @@ import scipy.sparse.linalg
 #: the equations do not see stay put.
 NEWTON_DAMPING = 1e-12
 #: Most unknowns whose steps are solved dense (sparse factorisations cost more below).
-DENSE_STEP = 400
+DENSE_STEP = 250
 
 
 def gauss_newton_step(jac, r: np.ndarray, held=None) -> np.ndarray:
