@@ -256,15 +256,15 @@ def plan_motion(pattern: CreasePattern, goal: Dict[int, float], max_velocity=1.0
     resolution = min(timing.check_resolution(resolution), FRAME_STEP)
     system = CoupledPattern(pattern, tolerance)
     wanted = check_goal(system, goal)            # the miss is measured from ``goal`` itself
-    why = checked(system, list(back)[::-1], physical, 'the way back to flat') \
-        if len(back) > 1 else ''
-    if why:                      # planned as a linkage: the way back is not physical
-        raise NoPathError(f'goal: {why}')
     limits = (vmax, amax, resolution)
     direct = _direct(back[-1], wanted, resolution, rng, physical) \
         if 1 < len(back) <= HISTORY and wanted else None
     if direct is not None:
         return _motion(pattern, [direct], goal, limits, tuple(back))
+    why = checked(system, list(back)[::-1], physical, 'the way back to flat') \
+        if len(back) > 1 else ''
+    if why:                      # planned as a linkage: the way back is not physical
+        raise NoPathError(f'goal: {why}')
     pieces = [list(back)[::-1]] if len(back) > 1 else []
     try:
         forward = _path(system, wanted, resolution, rng, physical)
