@@ -260,6 +260,24 @@ def test_the_waterbomb_tessellation_is_solved_from_a_bounded_fold_angle_start():
     check_state(pattern, state, {edge: 1.0})
 
 
+def test_a_hinge_the_goal_does_not_name_stays_where_it_is():
+    """Three squares: hinge 3 to 8 deg, then hinge 5 to 60 deg straight on; hinge 3 keeps
+    its 8 deg at every point.  A goal where the sheet already is gives no motion."""
+    from fold_planner.patterns.pattern_motion import plan_motion
+    coords = np.array([[0, 0], [1, 0], [2, 0], [3, 0], [0, 1], [1, 1], [2, 1], [3, 1]])
+    doc = fold_document(coords, [[0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6]], lambda u, v: 'V')
+    pattern = crease_pattern(read_fold(doc))
+    assert pattern.creases.tolist() == [3, 5]
+    first = plan_motion(pattern, {3: np.radians(8)})
+    motion = plan_motion(pattern, {5: np.radians(60)}, back=first.path_from_flat)
+    assert motion.origin and motion.target_error < 1e-12
+    assert np.allclose(motion.positions[:, 0], np.radians(8), atol=1e-15)
+    for state in motion.states:
+        check_state(pattern, state, {3: np.radians(8)})
+    still = plan_motion(pattern, {5: np.radians(60)}, back=motion.path_from_flat)
+    assert len(still.states) == 1 and still.duration == 0.0 and still.target_error < 1e-12
+
+
 def test_a_flat_facet_crease_splits_a_panel_that_stays_flat(tmp_path):
     """A Miura-ori 3x3 with one panel cut by an F diagonal folds as the uncut one (the F
     crease is no joint), both halves of the panel coplanar at every point of a plan; the

@@ -269,7 +269,7 @@ def plan_motion(pattern: CreasePattern, goal: Dict[int, float], max_velocity=1.0
     try:
         forward = _path(system, wanted, resolution, rng, physical)
     except StoppedPathError as err:
-        raise _stopped(system, err, goal, pieces, limits) from None
+        raise _stopped(system, err, goal, pieces, limits, physical) from None
     return _motion(pattern, pieces + [forward] if len(forward) > 1 or not pieces else pieces,
                    goal, limits)
 
@@ -316,11 +316,11 @@ def _miss(state: PatternState, goal: Dict[int, float]) -> Tuple[float, int]:
 
 
 def _stopped(system: CoupledPattern, err: StoppedPathError, goal: Dict[int, float],
-             pieces: List[List[PatternState]], limits) -> StoppedPathError:
+             pieces: List[List[PatternState]], limits, physical: bool) -> StoppedPathError:
     """``err`` of a path to ``goal`` after ``pieces`` (the way back to flat), with the
     furthest configuration reached: its measured miss in the message, and the valid part
     of the path timed as ``motion`` where its creases turn by at most the resolution per
-    point (refined as in :func:`_path`; else None)."""
+    point (refined as in :func:`_path`, the points inserted checked again; else None)."""
     path: Optional[List[PatternState]] = err.path
     if len(err.path) < 2:
         return err
@@ -329,8 +329,9 @@ def _stopped(system: CoupledPattern, err: StoppedPathError, goal: Dict[int, floa
         if path is None or _turn(path, creases) <= resolution:
             break
         path = refined(path, goal, MARGIN * resolution)
-    motion = _motion(system.pattern, pieces + [path], goal, limits) \
-        if path is not None and _turn(path, creases) <= resolution else None
+    kept_all = path is not None and _turn(path, creases) <= resolution and \
+        not kept(system, path, physical)[1]
+    motion = _motion(system.pattern, pieces + [path], goal, limits) if kept_all else None
     miss, e = _miss(err.path[-1], goal)
     steps = len(err.path) - 1
     return StoppedPathError(

@@ -260,7 +260,10 @@ def fold_between(start: PatternState, goal: Dict[int, float], step: float = STEP
     goal = check_goal(system, goal)
     base = start.fold_angles
     goal = {**idle(system, goal, base), **goal}
-    steps = max(1, int(np.ceil(max(abs(a - base[e]) for e, a in goal.items()) / step)))
+    largest = max(abs(a - base[e]) for e, a in goal.items())
+    if largest <= TOLERANCE:                             # there already: no motion
+        return [start]
+    steps = max(1, int(np.ceil(largest / step)))
     states, why = _continued(None, [start], goal, steps, JUMP * step, rng)
     valid, hit = kept(system, states, physical)
     if hit or why:
@@ -271,17 +274,18 @@ def fold_between(start: PatternState, goal: Dict[int, float], step: float = STEP
 def idle(system: CoupledPattern, goal: Dict[int, float],
          base: Optional[np.ndarray] = None) -> Dict[int, float]:
     """Every crease of a group of interior vertices (joined by shared creases) that has no
-    crease in ``goal``, held where it is (FOLD edge -> its angle in ``base``, rad by FOLD
-    edge; flat when None): a group the goal does not drive stays put instead of taking
-    whatever small fold the first step's start gives it."""
+    crease in ``goal``, and every free hinge not in it, held where it is (FOLD edge -> its
+    angle in ``base``, rad by FOLD edge; flat when None): a group the goal does not drive
+    stays put instead of taking whatever small fold the first step's start gives it."""
     pattern = system.pattern
     groups = DisjointSets(len(pattern.vertices))
     for u, v in pattern.shared_ends.tolist():
         groups.union(u, v)
     moved = {groups.find(k) for e in goal for k, _ in system.seen.get(e, ())}
-    return {e: 0.0 if base is None else float(base[e]) for k, vertex in
-            enumerate(pattern.vertices) if groups.find(k) not in moved
-            for e in vertex.edges.tolist()}
+    held = [e for k, vertex in enumerate(pattern.vertices) if groups.find(k) not in moved
+            for e in vertex.edges.tolist()]
+    held += [int(e) for e in system.hinges() if int(e) not in goal]
+    return {e: 0.0 if base is None else float(base[e]) for e in held}
 
 
 def _continued(first: Optional[PatternState], states: List[PatternState], goal: Dict,

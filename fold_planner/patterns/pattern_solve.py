@@ -132,9 +132,10 @@ def off_assignment(pattern, state: PatternState) -> str:
         return ''
     e = int(pattern.creases[hit[0]])
     at = [v.vertex for v in pattern.vertices if e in v.edges]
+    where = f' (at interior {"vertices" if len(at) > 1 else "vertex"} ' \
+        f'{" and ".join(map(str, at))})' if at else ' (a hinge)'
     return (f'edge {e} ({pattern.doc.edges_assignment[e]}) reaches '
-            f'{np.degrees(state.fold_angles[e]):+.3f} deg (at interior '
-            f'{"vertices" if len(at) > 1 else "vertex"} {" and ".join(map(str, at))})')
+            f'{np.degrees(state.fold_angles[e]):+.3f} deg{where}')
 
 
 def kept_solve(system: CoupledPattern, x: np.ndarray, signs, driven: Dict[int, float]
