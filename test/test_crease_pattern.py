@@ -14,7 +14,7 @@ import pytest
 
 from pattern_checks import check_rigid, check_state, placed
 import pattern_makers
-from pattern_makers import fold_document, miura
+from pattern_makers import fold_document, miura, squares_in_a_row
 from fold_planner.patterns import pattern_kinematics as pk
 from fold_planner.patterns.coupled import CoupledPattern
 from fold_planner.patterns.crease_pattern import crease_pattern, ear_tree
@@ -176,8 +176,7 @@ def test_faces_may_not_penetrate_along_a_path():
     from fold_planner.errors import NoPathError
     from fold_planner.patterns.face_collision import penetrations
     from fold_planner.patterns.pattern_path import fold_from_flat
-    coords = np.array([[0, 0], [1, 0], [2, 0], [3, 0], [0, 1], [1, 1], [2, 1], [3, 1]])
-    doc = fold_document(coords, [[0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6]], lambda u, v: 'V')
+    doc = squares_in_a_row()
     pattern = crease_pattern(read_fold(doc))
     system = CoupledPattern(pattern)
     hinges = pattern.creases.tolist()
@@ -200,8 +199,7 @@ def test_a_goal_past_a_penetration_gives_the_furthest_configuration_reached():
     from fold_planner.errors import StoppedPathError
     from fold_planner.patterns.face_collision import penetrations
     from fold_planner.patterns.pattern_motion import plan_motion
-    coords = np.array([[0, 0], [1, 0], [2, 0], [3, 0], [0, 1], [1, 1], [2, 1], [3, 1]])
-    doc = fold_document(coords, [[0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6]], lambda u, v: 'V')
+    doc = squares_in_a_row()
     pattern = crease_pattern(read_fold(doc))
     hinges = pattern.creases.tolist()
     with pytest.raises(StoppedPathError, match='faces 0 and 2 penetrate.* the furthest '
@@ -264,8 +262,7 @@ def test_a_hinge_the_goal_does_not_name_stays_where_it_is():
     """Three squares: hinge 3 to 8 deg, then hinge 5 to 60 deg straight on; hinge 3 keeps
     its 8 deg at every point.  A goal where the sheet already is gives no motion."""
     from fold_planner.patterns.pattern_motion import plan_motion
-    coords = np.array([[0, 0], [1, 0], [2, 0], [3, 0], [0, 1], [1, 1], [2, 1], [3, 1]])
-    doc = fold_document(coords, [[0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6]], lambda u, v: 'V')
+    doc = squares_in_a_row()
     pattern = crease_pattern(read_fold(doc))
     assert pattern.creases.tolist() == [3, 5]
     first = plan_motion(pattern, {3: np.radians(8)})

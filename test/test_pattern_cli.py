@@ -192,10 +192,8 @@ def test_plan_of_many_vertices_writes_a_rigid_animation(tmp_path, maker, degrees
 def test_a_plan_that_stops_writes_the_path_to_the_furthest_configuration(tmp_path):
     """Three squares in a row, both hinges to 150 deg: the outer squares meet at 120 deg.
     The plan exits 2 with one line saying so, and writes the valid part of the path."""
-    from pattern_makers import fold_document
-    coords = np.array([[0, 0], [1, 0], [2, 0], [3, 0], [0, 1], [1, 1], [2, 1], [3, 1]])
-    path = write(tmp_path, fold_document(coords, [[0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6]],
-                                         lambda u, v: 'V'), 'squares.fold')
+    from pattern_makers import squares_in_a_row
+    path = write(tmp_path, squares_in_a_row(), 'squares.fold')
     hinges = [e for e, (u, v) in enumerate(read_fold(path).edges_vertices) if {u, v} in
               ({1, 5}, {2, 6})]
     goal = ','.join(f'{e}:150' for e in hinges)

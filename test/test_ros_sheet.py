@@ -247,7 +247,7 @@ def test_the_node_plans_to_the_file_target_and_says_how_far_a_blocked_goal_gets(
     outer squares meet at 120 deg, answered ``success: false`` with the furthest
     configuration reached, the node still serving."""
     import pathlib
-    from pattern_makers import fold_document
+    from pattern_makers import squares_in_a_row
     path = pathlib.Path(__file__).parents[1] / 'examples' / 'bird_tree.fold'   # the README's
     pattern = crease_pattern(read_fold(str(path)))
     target = pattern.doc.edges_fold_angle[pattern.creases]
@@ -260,9 +260,7 @@ def test_the_node_plans_to_the_file_target_and_says_how_far_a_blocked_goal_gets(
         assert np.abs(np.array(res.trajectory.points[-1].positions) - target).max() < 1e-9
         assert res.ik_residual < 1e-9
     squares = tmp_path / 'squares.fold'
-    coords = np.array([[0, 0], [1, 0], [2, 0], [3, 0], [0, 1], [1, 1], [2, 1], [3, 1]])
-    squares.write_text(json.dumps(fold_document(
-        coords, [[0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6]], lambda u, v: 'V')))
+    squares.write_text(json.dumps(squares_in_a_row()))
     hinges = crease_pattern(read_fold(str(squares))).creases.tolist()
     with running_node(ns + 'b', pattern_file=str(squares)) as (_, probe):
         goal = FoldGoal(type=FoldGoal.TYPE_FOLD_ANGLES, creases=hinges,
