@@ -16,10 +16,10 @@ from typing import Dict, List, Optional
 
 import numpy as np
 
-from fold_planner.patterns.bounded_step import bounded_step
 from fold_planner.patterns.coupled import PatternState
 from fold_planner.patterns.pattern_charts import carried
-from fold_planner.patterns.pattern_path import broken, continuous, JUMP, STEP
+from fold_planner.patterns.pattern_path import (bounded_after, broken, continuous, JUMP,
+                                                split, STEP)
 from fold_planner.patterns.pattern_solve import kept_solve
 from fold_planner.simplex.kinematics import wrap
 from fold_planner.tolerances import TOLERANCE
@@ -27,11 +27,11 @@ from fold_planner.tolerances import TOLERANCE
 
 def refined(states: List[PatternState], goal: Dict[int, float], most: float,
             jump: float = JUMP * STEP) -> Optional[List[PatternState]]:
-    """The path ``states`` from flat to ``goal`` (FOLD edge -> rad) with points inserted
-    where a crease turns by more than ``most`` rad between two: evenly along the straight
-    line between the two diagonals (DStretch is convex), each point moved back onto the
-    equations by the coupled solve with the goal's creases in proportion and the creases
-    flat at both ends held flat (one left a hair past 0 too,
+    """The path ``states`` (from flat, or from a folded start) to ``goal`` (FOLD edge ->
+    rad) with points inserted where a crease turns by more than ``most`` rad between two:
+    evenly along the straight line between the two diagonals (DStretch is convex), each
+    point moved back onto the equations by the coupled solve with the goal's creases in
+    proportion and the creases flat at both ends held flat (one left a hair past 0 too,
     :func:`~fold_planner.patterns.pattern_solve.kept_solve`), so the path keeps its way.
     None when that does not serve: neighbours in different charts or strata, a point that
     does not converge, or one that breaks a rule of the path."""
@@ -88,11 +88,10 @@ def _between(a: PatternState, b: PatternState, shares: np.ndarray, goal: Dict[in
         starts = [chord] + ([last.stacked] if last.system is system else [])
         for held, start in itertools.product(
                 holds[:1] if len(holds[0]) == len(holds[1]) else holds, starts):
-            driven = {**held, **{e: v for e, v in angles.items() if e not in free}}
-            x, r = kept_solve(system, start, b.signs, driven)
+            driven, hinges = split(angles, free)
+            x, r = kept_solve(system, start, b.signs, {**held, **driven})
             if np.max(np.abs(r), initial=0.0) <= system.floor:       # as exact as its ends
-                state = continuous(system, system.quick_state(
-                    x, b.signs, {e: v for e, v in angles.items() if e in free}), last)
+                state = continuous(system, system.quick_state(x, b.signs, hinges), last)
                 break
         if state is None or broken(system, state, last, jump):
             return None
@@ -104,8 +103,8 @@ def _between(a: PatternState, b: PatternState, shares: np.ndarray, goal: Dict[in
 def _bounded_between(a: PatternState, b: PatternState, shares: np.ndarray,
                      goal: Dict[int, float], free: set, last: PatternState,
                      jump: float) -> Optional[List[PatternState]]:
-    """:func:`_between` by bounded steps (:func:`~fold_planner.patterns.bounded_step.
-    bounded_step`), each from the fold angles on the straight line between ``a``'s and
+    """:func:`_between` by bounded steps (:func:`~fold_planner.patterns.pattern_path.
+    bounded_after`), each from the fold angles on the straight line between ``a``'s and
     ``b``'s, in whatever charts and strata have room there: for an interval whose
     diagonals' chord leaves the strata (near flat, a vertex with free modes swings through
     faces of its DStretch that its ends are both off)."""
@@ -115,11 +114,10 @@ def _bounded_between(a: PatternState, b: PatternState, shares: np.ndarray,
     out: List[PatternState] = []
     for share in shares:
         angles = {e: (1 - share) * a.fold_angles[e] + share * b.fold_angles[e] for e in goal}
-        state = bounded_step(last.system, {e: v for e, v in angles.items() if e not in free},
-                             last, None, {e: v for e, v in angles.items() if e in free}, rng,
-                             a.fold_angles[creases] + share * turn)
-        state = None if state is None else continuous(state.system, state, last)
-        if state is None or broken(state.system, state, last, jump):
+        driven, hinges = split(angles, free)
+        state = bounded_after(last.system, driven, last, None, hinges, rng, jump,
+                              a.fold_angles[creases] + share * turn)
+        if state is None:
             return None
         out.append(state)
         last = state

@@ -175,15 +175,9 @@ def _path(system: CoupledPattern, goal: Dict[int, float], resolution: float, rng
         states = fold_from_flat(system, goal, step, rng, physical)
     except PlanningError:                            # perhaps too coarse: at the fine step
         states = fold_from_flat(system, goal, fine, rng, physical)
-    for _ in range(PASSES):
-        turn = _turn(states, system.pattern.creases)
-        if turn <= resolution:
-            break
-        finer = refined(states, goal, MARGIN * resolution)    # the same path, more points
-        used = largest / (len(states) - 1)               # the driven creases' step taken
-        states = finer or fold_from_flat(system, goal, used * MARGIN * resolution / turn, rng,
-                                         physical, states)
-    else:
+    states = _resolved(states, goal, resolution, lambda s, step: fold_from_flat(
+        system, goal, largest / (len(s) - 1) * step, rng, physical, s))
+    if states is None:
         raise PlanningError(f'resolution: no path found whose creases turn by at most '
                             f'{resolution:.3g} rad per point in {PASSES} passes')
     states, why = kept(system, states, physical)
@@ -280,19 +274,33 @@ def _direct(start: PatternState, goal: Dict[int, float], resolution: float, rng,
     (:func:`~fold_planner.patterns.pattern_path.fold_between`, steps of the resolution,
     refined or planned again with smaller steps where another crease turns more, as
     :func:`_path` does), or None where it stops (the caller goes through flat)."""
-    creases, step = start.system.pattern.creases, resolution
+    change = max(abs(a - start.fold_angles[e]) for e, a in goal.items())
     try:
-        states = fold_between(start, goal, step, rng, physical)
-        for _ in range(PASSES):
-            turn = _turn(states, creases)
-            if turn <= resolution:
-                return None if kept(start.system, states, physical)[1] else states
-            step *= MARGIN * resolution / turn
-            states = refined(states, goal, MARGIN * resolution) or \
-                fold_between(start, goal, step, rng, physical)
+        states = _resolved(fold_between(start, goal, resolution, rng, physical), goal,
+                           resolution, lambda s, step: fold_between(
+                               start, goal, change / (len(s) - 1) * step, rng, physical))
     except PlanningError:
-        pass
-    return None
+        return None
+    return None if states is None or kept(start.system, states, physical)[1] else states
+
+
+def _resolved(states: List[PatternState], goal: Dict[int, float], resolution: float,
+              again=None) -> Optional[List[PatternState]]:
+    """``states`` with points inserted (:func:`~fold_planner.patterns.path_refinement.
+    refined`), or planned again by ``again(states, shrink)`` (the path at ``shrink`` times
+    the goal creases' step ``states`` took) where that does not serve, until no crease
+    turns by more than ``resolution`` between two points, in ``PASSES`` passes; None when
+    they do not get there."""
+    creases = states[0].system.pattern.creases
+    for _ in range(PASSES):
+        turn = _turn(states, creases)
+        if turn <= resolution:
+            return states
+        finer = refined(states, goal, MARGIN * resolution)    # the same path, more points
+        if finer is None and again is None:
+            return None
+        states = finer or again(states, MARGIN * resolution / turn)
+    return states if _turn(states, creases) <= resolution else None
 
 
 def _motion(pattern: CreasePattern, pieces: List[List[PatternState]], goal: Dict[int, float],
@@ -321,17 +329,11 @@ def _stopped(system: CoupledPattern, err: StoppedPathError, goal: Dict[int, floa
     furthest configuration reached: its measured miss in the message, and the valid part
     of the path timed as ``motion`` where its creases turn by at most the resolution per
     point (refined as in :func:`_path`, the points inserted checked again; else None)."""
-    path: Optional[List[PatternState]] = err.path
     if len(err.path) < 2:
         return err
-    creases, resolution = system.pattern.creases, limits[2]
-    for _ in range(PASSES):
-        if path is None or _turn(path, creases) <= resolution:
-            break
-        path = refined(path, goal, MARGIN * resolution)
-    kept_all = path is not None and _turn(path, creases) <= resolution and \
-        not kept(system, path, physical)[1]
-    motion = _motion(system.pattern, pieces + [path], goal, limits) if kept_all else None
+    path = _resolved(err.path, goal, limits[2])
+    motion = _motion(system.pattern, pieces + [path], goal, limits) \
+        if path is not None and not kept(system, path, physical)[1] else None
     miss, e = _miss(err.path[-1], goal)
     steps = len(err.path) - 1
     return StoppedPathError(

@@ -308,8 +308,7 @@ def _continued(first: Optional[PatternState], states: List[PatternState], goal: 
         budget.check()
         share = k / steps
         at = {e: base[e] + (a - base[e]) * share for e, a in goal.items()}
-        driven = {e: v for e, v in at.items() if e not in free}
-        hinges = {e: v for e, v in at.items() if e in free}
+        driven, hinges = split(at, free)
         x, r = solved[-1], np.zeros(0)
         if k > 1 or first is None:
             x, r = system.solve(x, signs, driven, _predicted(solved))
@@ -338,16 +337,31 @@ def _continued(first: Optional[PatternState], states: List[PatternState], goal: 
 
 def _bounded(system: CoupledPattern, driven: Dict[int, float], states: List[PatternState],
              hinges: Dict[int, float], rng, jump: float) -> Optional[PatternState]:
-    """The step after ``states`` by :func:`~fold_planner.patterns.bounded_step.
-    bounded_step` (its first from a folded start predicted at that start), or None where
-    it fails or breaks a rule of a path."""
+    """The step after ``states`` by :func:`bounded_after` (its first from a folded start
+    predicted at that start)."""
     last = states[-1]
     before = states[-2] if len(states) > 1 else None
     ahead = None if before is not None or not np.any(last.fold_angles) else \
         last.fold_angles[system.pattern.creases]
+    return bounded_after(system, driven, last, before, hinges, rng, jump, ahead)
+
+
+def bounded_after(system: CoupledPattern, driven: Dict[int, float], last: PatternState,
+                  before: Optional[PatternState], hinges: Dict[int, float], rng, jump: float,
+                  ahead: Optional[np.ndarray] = None) -> Optional[PatternState]:
+    """The state after ``last`` by :func:`~fold_planner.patterns.bounded_step.bounded_step`
+    (its arguments), a crease at +-pi kept on its side, or None where it fails or breaks a
+    rule of a path (``jump``: the largest turn of a crease, rad)."""
     state = bounded_step(system, driven, last, before, hinges, rng, ahead)
     state = None if state is None else continuous(system, state, last)
     return None if state is None or broken(state.system, state, last, jump) else state
+
+
+def split(angles: Dict[int, float], free: set) -> Tuple[Dict[int, float], Dict[int, float]]:
+    """FOLD edge -> rad ``angles`` as the creases at interior vertices (driven, solved for)
+    and the ``free`` hinges (set)."""
+    return ({e: v for e, v in angles.items() if e not in free},
+            {e: v for e, v in angles.items() if e in free})
 
 
 def _worst(system: CoupledPattern, r: np.ndarray, driven: Dict[int, float]) -> str:
