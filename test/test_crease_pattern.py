@@ -338,20 +338,27 @@ def _crossings(coords: np.ndarray, faces) -> set:
 def test_face_penetrations_are_every_pair_of_faces_that_cross(make):
     """Panels placed by the panel tree from random crease angles (not closed: faces pass
     through each other): the faces the broad and narrow phases find penetrating are exactly
-    the pairs an edge of one crosses the inside of the other."""
-    from fold_planner.patterns.face_collision import penetrations
+    the pairs an edge of one crosses the inside of the other.  The compiled kernel of large
+    patterns, run on each state and on the batch, finds one of those pairs, in the first
+    state that has any."""
+    from fold_planner.patterns.face_collision import _first_compiled, penetrations
     pattern = crease_pattern(read_fold(make()))
     rng = np.random.default_rng(5)
     tree = pk.panel_tree(pattern)
-    seen = 0
-    for _ in range(10):
+    seen, batch, first = 0, [], None
+    for k in range(15):
         rho = np.zeros(len(pattern.doc.edges_vertices))
-        rho[pattern.creases] = rng.uniform(-3.0, 3.0, len(pattern.creases))
+        rho[pattern.creases] = rng.uniform(-3.0, 3.0, len(pattern.creases)) * (k % 4 > 0)
         coords = pk.vertex_coords(pattern, *pk.panel_poses(pattern, rho, tree))
         expected = _crossings(coords, pattern.doc.faces_vertices)
         assert set(map(tuple, penetrations(pattern, coords).tolist())) == expected
+        hit = _first_compiled(pattern, coords[None])
+        assert (hit is None) if not expected else (hit[0] == 0 and hit[1] in expected)
         seen += len(expected)
-    assert seen >= 5                                       # the test has teeth
+        batch.append(coords)
+        first = k if first is None and expected else first
+    assert seen >= 5 and first > 0                         # the test has teeth
+    assert _first_compiled(pattern, np.array(batch))[0] == first
 
 
 def test_two_groups_of_vertices_fold_apart_and_an_undriven_group_stays_flat():

@@ -22,7 +22,7 @@ import scipy.sparse
 
 from fold_planner.errors import FoldInputError
 from fold_planner.patterns.crease_pattern import CreasePattern
-from fold_planner.patterns.gauss_newton import gauss_newton_step
+from fold_planner.patterns.gauss_newton import DENSE_STEP, gauss_newton_step
 from fold_planner.patterns.stacked_angles import StackedAngles
 from fold_planner.planning.fold_jacobian import least_squares, ON_FACE
 from fold_planner.simplex.kinematics import wrap
@@ -70,8 +70,6 @@ NEWTON_ITERATIONS, NEWTON_TOLERANCE = 8, 1e-13
 NEWTON_FLOOR = 1e-11
 #: Tolerances (rad) a pattern's equations may be given.
 TOLERANCE_RANGE = (1e-12, 1e-3)
-#: Most unknowns whose Jacobians are assembled dense (sparse matrices cost more below).
-DENSE_NEWTON = 400
 
 #: Relative size of a singular value of the equations' Jacobian that counts for its rank:
 #: next to flat (fold angles of 1e-3 rad) a true null direction shows as about 1e-10.
@@ -230,7 +228,7 @@ class CoupledPattern:
             if e not in self.seen:
                 raise FoldInputError(f'driven: edge {e} is no crease at an interior vertex')
         start = np.asarray(start, dtype=float)
-        quick = self.residual_function(signs, driven, dense=len(start) <= DENSE_NEWTON)
+        quick = self.residual_function(signs, driven, dense=len(start) <= DENSE_STEP)
         x, r = start, None
         for point in ([] if guess is None else [guess]) + [start]:
             x, r = self._newton(quick, np.asarray(point, dtype=float))

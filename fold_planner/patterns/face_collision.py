@@ -8,7 +8,10 @@ triangles *penetrate* when each crosses the other's plane and their segments on 
 the two planes overlap by more than ``tol``.  Triangles in one plane (stacked layers of a
 flat-folded state) and triangles that only touch (at a shared vertex or along a line) do
 not penetrate.  A broad phase first keeps only pairs that can meet: bounding spheres that
-meet (a k-d tree per state), then bounding boxes.
+meet (a k-d tree per state), then bounding boxes.  Patterns of ``COMPILED_TRIANGLES``
+triangles or more run the same test compiled
+(:func:`fold_planner.patterns.compiled_faces.first_hit`, boxes swept along x), about ten
+times faster; smaller ones never import numba.
 """
 
 from functools import lru_cache
@@ -24,6 +27,9 @@ from fold_planner.patterns.fold_format import FoldFileError
 CONTACT = 1e-9
 #: States tested together by :func:`first_penetrating` (memory: BATCH x candidate pairs).
 BATCH = 32
+#: Triangles from which :func:`first_penetrating` runs compiled (numba's start-up, about
+#: 0.9 s once per process, is then paid back within a plan).
+COMPILED_TRIANGLES = 400
 
 
 @lru_cache(maxsize=32)
@@ -146,10 +152,36 @@ def penetrations(pattern: CreasePattern, coords: np.ndarray) -> np.ndarray:
     return np.unique(faces, axis=0) if len(faces) else faces
 
 
+@lru_cache(maxsize=32)
+def _hinged(pattern: CreasePattern) -> Tuple[np.ndarray, np.ndarray]:
+    """The faces sharing an edge with each face, as ``(ptr, faces)``: face ``f``'s are
+    ``faces[ptr[f]:ptr[f + 1]]`` (int64)."""
+    pairs = pattern.doc.edges_faces[(pattern.doc.edges_faces >= 0).all(axis=1)]
+    both = np.concatenate([pairs, pairs[:, ::-1]]).reshape(-1, 2)
+    both = both[np.lexsort((both[:, 1], both[:, 0]))]
+    ptr = np.searchsorted(both[:, 0], np.arange(len(pattern.doc.faces_vertices) + 1))
+    return ptr.astype(np.int64), both[:, 1].astype(np.int64)
+
+
+def _first_compiled(pattern: CreasePattern, coords: np.ndarray
+                    ) -> Optional[Tuple[int, Tuple[int, int]]]:
+    """:func:`first_penetrating` by the compiled kernel."""
+    from fold_planner.patterns.compiled_faces import first_hit
+    tris, owner = face_triangles(pattern)
+    tol = CONTACT * float(np.ptp(pattern.doc.flat_coords, axis=0).max())
+    p = np.ascontiguousarray(np.asarray(coords, dtype=float)[:, tris])
+    n, i, j = first_hit(p, owner.astype(np.int64), *_hinged(pattern), tol)
+    return None if n < 0 else (int(n), tuple(sorted((int(owner[i]), int(owner[j])))))
+
+
 def first_penetrating(pattern: CreasePattern, coords: np.ndarray
                       ) -> Optional[Tuple[int, Tuple[int, int]]]:
     """The first state of a batch (N, V, 3) where two faces penetrate, and one such pair of
-    faces; None when no state has any.  States are tested ``BATCH`` at a time."""
+    faces; None when no state has any.
+    States are tested ``BATCH`` at a time, or all by the compiled kernel from
+    ``COMPILED_TRIANGLES`` triangles."""
+    if len(face_triangles(pattern)[0]) >= COMPILED_TRIANGLES:
+        return _first_compiled(pattern, coords)
     for start in range(0, len(coords), BATCH):
         state, faces = _hits(pattern, coords[start:start + BATCH])
         if len(state):
