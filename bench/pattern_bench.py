@@ -17,9 +17,15 @@
   vertices) and of 10x10 cells (20x20 panels, 361 vertices)
   (:func:`plan_motion`: assignment, +-pi, penetration checked, timed) against the
   baseline's continuation (the driven crease in the same steps, Newton from the last
-  point), which checks nothing.
+  point), which checks nothing.  Large patterns test penetration compiled: numba's
+  start-up, paid once per process, is measured apart in a fresh process (the plans run
+  after it, as in a running node).
 """
 
+import os
+import pathlib
+import subprocess
+import sys
 import time
 from typing import Dict
 
@@ -46,6 +52,17 @@ PLANS = (10, 20)
 #: Exact draws timed.
 DRAWS = 20
 DRIVEN = 1.0
+#: A fresh process loading the compiled penetration test (numba's cache warm).
+STARTUP = ('import time; t = time.perf_counter(); from fold_planner.patterns import '
+           'compiled_faces; compiled_faces.warm(); print(time.perf_counter() - t)')
+
+
+def _startup() -> float:
+    """Seconds for a fresh process to import numba and load the compiled penetration test."""
+    env = dict(os.environ, PYTHONPATH=str(pathlib.Path(__file__).resolve().parents[1]))
+    out = subprocess.run([sys.executable, '-c', STARTUP], env=env, check=True,
+                         stdout=subprocess.PIPE, text=True).stdout
+    return float(out.strip().splitlines()[-1])
 
 
 def _checked(pattern, fold_angles: np.ndarray) -> Dict[str, object]:
@@ -138,7 +155,9 @@ def run() -> Dict[str, object]:
     """Every figure (seconds, m); prints progress."""
     small = crease_pattern(read_fold(miura(2, 2)))
     solve_pattern(CoupledPattern(small), {_valley(small): 0.3})       # warm the caches
-    results: Dict[str, object] = {}
+    results: Dict[str, object] = {'compiled_startup_s': _startup()}
+    from fold_planner.patterns import compiled_faces
+    compiled_faces.warm()                                   # numba's start-up, timed apart
     for name, make, args, repeat in PATTERNS:
         results[name] = _solve(crease_pattern(read_fold(make(*args))), repeat)
         print(f'patterns: {name} done', flush=True)
@@ -181,6 +200,8 @@ def table(results: Dict[str, object]) -> str:
                      f"{p['ours_s']:.2f} s | {p['baseline_s']:.2f} s, assignment at the end "
                      f"{'kept' if p['baseline_end']['assignment_kept'] else 'broken'} | "
                      f"{p['baseline_s'] / p['ours_s']:.2f}x |")
+    lines += ['', f"Compiled penetration test, start-up of a fresh process (numba, cache warm): "
+              f"{results['compiled_startup_s']:.2f} s"]
     return '\n'.join(lines)
 
 

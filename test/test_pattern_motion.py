@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 import scipy.sparse
 
+import pattern_makers
 from pattern_makers import fold_document, miura
 from fold_planner.patterns.crease_pattern import crease_pattern
 from fold_planner.patterns.fold_format import read_fold
@@ -50,6 +51,35 @@ def test_stacked_angles_equal_every_vertex_own_linearisation(miura_3x3):
             assert np.allclose(block.toarray(), own_jac.toarray(), atol=1e-12)
             others = np.delete(np.arange(jac.shape[1]), np.arange(offsets[k], offsets[k + 1]))
             assert not scipy.sparse.csr_matrix(jac)[rows][:, others].count_nonzero()
+
+
+@pytest.mark.parametrize('make', [lambda: miura(6, 6), lambda: pattern_makers.waterbomb(3, 3)])
+def test_sparse_assembly_and_band_steps_equal_the_dense_ones(make):
+    """The sparse Jacobian assembled from fixed places equals the dense one, and the
+    Gauss-Newton step in band form (columns renumbered) solves the damped normal equations
+    as a dense solve does."""
+    from fold_planner.patterns.coupled import CoupledPattern
+    from fold_planner.patterns.gauss_newton import BandedNormal, NEWTON_DAMPING
+    pattern = crease_pattern(read_fold(make()))
+    system = CoupledPattern(pattern)
+    rng = np.random.default_rng(3)
+    driven = {int(pattern.creases[0]): 0.4}
+    for _ in range(3):
+        x = np.concatenate([v.fold.sample(1, rng=rng).diagonals[0] for v in pattern.vertices])
+        signs = [rng.choice([-1, 1], size=v.fold.n - 2) for v in pattern.vertices]
+        r, jac = system.residual_function(signs, driven)(x)
+        r_dense, jac_dense = system.residual_function(signs, driven, dense=True)(x)
+        assert np.array_equal(r, r_dense) and np.allclose(jac.toarray(), jac_dense, atol=1e-15)
+        band = BandedNormal(jac.indices, jac.indptr, jac.shape)
+        assert band.usable
+        normal = jac_dense.T @ jac_dense
+        normal += NEWTON_DAMPING * normal.diagonal().max() * np.eye(len(x))
+        step = band.step(jac.data, r)
+        want = np.linalg.solve(normal, -jac_dense.T @ r)
+        assert np.linalg.norm(normal @ step + jac_dense.T @ r) <= 1e-9 * np.linalg.norm(
+            jac_dense.T @ r)
+        assert np.linalg.norm(jac_dense @ step + r) <= np.linalg.norm(jac_dense @ want + r) \
+            + 1e-9
 
 
 def test_the_solver_angles_of_a_state_equal_its_forward_kinematics(miura_3x3, folded):

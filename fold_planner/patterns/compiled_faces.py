@@ -145,3 +145,9 @@ def first_hit(p: np.ndarray, owner: np.ndarray, ptr: np.ndarray, hinged: np.ndar
         if i >= 0:
             return n, i, j
     return -1, -1, -1
+
+
+def warm() -> None:
+    """Compile :func:`first_hit` (or load it from the cache) on two triangles."""
+    first_hit(np.zeros((1, 2, 3, 3)), np.arange(2, dtype=np.int64), np.zeros(3, dtype=np.int64),
+              np.zeros(0, dtype=np.int64), 1e-9)

@@ -22,8 +22,8 @@ import scipy.sparse
 
 from fold_planner.errors import FoldInputError
 from fold_planner.patterns.crease_pattern import CreasePattern
-from fold_planner.patterns.gauss_newton import DENSE_STEP, gauss_newton_step
-from fold_planner.patterns.stacked_angles import StackedAngles
+from fold_planner.patterns.gauss_newton import BandedNormal, DENSE_STEP, gauss_newton_step
+from fold_planner.patterns.stacked_angles import PickedJacobian, StackedAngles
 from fold_planner.planning.fold_jacobian import least_squares, ON_FACE
 from fold_planner.simplex.kinematics import wrap
 from fold_planner.systems.vertex_fold import Deformations, SingleVertexFold
@@ -107,6 +107,8 @@ class CoupledPattern:
                 self.seen.setdefault(e, []).append((k, i))
         self._stacked: Dict[frozenset, StackedAngles] = {}
         self._picks: Dict[tuple, tuple] = {}
+        self._assemblies: Dict[tuple, PickedJacobian] = {}
+        self._bands: Dict[tuple, BandedNormal] = {}
         self._every = [(k, i) for k, v in enumerate(pattern.vertices) for i in range(v.fold.n)]
         at = {pair: q for q, pair in enumerate(self._every)}    # (vertex, crease) -> column
         self._edges = np.array(list(self.seen), dtype=int)
@@ -135,8 +137,10 @@ class CoupledPattern:
     @cached_property
     def flat(self) -> PatternState:
         """The flat pattern as a state: every vertex at its exact flat deformation."""
-        flats = [v.fold.flat() for v in self.pattern.vertices]
-        return PatternState(tuple(f.diagonals for f in flats), tuple(f.signs for f in flats),
+        once = {fold: fold.flat() for fold in self._groups}       # alike vertices: once
+        flats = [once[v.fold] for v in self.pattern.vertices]
+        return PatternState(tuple(f.diagonals.copy() for f in flats),
+                            tuple(f.signs.copy() for f in flats),
                             np.zeros(len(self.pattern.doc.edges_vertices)), 0.0, self)
 
     def split(self, x: np.ndarray) -> List[np.ndarray]:
@@ -191,10 +195,33 @@ class CoupledPattern:
                                   np.array(list(driven.values()), dtype=float)])
         stacked = np.concatenate(signs) if len(signs) else np.zeros(0)
 
-        def residual(x: np.ndarray) -> Tuple[np.ndarray, scipy.sparse.csr_matrix]:
-            rho, jac = angles.linearise(x, stacked, dense)
-            return wrap(pick @ rho - targets), pick @ jac if dense else (pick @ jac).tocsr()
-        return residual
+        if dense:
+            def residual(x: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+                rho, jac = angles.linearise(x, stacked, dense)
+                return wrap(pick @ rho - targets), pick @ jac
+            return residual
+        assemble = self._assembly(tuple(driven))
+
+        def sparse(x: np.ndarray) -> Tuple[np.ndarray, scipy.sparse.csr_matrix]:
+            rho, values = angles.partials(x, stacked)
+            return wrap(pick @ rho - targets), assemble(values)
+        return sparse
+
+    def _assembly(self, driven: Tuple[int, ...]) -> PickedJacobian:
+        """The sparse Jacobian's assembly of the equations of ``driven`` (kept per set)."""
+        if driven not in self._assemblies:
+            angles, pick = self._equations(driven)
+            self._assemblies[driven] = angles.picked(pick)
+        return self._assemblies[driven]
+
+    def _banded(self, driven: Tuple[int, ...]) -> BandedNormal:
+        """The normal equations of ``driven``'s sparse Jacobian in band form (kept per
+        set)."""
+        if driven not in self._bands:
+            assemble = self._assembly(driven)
+            self._bands[driven] = BandedNormal(assemble.indices, assemble.indptr,
+                                               assemble.shape)
+        return self._bands[driven]
 
     def solve(self, start: np.ndarray, signs: Sequence[np.ndarray],
               driven: Optional[Dict[int, float]] = None,
@@ -228,15 +255,17 @@ class CoupledPattern:
             if e not in self.seen:
                 raise FoldInputError(f'driven: edge {e} is no crease at an interior vertex')
         start = np.asarray(start, dtype=float)
-        quick = self.residual_function(signs, driven, dense=len(start) <= DENSE_STEP)
+        dense = len(start) <= DENSE_STEP
+        quick = self.residual_function(signs, driven, dense=dense)
+        banded = None if dense else self._banded(tuple(driven))
         x, r = start, None
         for point in ([] if guess is None else [guess]) + [start]:
-            x, r = self._newton(quick, np.asarray(point, dtype=float))
+            x, r = self._newton(quick, np.asarray(point, dtype=float), banded)
             if r is not None:
                 break
         return x, r
 
-    def _newton(self, residual, x: np.ndarray):
+    def _newton(self, residual, x: np.ndarray, banded: Optional[BandedNormal] = None):
         """Gauss-Newton (:func:`~fold_planner.patterns.gauss_newton.gauss_newton_step`)
         from ``x`` while every iterate stays inside every DStretch, on the faces ``x`` is on
         (its flat triangles stay flat) and strictly inside the others: ``(x, r)`` once
@@ -252,7 +281,7 @@ class CoupledPattern:
         for _ in range(NEWTON_ITERATIONS):
             if size <= NEWTON_TOLERANCE or (size <= self.floor and size > 0.5 * before):
                 return x, r
-            x = x + gauss_newton_step(jac, r, held)
+            x = x + gauss_newton_step(jac, r, held, banded)
             slack = self.b - self.a @ x
             if not np.all(np.isfinite(x)) or np.any(np.where(on, slack < -ON_FACE,
                                                              slack <= ON_FACE)):
@@ -297,12 +326,18 @@ class CoupledPattern:
         """:meth:`state` with the fold angles of the solver's own formulas (the corner
         angles of the tree triangles, :class:`StackedAngles`): no placement in 3D.  Signs
         must not be 0."""
-        stacked = self._angles(frozenset(self._every))
+        stacked, order = self._every_angle
         rho = stacked.fold_angles(np.asarray(x, dtype=float), np.concatenate(signs)
                                   if len(signs) else np.zeros(0))
-        order = [stacked.index[pair] for pair in self._every]
         return self._states(np.asarray(x, dtype=float)[None], signs, [hinges or {}],
                             rho[None, order])[0]
+
+    @cached_property
+    def _every_angle(self) -> Tuple[StackedAngles, np.ndarray]:
+        """The stacked angles of every crease of every vertex, and their rows in the order
+        of the vertices' creases in turn."""
+        stacked = self._angles(frozenset(self._every))
+        return stacked, np.array([stacked.index[pair] for pair in self._every], dtype=int)
 
     def _states(self, xs: np.ndarray, signs: Sequence[np.ndarray],
                 hinges: Sequence[Dict[int, float]], values: np.ndarray) -> List[PatternState]:

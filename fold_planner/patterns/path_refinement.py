@@ -33,8 +33,10 @@ def refined(states: List[PatternState], goal: Dict[int, float], most: float,
     point moved back onto the equations by the coupled solve with the goal's creases in
     proportion and the creases flat at both ends held flat (one left a hair past 0 too,
     :func:`~fold_planner.patterns.pattern_solve.kept_solve`), so the path keeps its way.
-    None when that does not serve: neighbours in different charts or strata, a point that
-    does not converge, or one that breaks a rule of the path."""
+    Where the two are in charts or strata that do not hold both (a chart changed between
+    them), or that chord does not serve, the points are bounded steps from the straight
+    line of the fold angles.  None when neither serves: a point that does not converge, or
+    one that breaks a rule of the path."""
     out = states[:1]
     free = set(states[0].system.hinges().tolist())           # the same in every chart
     for last, state in zip(states, states[1:]):
@@ -45,17 +47,21 @@ def refined(states: List[PatternState], goal: Dict[int, float], most: float,
         if count > 1:
             start = state.system.flat if last is states[0] and not np.any(
                 last.fold_angles) else _in_charts(last, state)       # from flat, or on
-            if start is None or not all(np.all((a == b) | (a == 0))
-                                        for a, b in zip(start.signs, state.signs)):
-                return None
             shares = np.arange(1, count) / count
-            inner = _between(start, state, shares, goal, free, out[-1], jump) or \
-                _bounded_between(last, state, shares, goal, free, out[-1], jump)
+            inner = _between(start, state, shares, goal, free, out[-1], jump) \
+                if start is not None and _within(start.signs, state.signs) else None
+            inner = inner or _bounded_between(last, state, shares, goal, free, out[-1], jump)
             if inner is None:
                 return None
             out += inner
         out.append(state)
     return out
+
+
+def _within(signs, strata) -> bool:
+    """Whether every vertex's ``signs`` are its ``strata`` but where they are 0."""
+    a, b = (np.concatenate(s) if len(s) else np.zeros(0) for s in (signs, strata))
+    return bool(np.all((a == b) | (a == 0)))
 
 
 def _in_charts(a: PatternState, b: PatternState) -> Optional[PatternState]:

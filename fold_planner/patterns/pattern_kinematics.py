@@ -18,6 +18,9 @@ import numpy as np
 
 from fold_planner.patterns.crease_pattern import CreasePattern
 
+#: Closing creases measured together by :func:`closure_residual` (memory: states x block).
+CLOSING_BLOCK = 64
+
 
 @dataclass(frozen=True, eq=False)
 class PanelTree:
@@ -27,15 +30,17 @@ class PanelTree:
     ----------
     base : int
         The panel held fixed.
-    steps : list of (panel, parent, edge, sign)
-        In walking order: ``panel`` is reached from ``parent`` across FOLD edge ``edge``
-        turning by ``sign * rho[edge]`` about ``edges_vertices[edge]``.
+    levels : list of ndarray, each (4, k) int
+        Rows ``panel, parent, edge, sign``, one level of the walk after another (a level's
+        parents are all in the levels before it): ``panel`` is reached from ``parent``
+        across FOLD edge ``edge`` turning by ``sign * rho[edge]`` about
+        ``edges_vertices[edge]``.
     closing : ndarray of int, shape (k,)
         Folding edges between two panels that the tree does not cross.
     """
 
     base: int
-    steps: List[Tuple[int, int, int, int]]
+    levels: List[np.ndarray]
     closing: np.ndarray
 
 
@@ -49,41 +54,60 @@ def panel_tree(pattern: CreasePattern, base: int = 0) -> PanelTree:
         right, left = (int(panels[f]) for f in doc.edges_faces[e][::-1])
         neighbours[right].append((left, e, 1))
         neighbours[left].append((right, e, -1))
-    seen, steps, queue, used = {base}, [], [base], set()
-    for p in queue:
-        for q, e, sign in neighbours[p]:
-            if q not in seen:
-                seen.add(q)
-                queue.append(q)
-                steps.append((q, p, e, sign))
-                used.add(e)
-    return PanelTree(base, steps, np.array([e for e in joints if e not in used], dtype=int))
+    seen, levels, level, used = {base}, [], [base], set()
+    while level:
+        steps = []
+        for p in level:
+            for q, e, sign in neighbours[p]:
+                if q not in seen:
+                    seen.add(q)
+                    steps.append((q, p, e, sign))
+                    used.add(e)
+        if steps:
+            levels.append(np.array(steps, dtype=int).T)
+        level = [q for q, *_ in steps]
+    return PanelTree(base, levels, np.array([e for e in joints if e not in used], dtype=int))
 
 
 def rotation(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
-    """Rotation matrices (..., 3, 3) about unit ``axis`` (3,) by ``angle`` (...), rad."""
-    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]],
-                  [-axis[1], axis[0], 0.0]])
+    """Rotation matrices (..., 3, 3) about unit axes ``axis`` (..., 3) by ``angle`` (...),
+    rad (broadcast against each other)."""
+    axis = np.asarray(axis, dtype=float)
+    x, y, z = axis[..., 0], axis[..., 1], axis[..., 2]
+    zero = np.zeros_like(x)
+    k = np.stack([zero, -z, y, z, zero, -x, -y, x, zero], axis=-1).reshape(
+        axis.shape[:-1] + (3, 3))
+    angle = np.asarray(angle, dtype=float)
     s, c = np.sin(angle)[..., None, None], np.cos(angle)[..., None, None]
     return np.eye(3) + s * k + (1.0 - c) * (k @ k)
+
+
+def _axes(pattern: CreasePattern, edges: np.ndarray
+          ) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The flat ends ``a``, ``b`` (k, 3) of FOLD ``edges`` and their unit directions
+    ``a -> b`` (k, 3)."""
+    doc = pattern.doc
+    a, b = doc.flat_coords[doc.edges_vertices[edges, 0]], doc.flat_coords[
+        doc.edges_vertices[edges, 1]]
+    return a, b, (b - a) / np.linalg.norm(b - a, axis=-1, keepdims=True)
 
 
 def panel_poses(pattern: CreasePattern, fold_angles: np.ndarray,
                 tree: PanelTree) -> Tuple[np.ndarray, np.ndarray]:
     """Rotations (..., P, 3, 3) and translations (..., P, 3) of every panel: a flat point
     ``x`` of panel ``p`` is at ``R[p] x + t[p]`` (m); ``fold_angles`` (..., E) rad by FOLD
-    edge (values of edges that are not creases unused)."""
-    doc, rho = pattern.doc, np.asarray(fold_angles, dtype=float)
+    edge (values of edges that are not creases unused).  One level of the tree at a time."""
+    rho = np.asarray(fold_angles, dtype=float)
     count = int(pattern.panels.max()) + 1
     rot = np.broadcast_to(np.eye(3), rho.shape[:-1] + (count, 3, 3)).copy()
     shift = np.zeros(rho.shape[:-1] + (count, 3))
-    for panel, parent, e, sign in tree.steps:
-        a, b = doc.flat_coords[doc.edges_vertices[e]]
-        axis = (b - a) / np.linalg.norm(b - a)
-        turn = rotation(axis, sign * rho[..., e])
-        rot[..., panel, :, :] = rot[..., parent, :, :] @ turn
-        moved = a - turn @ a
-        shift[..., panel, :] = (rot[..., parent, :, :] @ moved[..., None])[..., 0] \
+    for panel, parent, e, sign in tree.levels:
+        a, _, axis = _axes(pattern, e)
+        turn = rotation(axis, sign * rho[..., e])                      # (..., k, 3, 3)
+        up = rot[..., parent, :, :]
+        rot[..., panel, :, :] = up @ turn
+        moved = a - np.einsum('...kij,kj->...ki', turn, a)
+        shift[..., panel, :] = np.einsum('...kij,...kj->...ki', up, moved) \
             + shift[..., parent, :]
     return rot, shift
 
@@ -110,19 +134,18 @@ def closure_residual(pattern: CreasePattern, fold_angles: np.ndarray, tree: Pane
     the left panel's pose against the right panel's turned by the crease, in m at the
     crease's far end and rad-scaled rotation entries times the pattern size."""
     doc = pattern.doc
-    if not len(tree.closing):
-        return np.zeros(np.shape(fold_angles)[:-1])
     size = float(np.linalg.norm(np.ptp(doc.flat_coords, axis=0)))
     worst = np.zeros(np.shape(fold_angles)[:-1])
-    for e in tree.closing.tolist():
-        right, left = (int(pattern.panels[f]) for f in doc.edges_faces[e][::-1])
-        a, b = doc.flat_coords[doc.edges_vertices[e]]
-        turn = rotation((b - a) / np.linalg.norm(b - a), np.asarray(fold_angles)[..., e])
-        want = rot[..., right, :, :] @ turn
-        miss = np.abs(want - rot[..., left, :, :]).max(axis=(-1, -2)) * size
-        far = (rot[..., right, :, :] @ b + shift[..., right, :]) \
-            - (rot[..., left, :, :] @ b + shift[..., left, :])
-        worst = np.maximum(worst, np.maximum(miss, np.linalg.norm(far, axis=-1)))
+    for at in range(0, len(tree.closing), CLOSING_BLOCK):
+        e = tree.closing[at:at + CLOSING_BLOCK]
+        right, left = pattern.panels[doc.edges_faces[e, 1]], pattern.panels[doc.edges_faces[e, 0]]
+        _, b, axis = _axes(pattern, e)
+        turn = rotation(axis, np.asarray(fold_angles, dtype=float)[..., e])
+        miss = np.abs(rot[..., right, :, :] @ turn - rot[..., left, :, :]).max(axis=(-1, -2))
+        far = np.einsum('...kij,kj->...ki', rot[..., right, :, :] - rot[..., left, :, :], b) \
+            + shift[..., right, :] - shift[..., left, :]
+        worst = np.maximum(worst, np.maximum(miss * size, np.linalg.norm(far, axis=-1))
+                           .max(axis=-1))
     return worst
 
 

@@ -8,6 +8,7 @@ vertex: the same formulas, and the same values, as each vertex's own ``linearise
 a Python loop over the vertices.
 """
 
+from functools import cached_property
 from typing import Dict, Sequence, Tuple
 
 import numpy as np
@@ -16,7 +17,7 @@ import scipy.sparse
 from fold_planner.simplex.kinematics import CreaseAngles, wrap
 from fold_planner.systems.vertex_fold import SingleVertexFold
 
-__all__ = ['StackedAngles']
+__all__ = ['PickedJacobian', 'StackedAngles']
 
 
 class StackedAngles:
@@ -46,11 +47,13 @@ class StackedAngles:
         edges = np.concatenate([[0], np.cumsum([2 * f.n - 3 for f in folds])]).astype(int)
         self.dof = int(dofs[-1])
         self.index: Dict[Tuple[int, int], int] = {}
-        parts = []
+        parts, alike = [], {}                # a tessellation's alike vertices share tables
         for k in sorted(by_vertex):
             creases = sorted(set(by_vertex[k]))
-            angles = CreaseAngles(folds[k], creases)
-            parts.append((k, angles))
+            key = (folds[k], tuple(creases))
+            if key not in alike:
+                alike[key] = CreaseAngles(folds[k], creases)
+            parts.append((k, alike[key]))
             self.index.update({(k, i): len(self.index) + q for q, i in enumerate(creases)})
         self._template = np.concatenate([np.concatenate([f.stretch.sides,
                                                          np.zeros(f.dof)]) for f in folds]) \
@@ -105,14 +108,61 @@ class StackedAngles:
         stacked diagonals ``x`` (dof,) with stacked ``signs`` (a scipy.sparse.csr_matrix,
         or an ndarray when ``dense``); derivatives through singular triangles are 0, as in
         :meth:`CreaseAngles.linearise`."""
-        sides = self._sides(np.asarray(x, dtype=float))
-        angles = CreaseAngles.corner_angles(sides)
-        rho, sign = self._total(angles, signs)
-        partial = CreaseAngles.corner_partials(sides, angles)[self._local, self._pos]   # (K, 3)
-        rows = np.broadcast_to(self._row[:, None], partial.shape)[self._diag]
-        values, cols = (-sign[:, None] * partial)[self._diag], self._cols[self._diag]
+        rho, values = self.partials(x, signs)
+        rows, cols = self.entries
         if dense:
             jac = np.zeros((self.rows, self.dof))
             np.add.at(jac, (rows, cols), values)
             return rho, jac
         return rho, scipy.sparse.csr_matrix((values, (rows, cols)), shape=(self.rows, self.dof))
+
+    def partials(self, x: np.ndarray, signs: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+        """Fold angles (rows,) rad and the Jacobian's entries (K,) at :attr:`entries`."""
+        sides = self._sides(np.asarray(x, dtype=float))
+        angles = CreaseAngles.corner_angles(sides)
+        rho, sign = self._total(angles, signs)
+        partial = CreaseAngles.corner_partials(sides, angles)[self._local, self._pos]   # (K, 3)
+        return rho, (-sign[:, None] * partial)[self._diag]
+
+    @cached_property
+    def entries(self) -> Tuple[np.ndarray, np.ndarray]:
+        """Rows and columns (K,) of the Jacobian's entries (repeated ones add up)."""
+        return np.broadcast_to(self._row[:, None], self._diag.shape)[self._diag], \
+            self._cols[self._diag]
+
+    def picked(self, pick: scipy.sparse.csr_matrix) -> 'PickedJacobian':
+        """The assembly of ``pick @ J`` (m, dof) from :meth:`partials`' entries."""
+        return PickedJacobian(pick, *self.entries, self.dof)
+
+
+class PickedJacobian:
+    """``pick @ J`` (m, dof) for a Jacobian ``J`` (R, dof) whose entries sit at fixed
+    ``rows`` and ``cols`` (K,): the products' places in the result are found once, so
+    each assembly is one weighted ``bincount`` into a CSR matrix of fixed structure.
+
+    Attributes
+    ----------
+    indices, indptr : ndarray
+        That structure (CSR, column indices sorted in each row).
+    shape : tuple
+        ``(m, dof)``.
+    """
+
+    def __init__(self, pick: scipy.sparse.csr_matrix, rows: np.ndarray, cols: np.ndarray,
+                 dof: int) -> None:
+        count, m = len(rows), pick.shape[0]
+        spread = scipy.sparse.csr_matrix((np.ones(count), (rows, np.arange(count))),
+                                         shape=(pick.shape[1], count))
+        terms = (pick @ spread).tocoo()                 # (equation, entry, coefficient)
+        code = terms.row.astype(np.int64) * dof + cols[terms.col]
+        unique, self._place = np.unique(code, return_inverse=True)
+        self._entry, self._coefficient = terms.col, terms.data
+        row, self.indices = np.divmod(unique, dof)
+        self.indptr = np.searchsorted(row, np.arange(m + 1))
+        self.shape = (m, dof)
+
+    def __call__(self, values: np.ndarray) -> scipy.sparse.csr_matrix:
+        """``pick @ J`` for the entries ``values`` (K,) of ``J``."""
+        data = np.bincount(self._place.ravel(), self._coefficient * values[self._entry],
+                           minlength=len(self.indices))
+        return scipy.sparse.csr_matrix((data, self.indices, self.indptr), shape=self.shape)

@@ -86,7 +86,7 @@ def warm() -> None:
     """Compile (or load from the cache) every kernel the package runs, on a small fold of
     ``COMPILED_FROM`` creases: fan and level placement, draws, tetrahedra; and the face
     penetration test of large crease patterns."""
-    from fold_planner.patterns.compiled_faces import first_hit
+    from fold_planner.patterns import compiled_faces
     from fold_planner.simplex.construction_tree import balanced
     from fold_planner.systems.loops import PlanarLoop, SpatialLoop
     from fold_planner.systems.vertex_fold import SingleVertexFold
@@ -98,5 +98,4 @@ def warm() -> None:
         TetrahedralVertexFold(fold).sample(2, rng=0)
         for loop in (PlanarLoop(np.ones(n), tree), SpatialLoop(np.ones(n), tree)):
             loop.sample(2, rng=0).points
-    first_hit(np.zeros((1, 2, 3, 3)), np.arange(2, dtype=np.int64), np.zeros(3, dtype=np.int64),
-              np.zeros(0, dtype=np.int64), 1e-9)
+    compiled_faces.warm()
