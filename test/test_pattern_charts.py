@@ -94,19 +94,29 @@ def test_recharting_keeps_the_fold_and_leaves_regular_charts_alone():
             KEEP, tree_margin(pattern.vertices[k].fold.tree, points))
 
 
-def test_a_state_carried_into_better_charts_keeps_its_fold_angles():
-    pattern, system, edge = _grid(4)
-    state = solve_pattern(system, {edge: 0.5}, rng=1)
+def _worst_charts(pattern, state):
+    """``state`` in the charts of every vertex's worst regular fan there."""
     rho = state.fold_angles[pattern.creases]
-    folds = []                                   # every vertex on its worst regular fan
+    folds = []
     for v, points in zip(pattern.vertices, vertex_directions(pattern, rho)):
         fans = [v.fold.with_tree(f'fan:{k}') for k in range(v.fold.n)]
         folds.append(min((f for f in fans if tree_margin(f.tree, points) >= REGULAR),
                          key=lambda f: tree_margin(f.tree, points)))
     poor = CoupledPattern(pattern.with_folds(folds))
-    start = poor.state(*vertex_start(poor, rho, 0.0, np.random.default_rng(0)))
-    assert np.abs(start.fold_angles - state.fold_angles).max() < 1e-9
+    return poor, poor.state(*vertex_start(poor, rho, 0.0, np.random.default_rng(0)))
+
+
+def test_a_state_carried_into_better_charts_keeps_its_fold_angles():
+    """A configuration whose worst regular charts leave a vertex little room (the first of
+    a few solves that has one) is carried into charts with room, its fold angles kept."""
+    pattern, system, edge = _grid(4)
+    for seed in range(8):
+        state = solve_pattern(system, {edge: 0.5}, rng=seed)
+        poor, start = _worst_charts(pattern, state)
+        if margin(start) < KEEP:
+            break
     assert margin(start) < KEEP
+    assert np.abs(start.fold_angles - state.fold_angles).max() < 1e-9
     moved = recharted(start, 2 * state.fold_angles)
     assert moved.system is not poor and margin(moved) >= KEEP
     assert np.abs(moved.fold_angles - state.fold_angles).max() < 1e-9
@@ -135,14 +145,14 @@ def test_a_waterbomb_folds_from_flat_keeping_its_assignment(rows, letter, degree
 
 
 def test_a_waterbomb_path_that_stops_on_one_branch_from_flat_is_found_on_another():
-    """Edge 58 of the 3x3 waterbomb (V, 0.5 rad): the first branch from flat needs edge 0
-    (V) below 0 at 60% of the way; another start of the first step folds all the way."""
+    """Edge 20 of the 3x3 waterbomb (M, -0.5 rad): the first branch from flat needs edge 8
+    (M) above 0 at 20% of the way; another start of the first step folds all the way."""
     pattern = crease_pattern(read_fold(waterbomb(3, 3)))
     system = CoupledPattern(pattern)
-    with pytest.raises(NoPathError, match='stops at 60% of the way'):
-        fold_from_flat(system, {58: 0.5}, tries=1)
-    states = fold_from_flat(system, {58: 0.5})
-    _checked_path(pattern, states, 58, 0.5)
+    with pytest.raises(NoPathError, match='stops at 20% of the way: edge 8 '):
+        fold_from_flat(system, {20: -0.5}, tries=1)
+    states = fold_from_flat(system, {20: -0.5})
+    _checked_path(pattern, states, 20, -0.5)
 
 
 @pytest.mark.parametrize('make, letter, degrees', [

@@ -13,16 +13,13 @@ baseline.
 from typing import Dict
 
 import numpy as np
-import scipy.optimize
 import scipy.sparse
 import scipy.sparse.linalg
 
+from fold_planner.patterns.bounded_lm import bounded_least_squares
 from fold_planner.patterns.crease_pattern import CreasePattern
 from fold_planner.patterns.pattern_kinematics import rotation
 
-#: Free creases up to which :meth:`JointAngleSolver.bounded` takes exact trust-region
-#: steps (a dense SVD); LSMR beyond.
-DENSE = 300
 _KX = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
 _X, _Z = np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0])
 
@@ -120,7 +117,8 @@ class JointAngleSolver:
         """Least squares on every entry of ``M - I`` (:meth:`full_residual`) from ``start``
         with the driven creases (FOLD edge -> rad) held and every other crease kept on its
         assignment's side (M in [-pi, 0], V in [0, pi], U in [-pi, pi]): the crease angles
-        (rad) after at most ``evaluations`` trust-region steps (scipy's ``trf``, LSMR).
+        (rad) after at most ``evaluations`` steps
+        (:func:`~fold_planner.patterns.bounded_lm.bounded_least_squares`).
         ``weight`` > 0 adds ``weight * (rho - start)`` to the residuals (a pull towards the
         start, which keeps a path on its branch)."""
         rho = np.array(start, dtype=float)
@@ -132,26 +130,19 @@ class JointAngleSolver:
         high = np.where(letters == 'M', 0.0, np.pi)
         anchor = np.clip(rho[free], low, high)
         near = weight * scipy.sparse.identity(len(free), format='csr')
-        small = len(free) <= DENSE
 
         def at(x: np.ndarray) -> np.ndarray:
             out = rho.copy()
             out[free] = x
             return out
 
-        def residual(x: np.ndarray) -> np.ndarray:
-            r = self.full_residual(at(x), free)[0]
-            return np.concatenate([r, weight * (x - anchor)]) if weight else r
-
-        def jacobian(x: np.ndarray):
-            jac = self.full_residual(at(x), free)[1]
-            jac = scipy.sparse.vstack([jac, near], format='csr') if weight else jac
-            return jac.toarray() if small else jac
-        found = scipy.optimize.least_squares(
-            residual, anchor, jac=jacobian, bounds=(low, high), method='trf',
-            tr_solver='exact' if small else 'lsmr', xtol=1e-15, ftol=1e-15, gtol=1e-15,
-            max_nfev=evaluations)
-        return at(found.x)
+        def both(x: np.ndarray):
+            r, jac = self.full_residual(at(x), free)
+            if weight:
+                r = np.concatenate([r, weight * (x - anchor)])
+                jac = scipy.sparse.vstack([jac, near], format='csr')
+            return r, jac
+        return at(bounded_least_squares(both, anchor, low, high, evaluations))
 
     def solve(self, driven: Dict[int, float], tolerance: float = 1e-10,
               iterations: int = 200, start: np.ndarray = None) -> Dict[str, object]:

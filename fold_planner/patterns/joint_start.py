@@ -20,6 +20,7 @@ from fold_planner.errors import GoalUnreachableError
 from fold_planner.geometry.spherical import unit
 from fold_planner.patterns.coupled import CoupledPattern
 from fold_planner.patterns.crease_pattern import CreasePattern
+from fold_planner.patterns.flat_cone import FlatCone
 from fold_planner.patterns.joint_angles import JointAngleSolver
 from fold_planner.patterns.pattern_kinematics import panel_poses, panel_tree, vertex_coords
 from fold_planner.simplex.kinematics import triangle_determinants
@@ -44,6 +45,12 @@ BISECTIONS = 50
 def solver_of(pattern: CreasePattern) -> JointAngleSolver:
     """The fold-angle solver of ``pattern`` (kept for the last few patterns)."""
     return JointAngleSolver(pattern)
+
+
+@lru_cache(maxsize=8)
+def cone_of(pattern: CreasePattern) -> FlatCone:
+    """The second-order conditions of ``pattern``'s flat state (kept for the last few)."""
+    return FlatCone(solver_of(pattern))
 
 
 def _inside(fold, beta: np.ndarray) -> np.ndarray:
@@ -78,7 +85,9 @@ def polished(solver: JointAngleSolver, driven: Dict[int, float], rho: np.ndarray
 def bounded_start(system: CoupledPattern, driven: Dict[int, float],
                   rng: np.random.Generator) -> Tuple[np.ndarray, float]:
     """Crease angles (C,) that close to ``CLOSED`` with the ``driven`` creases held and the
-    assignment kept, from a random fold near flat, and their closure.
+    assignment kept, and their closure: from a random direction that meets the flat
+    state's second-order conditions (:class:`~fold_planner.patterns.flat_cone.FlatCone`),
+    else from a random fold near flat.
 
     Raises
     ------
@@ -86,12 +95,14 @@ def bounded_start(system: CoupledPattern, driven: Dict[int, float],
         The fold-angle solve did not close.
     """
     pattern = system.pattern
-    letters = pattern.doc.edges_assignment[pattern.creases]
-    size = max((abs(a) for a in driven.values()), default=0.1)
-    side = np.where(letters == 'M', -1.0, np.where(letters == 'V', 1.0, random_signs(
-        rng, letters.shape).astype(float)))
-    rho, closure = polished(solver_of(pattern), driven,
-                            side * rng.uniform(0.0, SHARE * size, len(letters)), CLOSED)
+    start = cone_of(pattern).direction(driven, rng)
+    if start is None:
+        letters = pattern.doc.edges_assignment[pattern.creases]
+        size = max((abs(a) for a in driven.values()), default=0.1)
+        side = np.where(letters == 'M', -1.0, np.where(letters == 'V', 1.0, random_signs(
+            rng, letters.shape).astype(float)))
+        start = side * rng.uniform(0.0, SHARE * size, len(letters))
+    rho, closure = polished(solver_of(pattern), driven, start, CLOSED)
     if closure > CLOSED:
         raise GoalUnreachableError(f'goal: no fold-angle start (closure {closure:.3g})')
     return rho, closure
