@@ -10,8 +10,8 @@ the damped normal equations of the creases that are not held at a bound
     (J_F^T J_F + lambda D_F) s_F = -g_F,     D = diag(J^T J)
 
 by sparse LU, and the step is projected on the box; a crease at a bound stays there while
-the gradient pushes it out (an active set).  The damping follows Nielsen's rule from the
-ratio of the actual to the predicted decrease.
+the gradient, or the step solved with it free, pushes it out (an active set).  The damping
+follows Nielsen's rule from the ratio of the actual to the predicted decrease.
 """
 
 from typing import Callable, Optional, Tuple
@@ -26,6 +26,8 @@ import scipy.sparse.linalg
 DENSE = 300
 #: Initial damping ``lambda`` (of ``D = diag(J^T J)``).
 DAMPING = 1e-3
+#: Most solves of one step as columns are held at their bounds.
+HOLDS = 10
 #: Smallest diagonal scale (relative to the largest) of a column the equations hardly see.
 FLOOR = 1e-12
 
@@ -83,11 +85,29 @@ def bounded_lm(fun: Residuals, x0: np.ndarray, low: np.ndarray, high: np.ndarray
 def _step(jac: scipy.sparse.csc_matrix, r: np.ndarray, x: np.ndarray, low: np.ndarray,
           high: np.ndarray, damping: float) -> Optional[np.ndarray]:
     """The damped move (d,) of the columns not held at a bound, or None when none is free
-    or the system is singular."""
+    or the system is singular.  A column at a bound is held when the gradient pushes it
+    out, and then also when the step solved without it held would (clipping that part
+    afterwards would spoil the rest of the step): solved again until none does."""
     gradient = jac.T @ r
-    free = np.flatnonzero(~(((x <= low) & (gradient > 0)) | ((x >= high) & (gradient < 0))))
-    if not free.size:
-        return None
+    held = ((x <= low) & (gradient > 0)) | ((x >= high) & (gradient < 0))
+    for _ in range(HOLDS):
+        free = np.flatnonzero(~held)
+        if not free.size:
+            return None
+        move = _solved(jac, gradient, free, damping, len(x))
+        if move is None:
+            return None
+        out = ~held & (((x <= low) & (move < 0)) | ((x >= high) & (move > 0)))
+        if not np.any(out):
+            break
+        held |= out
+    return move
+
+
+def _solved(jac: scipy.sparse.csc_matrix, gradient: np.ndarray, free: np.ndarray,
+            damping: float, size: int) -> Optional[np.ndarray]:
+    """The damped Gauss-Newton move (``size``,) of the columns ``free``, the rest 0, or
+    None when the system is singular."""
     part = jac[:, free]
     normal = (part.T @ part).tocsc()
     diagonal = normal.diagonal()
@@ -97,6 +117,6 @@ def _step(jac: scipy.sparse.csc_matrix, r: np.ndarray, x: np.ndarray, low: np.nd
         solved = scipy.sparse.linalg.splu(system).solve(-gradient[free])
     except RuntimeError:
         return None
-    move = np.zeros(len(x))
+    move = np.zeros(size)
     move[free] = solved
     return move

@@ -4,8 +4,9 @@ faces that share no edge), with a sweep along x over the triangles' bounding box
 broad phase instead of a k-d tree and numpy's gathered arrays.
 
 :func:`first_hit` tests the states in order and stops at the first with a penetrating pair;
-of that state's pairs it returns the least ``(i, j)``, as the numpy code does, so both give
-the same answer to rounding.
+of that state's pairs it returns the least ``(i, j)``.  It finds the same first state as the
+numpy code to rounding; the pair of faces it names there may be another (numpy's is the
+first of the k-d tree's order).
 """
 
 import numpy as np

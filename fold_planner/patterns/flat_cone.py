@@ -22,18 +22,22 @@ random starts stall at 1e-4 or worse.
 from typing import Dict, Optional
 
 import numpy as np
+import scipy.optimize
 import scipy.sparse
 
-from fold_planner.patterns.bounded_lm import bounded_least_squares
 from fold_planner.patterns.joint_angles import JointAngleSolver
 from fold_planner.simplex.sampling import random_signs
 
 #: Largest equation residual (fold angles scaled to a largest driven angle of 1) of a
 #: direction that counts as meeting the second-order conditions.
 MET = 1e-10
-#: Evaluations of one direction solve, and the random starts tried (a cone of few
-#: dimensions, a Miura-ori's ray, has bound-pinned minima that some starts fall into).
-EVALUATIONS, TRIES = 200, 4
+#: Random starts of a direction solve (a cone of few dimensions, a Miura-ori's ray, has
+#: bound-pinned minima that some starts fall into), and its evaluations: scipy's ``trf``,
+#: exact steps up to ``DENSE`` unknowns, LSMR beyond (converging in about 15 evaluations
+#: when it does, from 4 of 6 starts on a 10x10 waterbomb tessellation; the reflective
+#: steps keep away from the bounds, where projected Levenberg-Marquardt stalled).
+TRIES, DENSE = 4, 150
+EVALUATIONS = {True: 200, False: 40}
 
 
 class FlatCone:
@@ -88,8 +92,7 @@ class FlatCone:
                   ) -> Optional[np.ndarray]:
         """Fold angles (C,) rad meeting the second-order conditions with the ``driven``
         creases (FOLD edge -> rad) at their angles and every other crease of an interior
-        vertex on its assignment's side (creases of no interior vertex at 0), by
-        :func:`~fold_planner.patterns.bounded_lm.bounded_least_squares` from up to
+        vertex on its assignment's side (creases of no interior vertex at 0), from up to
         ``TRIES`` random starts; None when none meets them (``MET``)."""
         scale = max((abs(a) for a in driven.values()), default=0.0)
         if not scale or not self.vertices:
@@ -113,9 +116,14 @@ class FlatCone:
         def both(x: np.ndarray):
             r, jac = self.residual(place(x))
             return r, jac[:, free]
+        small = len(free) <= DENSE
         for _ in range(TRIES):
-            x = bounded_least_squares(both, side * rng.uniform(0.0, 1.0, len(free)), low,
-                                      high, EVALUATIONS, tolerance=0.1 * MET)
+            x = scipy.optimize.least_squares(
+                lambda x: both(x)[0], np.clip(side * rng.uniform(0.0, 1.0, len(free)), low,
+                                              high),
+                jac=lambda x: both(x)[1].toarray() if small else both(x)[1],
+                bounds=(low, high), method='trf', tr_solver='exact' if small else 'lsmr',
+                xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=EVALUATIONS[small]).x
             if np.max(np.abs(both(x)[0]), initial=0.0) <= MET:
                 return scale * place(x)
         return None
