@@ -174,3 +174,28 @@ def test_a_pattern_with_rounded_coordinates_folds_within_a_raised_tolerance():
         assert pk.closure_residual(pattern, state.fold_angles, tree, rot, shift) < 1e-5
     with pytest.raises(ValueError, match='tolerance'):
         plan_motion(pattern, {edge: 1.0}, tolerance=0.1)
+
+
+@pytest.mark.parametrize('make, letter, angle', [
+    (lambda: miura(3, 3), 'V', 1.0), (lambda: pattern_makers.waterbomb(3, 3), 'V', 0.5)])
+def test_a_full_target_is_reached_by_its_leading_creases(make, letter, angle):
+    """The end of a planned motion as a full target (every crease's angle, as a FOLD file's
+    target): driving every crease in proportion asks for configurations that do not exist
+    (it failed after 69 s on the Miura-ori, 493 s on the waterbomb); driven by the creases
+    that fix the configuration there, the rest solved, it arrives at every crease, every
+    state checked in 3D."""
+    from pattern_checks import check_state
+    from fold_planner.patterns.coupled import CoupledPattern
+    from fold_planner.patterns.target_leaders import leaders
+    pattern = crease_pattern(read_fold(make()))
+    edge = int(next(e for e in pattern.shared if pattern.doc.edges_assignment[e] == letter))
+    end = plan_motion(pattern, {edge: angle}).states[-1]
+    goal = {int(e): float(end.fold_angles[e]) for e in pattern.creases}
+    system = CoupledPattern(pattern)
+    lead = leaders(system, goal)
+    assert 0 < len(lead) == end.system.freedom(end) < len(goal)
+    motion = plan_motion(pattern, goal)
+    assert motion.target_error < 1e-9
+    for state in motion.states[1::5] + [motion.states[-1]]:
+        check_state(pattern, state, {})
+    assert np.abs(wrap(motion.states[-1].fold_angles - end.fold_angles)).max() < 1e-9

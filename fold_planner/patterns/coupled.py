@@ -332,6 +332,13 @@ class CoupledPattern:
         return self._states(np.asarray(x, dtype=float)[None], signs, [hinges or {}],
                             rho[None, order])[0]
 
+    def angles_of(self, edges: Sequence[int]) -> Tuple[StackedAngles, np.ndarray]:
+        """The stacked angles of FOLD ``edges`` (creases of interior vertices, each seen
+        from its first vertex) and their rows in the order of ``edges``."""
+        pairs = [self.seen[e][0] for e in edges]
+        stacked = self._angles(frozenset(pairs))
+        return stacked, np.array([stacked.index[p] for p in pairs], dtype=int)
+
     @cached_property
     def _every_angle(self) -> Tuple[StackedAngles, np.ndarray]:
         """The stacked angles of every crease of every vertex, and their rows in the order

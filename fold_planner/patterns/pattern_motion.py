@@ -29,6 +29,7 @@ from fold_planner.patterns.joint_start import solver_of, vertex_start
 from fold_planner.patterns.path_refinement import refined
 from fold_planner.patterns.pattern_path import (chained, check_goal, checked, fold_between,
                                                 fold_from_flat, kept)
+from fold_planner.patterns.target_leaders import leaders
 from fold_planner.patterns.vertex_pattern import animation_document
 from fold_planner.planning import timing
 from fold_planner.planning.speed_profile import rest_to_rest
@@ -55,6 +56,9 @@ PASSES, MARGIN = 4, 0.97
 #: extends (its ``origin``); beyond it the motion goes back through flat, which starts the
 #: path anew, so that a node's memory of how it got where it is stays bounded.
 HISTORY = 5000
+#: rad: the largest miss of a full target at which a path driven by its leading creases
+#: arrives (else it ended on another configuration with those angles).
+ARRIVAL = 1e-4
 
 
 @dataclass(frozen=True, eq=False)
@@ -164,10 +168,37 @@ def _path(system: CoupledPattern, goal: Dict[int, float], resolution: float, rng
           physical: bool):
     """A checked path whose creases turn by at most ``resolution`` per step (faces kept
     apart when ``physical``): the exact one of an all-exact pattern's full target when it
-    serves, else by continuation."""
+    serves, else by continuation, a full target's driven by its leading creases
+    (:func:`~fold_planner.patterns.target_leaders.leaders`) and its arrival measured."""
     exact = _exact_path(system, goal, resolution, physical)
     if exact is not None:
         return exact
+    run = leaders(system, goal)
+    states = _continuation(system, goal if run is None else run, resolution, rng, physical)
+    if run is not None:
+        _arrived(system, goal, run, states)
+    return states
+
+
+def _arrived(system: CoupledPattern, goal: Dict[int, float], run: Dict[int, float],
+             states: List[PatternState]) -> None:
+    """Raise StoppedPathError when the path driven by the full ``goal``'s leading creases
+    ``run`` ends off the goal (by more than ``ARRIVAL`` rad at some crease: another
+    configuration with those creases' angles)."""
+    edges = np.array(sorted(goal))
+    miss = np.abs(wrap(states[-1].fold_angles[edges] - np.array([goal[e] for e in edges])))
+    if miss.max(initial=0.0) > ARRIVAL:
+        e = int(edges[np.argmax(miss)])
+        raise StoppedPathError(
+            f'goal: the path driven by edges {sorted(set(run) - set(system.hinges().tolist()))} '
+            f'to their target angles ends on another configuration: edge {e} at '
+            f'{np.degrees(states[-1].fold_angles[e]):+.3f} deg against the target\'s '
+            f'{np.degrees(goal[e]):+.3f}', states)
+
+
+def _continuation(system: CoupledPattern, goal: Dict[int, float], resolution: float, rng,
+                  physical: bool) -> List[PatternState]:
+    """:func:`_path` by continuation from flat, refined to ``resolution``."""
     largest = max((abs(a) for a in goal.values()), default=0.0)
     fine = min(resolution, largest / (MIN_POINTS - 1)) if largest else resolution
     step = min(COARSE * resolution, largest / (MIN_POINTS - 1)) if largest else resolution
