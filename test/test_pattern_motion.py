@@ -192,8 +192,8 @@ def test_a_full_target_is_reached_by_its_leading_creases(make, letter, angle):
     end = plan_motion(pattern, {edge: angle}).states[-1]
     goal = {int(e): float(end.fold_angles[e]) for e in pattern.creases}
     system = CoupledPattern(pattern)
-    lead = leaders(system, goal)
-    assert 0 < len(lead) == end.system.freedom(end) < len(goal)
+    lead, closure = leaders(system, goal)
+    assert 0 < len(lead) == end.system.freedom(end) < len(goal) and closure < 1e-9
     motion = plan_motion(pattern, goal)
     assert motion.target_error < 1e-9
     for state in motion.states[1::5] + [motion.states[-1]]:

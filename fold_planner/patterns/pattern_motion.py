@@ -173,24 +173,25 @@ def _path(system: CoupledPattern, goal: Dict[int, float], resolution: float, rng
     exact = _exact_path(system, goal, resolution, physical)
     if exact is not None:
         return exact
-    run = leaders(system, goal)
-    states = _continuation(system, goal if run is None else run, resolution, rng, physical)
-    if run is not None:
-        _arrived(system, goal, run, states)
+    lead = leaders(system, goal)
+    states = _continuation(system, goal if lead is None else lead[0], resolution, rng,
+                           physical)
+    if lead is not None:
+        _arrived(system, goal, *lead, states)
     return states
 
 
 def _arrived(system: CoupledPattern, goal: Dict[int, float], run: Dict[int, float],
-             states: List[PatternState]) -> None:
+             closure: float, states: List[PatternState]) -> None:
     """Raise StoppedPathError when the path driven by the full ``goal``'s leading creases
-    ``run`` ends off the goal (by more than ``ARRIVAL`` rad at some crease: another
-    configuration with those creases' angles)."""
+    ``run`` ends off the goal (by more than ``ARRIVAL`` rad, or ten times the goal's
+    ``closure``, at some crease: another configuration with those creases' angles)."""
     edges = np.array(sorted(goal))
     miss = np.abs(wrap(states[-1].fold_angles[edges] - np.array([goal[e] for e in edges])))
-    if miss.max(initial=0.0) > ARRIVAL:
+    if miss.max(initial=0.0) > max(ARRIVAL, 10 * closure):
         e = int(edges[np.argmax(miss)])
         raise StoppedPathError(
-            f'goal: the path driven by edges {sorted(set(run) - set(system.hinges().tolist()))} '
+            f'goal: the path driven by edges {sorted(e for e in run if run[e])} '
             f'to their target angles ends on another configuration: edge {e} at '
             f'{np.degrees(states[-1].fold_angles[e]):+.3f} deg against the target\'s '
             f'{np.degrees(goal[e]):+.3f}', states)

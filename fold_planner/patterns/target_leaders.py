@@ -12,7 +12,7 @@ angles' Jacobian) fix the configuration near the target: driving them alone to t
 target angles reaches it, the rest solved, and the arrival is measured on every crease.
 """
 
-from typing import Dict, Optional
+from typing import Dict, Optional, Tuple
 
 import numpy as np
 import scipy.linalg
@@ -20,38 +20,49 @@ import scipy.linalg
 from fold_planner.errors import FoldInputError
 from fold_planner.patterns.coupled import CoupledPattern, RANK
 from fold_planner.patterns.joint_start import solver_of, vertex_start
+from fold_planner.patterns.pattern_charts import charts_at
+from fold_planner.patterns.pattern_path import idle
 
-#: Closure (|M - I|) up to which a full goal is placed as a configuration (a rounded file).
-CLOSES = 1e-6
+#: Closure (|M - I|) up to which a full goal is placed as a configuration (a rounded file,
+#: as the exact path takes them).
+CLOSES = 1e-3
 
 
-def leaders(system: CoupledPattern, goal: Dict[int, float]) -> Optional[Dict[int, float]]:
-    """The goal (FOLD edge -> rad) on its leading creases and its hinges, when ``goal``
-    gives every crease of the pattern and closes to ``CLOSES``; None otherwise (a goal on
-    a subset of the creases is driven as it is)."""
+def leaders(system: CoupledPattern, goal: Dict[int, float]
+            ) -> Optional[Tuple[Dict[int, float], float]]:
+    """The goal (FOLD edge -> rad) on its leading creases, its hinges and the creases of
+    groups of vertices it leaves flat (held at 0), and the goal's closure, when ``goal``
+    gives every crease of the pattern, not all 0, and closes to ``CLOSES``; None otherwise
+    (a goal on a subset of the creases is driven as it is).
+
+    The derivatives are taken in charts regular at the target (a vertex on a face of its
+    DStretch has zero derivatives through its flat triangles there), and as many creases
+    lead as ``G N`` has rank (a vertex flat at the target shows no derivative at all)."""
     pattern = system.pattern
     creases = pattern.creases.tolist()
-    if set(goal) != set(creases) or not system.pattern.vertices:
+    if set(goal) != set(creases) or not pattern.vertices or not any(goal.values()):
         return None
     rho = np.array([goal[e] for e in creases])
     closure = solver_of(pattern).closure(rho)
     if closure > CLOSES:
         return None
+    charts = charts_at(system, rho)
     try:
-        x, signs = vertex_start(system, rho, closure, np.random.default_rng(0))
+        x, signs = vertex_start(charts, rho, closure, np.random.default_rng(0))
     except FoldInputError:
         return None
-    jac = system.residual_function(signs, {})(x)[1].toarray()
-    null = _null_space(jac, len(x))
-    seen = sorted(system.seen)
-    stacked, order = system.angles_of(seen)
-    angles = stacked.linearise(x, np.concatenate(signs), dense=True)[1][order]   # (S, D)
+    null = _null_space(charts.residual_function(signs, {})(x)[1].toarray(), len(x))
+    seen = sorted(charts.seen)
+    stacked, order = charts.angles_of(seen)
+    along = stacked.linearise(x, np.concatenate(signs), dense=True)[1][order] @ null
     lead = []
-    if null.shape[1]:
-        pivots = scipy.linalg.qr((angles @ null).T, pivoting=True, mode='r')[1]
-        lead = [seen[p] for p in pivots[:null.shape[1]]]
-    hinges = system.hinges().tolist()
-    return {e: goal[e] for e in lead + hinges}
+    if along.size:
+        r, pivots = scipy.linalg.qr(along.T, pivoting=True, mode='r')
+        size = np.abs(np.diag(r))
+        rank = int(np.sum(size > RANK * size[0])) if size[0] > 0 else 0
+        lead = [seen[p] for p in pivots[:rank]]
+    flat = {e: 0.0 for e in idle(system, {e: a for e, a in goal.items() if a})}
+    return {**flat, **{e: goal[e] for e in lead + system.hinges().tolist()}}, closure
 
 
 def _null_space(jac: np.ndarray, size: int) -> np.ndarray:
