@@ -6,8 +6,10 @@ DStretch with no equation solved (:meth:`~fold_planner.patterns.exact_forest.Exa
 segment`); one that breaks a rule of a path is reported (no other path is searched).
 Otherwise the path is :func:`~fold_planner.patterns.pattern_path.fold_from_flat` with steps
 small enough that no crease turns by more than ``resolution`` between two points (tried once
-``COARSE`` times coarser on the driven creases, then again scaled by the largest turn seen).  A
-motion from a folded state goes straight to the goal where that path keeps every rule
+``COARSE`` times coarser on the driven creases, then again scaled by the largest turn seen);
+a full target there is driven by its leading creases alone
+(:func:`~fold_planner.patterns.target_leaders.leaders`) and its arrival measured.  A motion
+from a folded state goes straight to the goal where that path keeps every rule
 (:func:`~fold_planner.patterns.pattern_path.fold_between`); else, and for the goal flat, it
 first goes back to flat the way that state was reached (the reversed path of ``back``,
 checked again in 3D), at rest at flat.
