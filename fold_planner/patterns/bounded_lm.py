@@ -43,10 +43,26 @@ def bounded_least_squares(fun: Residuals, x0: np.ndarray, low: np.ndarray, high:
     else by :func:`bounded_lm` (to ``tolerance``)."""
     if len(x0) > DENSE:
         return bounded_lm(fun, x0, low, high, evaluations, tolerance)
+    return trf(fun, x0, low, high, evaluations, exact=True)
+
+
+def trf(fun: Residuals, x0: np.ndarray, low: np.ndarray, high: np.ndarray, evaluations: int,
+        exact: bool) -> np.ndarray:
+    """scipy's ``trf`` on ``fun`` (as :func:`bounded_lm`'s) from ``x0`` clipped into the
+    box, to its tolerances of 1e-15, with exact steps (a dense SVD) or LSMR; the residuals
+    and the Jacobian at each point come from one evaluation of ``fun``."""
+    last: dict = {}
+
+    def at(x: np.ndarray):
+        key = x.tobytes()
+        if last.get('key') != key:
+            last.update(key=key, value=fun(x))
+        return last['value']
     return scipy.optimize.least_squares(
-        lambda x: fun(x)[0], np.clip(x0, low, high), jac=lambda x: fun(x)[1].toarray(),
-        bounds=(low, high), method='trf', tr_solver='exact', xtol=1e-15, ftol=1e-15,
-        gtol=1e-15, max_nfev=evaluations).x
+        lambda x: at(x)[0], np.clip(x0, low, high),
+        jac=(lambda x: at(x)[1].toarray()) if exact else (lambda x: at(x)[1]),
+        bounds=(low, high), method='trf', tr_solver='exact' if exact else 'lsmr',
+        xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=evaluations).x
 
 
 def bounded_lm(fun: Residuals, x0: np.ndarray, low: np.ndarray, high: np.ndarray, evaluations: int,

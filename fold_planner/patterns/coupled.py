@@ -76,6 +76,13 @@ TOLERANCE_RANGE = (1e-12, 1e-3)
 RANK = 1e-6
 
 
+def numerical_rank(values: np.ndarray) -> int:
+    """The rank of a matrix from its singular values (or a pivoted QR's diagonal), largest
+    first: those above ``RANK`` of the largest."""
+    values = np.abs(np.asarray(values, dtype=float))
+    return int(np.sum(values > RANK * values[0])) if values.size and values[0] > 0 else 0
+
+
 class CoupledPattern:
     """The coupled system of a :class:`CreasePattern` (see the module docstring).
 
@@ -367,12 +374,19 @@ class CoupledPattern:
 
     def freedom(self, state: PatternState) -> int:
         """Degrees of freedom at ``state``: the parameters of every vertex less the rank of
-        the shared creases' equations there (singular values above ``RANK`` of the
-        largest), plus the free hinges."""
+        the shared creases' equations there (:func:`numerical_rank`), plus the free
+        hinges."""
         x = state.stacked
         jac = self.residual_function(state.signs, {})(x)[1].toarray()
-        rank = 0
-        if jac.size:
-            values = np.linalg.svd(jac, compute_uv=False)
-            rank = int(np.sum(values > RANK * values[0])) if values[0] > 0 else 0
+        rank = numerical_rank(np.linalg.svd(jac, compute_uv=False)) if jac.size else 0
         return int(len(x)) - rank + len(self.hinges())
+
+    def motions(self, x: np.ndarray, signs: Sequence[np.ndarray]) -> np.ndarray:
+        """An orthonormal basis (D, d) of the null space of the shared creases' equations at
+        stacked diagonals ``x`` with ``signs``: the first-order motions of the vertices'
+        parameters (``d`` as :meth:`freedom` counts it, less the hinges)."""
+        jac = self.residual_function(signs, {})(x)[1].toarray()
+        if not jac.size:
+            return np.eye(len(x))
+        _, values, vt = np.linalg.svd(jac)
+        return vt[numerical_rank(values):].T

@@ -70,6 +70,11 @@ def _triangles(pattern: CreasePattern) -> Tuple[np.ndarray, np.ndarray, np.ndarr
     return tris, owner, np.stack([i[keep], j[keep]], axis=1)
 
 
+def _contact(pattern: CreasePattern) -> float:
+    """m: distances below this are contact (``CONTACT`` of the pattern's size)."""
+    return CONTACT * float(np.ptp(pattern.doc.flat_coords, axis=0).max())
+
+
 def _crossing(a: np.ndarray, b: np.ndarray, tol: float) -> Tuple[np.ndarray, np.ndarray]:
     """For triangles ``a`` (k, 3, 3) against the planes of ``b``: whether each crosses
     (not all on one side beyond ``tol``, not all in the plane), and the signed distances
@@ -123,7 +128,7 @@ def _hits(pattern: CreasePattern, coords: np.ndarray) -> Tuple[np.ndarray, np.nd
     index (k,) and the two faces (k, 2) of each."""
     tris, owner, pairs = _triangles(pattern)
     x = np.asarray(coords, dtype=float)
-    tol = CONTACT * float(np.ptp(pattern.doc.flat_coords, axis=0).max())
+    tol = _contact(pattern)
     p = x[:, tris]                                                    # (N, T, 3, 3)
     low, high = p.min(axis=2), p.max(axis=2)
     state, pair = _near(p, pairs, tol)
@@ -168,7 +173,7 @@ def _first_compiled(pattern: CreasePattern, coords: np.ndarray
     """:func:`first_penetrating` by the compiled kernel."""
     from fold_planner.patterns.compiled_faces import first_hit
     tris, owner = face_triangles(pattern)
-    tol = CONTACT * float(np.ptp(pattern.doc.flat_coords, axis=0).max())
+    tol = _contact(pattern)
     p = np.ascontiguousarray(np.asarray(coords, dtype=float)[:, tris])
     n, i, j = first_hit(p, owner.astype(np.int64), *_hinged(pattern), tol)
     return None if n < 0 else (int(n), tuple(sorted((int(owner[i]), int(owner[j])))))

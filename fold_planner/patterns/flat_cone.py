@@ -22,9 +22,9 @@ random starts stall at 1e-4 or worse.
 from typing import Dict, Optional
 
 import numpy as np
-import scipy.optimize
 import scipy.sparse
 
+from fold_planner.patterns.bounded_lm import trf
 from fold_planner.patterns.joint_angles import JointAngleSolver
 from fold_planner.simplex.sampling import random_signs
 
@@ -118,12 +118,8 @@ class FlatCone:
             return r, jac[:, free]
         small = len(free) <= DENSE
         for _ in range(TRIES):
-            x = scipy.optimize.least_squares(
-                lambda x: both(x)[0], np.clip(side * rng.uniform(0.0, 1.0, len(free)), low,
-                                              high),
-                jac=lambda x: both(x)[1].toarray() if small else both(x)[1],
-                bounds=(low, high), method='trf', tr_solver='exact' if small else 'lsmr',
-                xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=EVALUATIONS[small]).x
+            x = trf(both, side * rng.uniform(0.0, 1.0, len(free)), low, high,
+                    EVALUATIONS[small], exact=small)
             if np.max(np.abs(both(x)[0]), initial=0.0) <= MET:
                 return scale * place(x)
         return None

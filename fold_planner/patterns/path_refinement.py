@@ -64,6 +64,12 @@ def _within(signs, strata) -> bool:
     return bool(np.all((a == b) | (a == 0)))
 
 
+def _share_of(a: PatternState, b: PatternState, share: float,
+              goal: Dict[int, float]) -> Dict[int, float]:
+    """The goal's creases ``share`` of the way from ``a``'s fold angles to ``b``'s."""
+    return {e: (1 - share) * a.fold_angles[e] + share * b.fold_angles[e] for e in goal}
+
+
 def _in_charts(a: PatternState, b: PatternState) -> Optional[PatternState]:
     """``a`` in the charts of ``b`` (a singular triangle signed as in ``b``), or None when
     they do not place it (:func:`~fold_planner.patterns.pattern_charts.carried`)."""
@@ -87,7 +93,7 @@ def _between(a: PatternState, b: PatternState, shares: np.ndarray, goal: Dict[in
     holds = [{e: 0.0 for e in held.tolist() if e in system.seen} for held in holds]
     out: List[PatternState] = []
     for share in shares:
-        angles = {e: (1 - share) * a.fold_angles[e] + share * b.fold_angles[e] for e in goal}
+        angles = _share_of(a, b, share, goal)
         along = share ** 2 if a is system.flat else share
         state = None
         chord = a.stacked + along * (b.stacked - a.stacked)
@@ -119,7 +125,7 @@ def _bounded_between(a: PatternState, b: PatternState, shares: np.ndarray,
     rng = np.random.default_rng(0)
     out: List[PatternState] = []
     for share in shares:
-        angles = {e: (1 - share) * a.fold_angles[e] + share * b.fold_angles[e] for e in goal}
+        angles = _share_of(a, b, share, goal)
         driven, hinges = split(angles, free)
         state = bounded_after(last.system, driven, last, None, hinges, rng, jump,
                               a.fold_angles[creases] + share * turn)

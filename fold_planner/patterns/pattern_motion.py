@@ -27,11 +27,11 @@ from fold_planner.patterns.crease_pattern import CreasePattern
 from fold_planner.patterns.pattern_kinematics import panel_poses, panel_tree, vertex_coords
 from fold_planner.errors import NoPathError, PlanningError, StoppedPathError
 from fold_planner.patterns.exact_forest import exact_forest
-from fold_planner.patterns.joint_start import solver_of, vertex_start
+from fold_planner.patterns.joint_start import vertex_start
 from fold_planner.patterns.path_refinement import refined
 from fold_planner.patterns.pattern_path import (chained, check_goal, checked, fold_between,
                                                 fold_from_flat, kept)
-from fold_planner.patterns.target_leaders import leaders
+from fold_planner.patterns.target_leaders import full_target, leaders
 from fold_planner.patterns.vertex_pattern import animation_document
 from fold_planner.planning import timing
 from fold_planner.planning.speed_profile import rest_to_rest
@@ -46,11 +46,10 @@ MIN_POINTS = 5
 #: The first path is planned this many times coarser than ``resolution``; the largest turn
 #: of any crease along it then sets the step of the final one.
 COARSE = 4.0
-#: Closure (largest ``|M - I|`` entry) of a full target near which the exact path of an
-#: all-exact pattern ends (a file's rounded angles), and the points per resolution step its
-#: first pass samples, evenly in the root of the share of the way (fold angles grow as that
-#: root from flat; the next passes are spaced by the turn seen).
-NEAR_TARGET, DENSE = 1e-3, 2
+#: Points per resolution step the first pass of an all-exact pattern's exact path samples,
+#: evenly in the root of the share of the way (fold angles grow as that root from flat; the
+#: next passes are spaced by the turn seen).
+DENSE = 2
 #: Passes that shrink the step until no crease turns by more than the resolution, and the
 #: margin they aim below it (the largest turn is not quite proportional to the step).
 PASSES, MARGIN = 4, 0.97
@@ -120,8 +119,8 @@ class PatternMotion:
 
 def _exact_path(system: CoupledPattern, goal: Dict[int, float], resolution: float,
                 physical: bool) -> Optional[List[PatternState]]:
-    """On an all-exact pattern with exactly its creases in ``goal``, not all 0 (a full
-    target that closes to ``NEAR_TARGET``, e.g. rounded): the exact path from flat
+    """On an all-exact pattern with a full target (:func:`~fold_planner.patterns.
+    target_leaders.full_target`, e.g. rounded): the exact path from flat
     (:meth:`ExactForest.segment`, no equation solved) to an exact configuration near it
     (:meth:`ExactForest.nearest`) with points no crease turns by more than ``resolution``
     between; None where it does not apply.
@@ -133,13 +132,11 @@ def _exact_path(system: CoupledPattern, goal: Dict[int, float], resolution: floa
         are not searched (a continuation driving every crease at once takes minutes and
         rarely finds one)."""
     forest = exact_forest(system)
+    target = None if forest is None else full_target(system, goal)
+    if target is None:
+        return None
+    rho, closure = target
     creases = system.pattern.creases
-    if forest is None or set(goal) != set(creases.tolist()) or not any(goal.values()):
-        return None
-    rho = np.array([goal[int(e)] for e in creases])
-    closure = solver_of(system.pattern).closure(rho)
-    if closure > NEAR_TARGET:
-        return None
     x, signs = vertex_start(system, rho, closure, np.random.default_rng(0))
     x = forest.nearest(x)
     if x is None:
@@ -179,21 +176,19 @@ def _path(system: CoupledPattern, goal: Dict[int, float], resolution: float, rng
     states = _continuation(system, goal if lead is None else lead[0], resolution, rng,
                            physical)
     if lead is not None:
-        _arrived(system, goal, *lead, states)
+        _arrived(goal, *lead, states)
     return states
 
 
-def _arrived(system: CoupledPattern, goal: Dict[int, float], run: Dict[int, float],
-             closure: float, states: List[PatternState]) -> None:
+def _arrived(goal: Dict[int, float], run: Dict[int, float], closure: float,
+             states: List[PatternState]) -> None:
     """Raise StoppedPathError when the path driven by the full ``goal``'s leading creases
     ``run`` ends off the goal (by more than ``ARRIVAL`` rad, or ten times the goal's
     ``closure``, at some crease: another configuration with those creases' angles)."""
-    edges = np.array(sorted(goal))
-    miss = np.abs(wrap(states[-1].fold_angles[edges] - np.array([goal[e] for e in edges])))
-    if miss.max(initial=0.0) > max(ARRIVAL, 10 * closure):
-        e = int(edges[np.argmax(miss)])
+    miss, e = _miss(states[-1], goal)
+    if miss > max(ARRIVAL, 10 * closure):
         raise StoppedPathError(
-            f'goal: the path driven by edges {sorted(e for e in run if run[e])} '
+            f'goal: the path driven by edges {sorted(k for k in run if run[k])} '
             f'to their target angles ends on another configuration: edge {e} at '
             f'{np.degrees(states[-1].fold_angles[e]):+.3f} deg against the target\'s '
             f'{np.degrees(goal[e]):+.3f}', states)

@@ -18,59 +18,54 @@ import numpy as np
 import scipy.linalg
 
 from fold_planner.errors import FoldInputError
-from fold_planner.patterns.coupled import CoupledPattern, RANK
+from fold_planner.patterns.coupled import CoupledPattern, numerical_rank
 from fold_planner.patterns.joint_start import solver_of, vertex_start
 from fold_planner.patterns.pattern_charts import charts_at
 from fold_planner.patterns.pattern_path import idle
 
-#: Closure (|M - I|) up to which a full goal is placed as a configuration (a rounded file,
-#: as the exact path takes them).
-CLOSES = 1e-3
+#: Closure (largest ``|M - I|`` entry) up to which a goal giving every crease is a full
+#: target, placed as a configuration (a file's rounded angles).
+NEAR_TARGET = 1e-3
+
+
+def full_target(system: CoupledPattern, goal: Dict[int, float]
+                ) -> Optional[Tuple[np.ndarray, float]]:
+    """``goal`` (FOLD edge -> rad) as crease angles (C,) and their closure when it gives
+    every crease of the pattern, not all 0, and closes to ``NEAR_TARGET``; else None."""
+    creases = system.pattern.creases.tolist()
+    if set(goal) != set(creases) or not any(goal.values()):
+        return None
+    rho = np.array([goal[e] for e in creases])
+    closure = solver_of(system.pattern).closure(rho)
+    return (rho, closure) if closure <= NEAR_TARGET else None
 
 
 def leaders(system: CoupledPattern, goal: Dict[int, float]
             ) -> Optional[Tuple[Dict[int, float], float]]:
     """The goal (FOLD edge -> rad) on its leading creases, its hinges and the creases of
     groups of vertices it leaves flat (held at 0), and the goal's closure, when ``goal``
-    gives every crease of the pattern, not all 0, and closes to ``CLOSES``; None otherwise
-    (a goal on a subset of the creases is driven as it is).
+    is a :func:`full_target` of a pattern with interior vertices; None otherwise (a goal on
+    a subset of the creases is driven as it is).
 
     The derivatives are taken in charts regular at the target (a vertex on a face of its
     DStretch has zero derivatives through its flat triangles there), and as many creases
     lead as ``G N`` has rank (a vertex flat at the target shows no derivative at all)."""
-    pattern = system.pattern
-    creases = pattern.creases.tolist()
-    if set(goal) != set(creases) or not pattern.vertices or not any(goal.values()):
+    target = full_target(system, goal) if system.pattern.vertices else None
+    if target is None:
         return None
-    rho = np.array([goal[e] for e in creases])
-    closure = solver_of(pattern).closure(rho)
-    if closure > CLOSES:
-        return None
+    rho, closure = target
     charts = charts_at(system, rho)
     try:
         x, signs = vertex_start(charts, rho, closure, np.random.default_rng(0))
     except FoldInputError:
         return None
-    null = _null_space(charts.residual_function(signs, {})(x)[1].toarray(), len(x))
     seen = sorted(charts.seen)
     stacked, order = charts.angles_of(seen)
-    along = stacked.linearise(x, np.concatenate(signs), dense=True)[1][order] @ null
+    along = stacked.linearise(x, np.concatenate(signs), dense=True)[1][order] \
+        @ charts.motions(x, signs)
     lead = []
     if along.size:
         r, pivots = scipy.linalg.qr(along.T, pivoting=True, mode='r')
-        size = np.abs(np.diag(r))
-        rank = int(np.sum(size > RANK * size[0])) if size[0] > 0 else 0
-        lead = [seen[p] for p in pivots[:rank]]
+        lead = [seen[p] for p in pivots[:numerical_rank(np.diag(r))]]
     flat = {e: 0.0 for e in idle(system, {e: a for e, a in goal.items() if a})}
     return {**flat, **{e: goal[e] for e in lead + system.hinges().tolist()}}, closure
-
-
-def _null_space(jac: np.ndarray, size: int) -> np.ndarray:
-    """An orthonormal basis (size, d) of the null space of ``jac`` (m, size): singular
-    values up to ``RANK`` of the largest count as zero (as
-    :meth:`CoupledPattern.freedom` counts them)."""
-    if not jac.size:
-        return np.eye(size)
-    _, values, vt = np.linalg.svd(jac)
-    rank = int(np.sum(values > RANK * values[0])) if values[0] > 0 else 0
-    return vt[rank:].T
