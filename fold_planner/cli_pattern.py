@@ -24,6 +24,7 @@ from fold_planner.patterns.exact_forest import is_exact
 from fold_planner.patterns import pattern_kinematics as pk
 from fold_planner.patterns.pattern_motion import motion_animation, plan_motion
 from fold_planner.patterns.pattern_sample import sample_pattern
+from fold_planner.patterns.flat_lock import flat_lock
 from fold_planner.patterns.pattern_solve import dof_at_flat
 from fold_planner.patterns.vertex_pattern import write_fold
 from fold_planner.planning.targets import FoldAngleGoal
@@ -181,6 +182,7 @@ def _info_many(pattern: CreasePattern, as_json: bool) -> str:
                  'sector_angles': v.fold.sector_angles.tolist(),
                  'assignment': v.fold.assignment, 'tree': v.fold.tree.label,
                  'closure_error': v.closure_error} for v in pattern.vertices]
+    lock = flat_lock(pattern)
     info = {'interior_vertices': len(pattern.vertices), 'creases': len(pattern.creases),
             'crease_edges': pattern.creases.tolist(),
             'assignment': ''.join(pattern.doc.edges_assignment[pattern.creases]),
@@ -188,7 +190,10 @@ def _info_many(pattern: CreasePattern, as_json: bool) -> str:
             'exact_couplings': pattern.exact_couplings,
             'numerical_couplings': pattern.numerical_couplings,
             'exact_creases': pattern.shared[pattern.exact].tolist(),
-            'dof_at_flat': dof_at_flat(CoupledPattern(pattern)), 'vertices': vertices}
+            'dof_at_flat': dof_at_flat(CoupledPattern(pattern)),
+            'locked_at_flat': lock.locked or None,
+            'stuck_at_flat': [pattern.vertices[k].vertex for k in sorted(lock.stuck)],
+            'vertices': vertices}
     if as_json:
         return json.dumps(info)
     lines = [f"{info['interior_vertices']} interior vertices, {info['creases']} creases, "
@@ -199,6 +204,8 @@ def _info_many(pattern: CreasePattern, as_json: bool) -> str:
              'vertex  creases  assignment  tree']
     lines += [f"{v['vertex']:6d}  {v['n']:7d}  {v['assignment']:>10s}  {v['tree']}"
               for v in vertices]
+    lines += [f'locked at flat: {lock.locked}'] * bool(lock.locked)
+    lines += [f'stuck at flat: {lock.stuck[k]}' for k in sorted(lock.stuck)]
     return '\n'.join(lines)
 
 

@@ -25,8 +25,10 @@ import numpy as np
 from fold_planner.patterns.coupled import CoupledPattern, PatternState
 from fold_planner.patterns.crease_pattern import CreasePattern
 from fold_planner.patterns.pattern_kinematics import panel_poses, panel_tree, vertex_coords
-from fold_planner.errors import NoPathError, PlanningError, StoppedPathError
+from fold_planner.errors import (GoalUnreachableError, NoPathError, PlanningError,
+                                 StoppedPathError)
 from fold_planner.patterns.exact_forest import exact_forest
+from fold_planner.patterns.flat_lock import flat_lock
 from fold_planner.patterns.joint_start import vertex_start
 from fold_planner.patterns.path_refinement import refined
 from fold_planner.patterns.pattern_path import (chained, check_goal, checked, fold_between,
@@ -264,7 +266,8 @@ def plan_motion(pattern: CreasePattern, goal: Dict[int, float], max_velocity=1.0
         Bad limits or resolution, a goal edge that is no crease, or a goal against a
         crease's assignment.
     GoalUnreachableError
-        No way to start folding.
+        No way to start folding: the goal folds a crease that is proved to stay flat
+        (:func:`~fold_planner.patterns.flat_lock.flat_lock`), or no first step is found.
     NoPathError
         The way back to flat penetrates.
     StoppedPathError
@@ -279,6 +282,9 @@ def plan_motion(pattern: CreasePattern, goal: Dict[int, float], max_velocity=1.0
     resolution = min(timing.check_resolution(resolution), FRAME_STEP)
     system = CoupledPattern(pattern, tolerance)
     wanted = check_goal(system, goal)            # the miss is measured from ``goal`` itself
+    why = flat_lock(pattern).blocking(wanted)
+    if why:
+        raise GoalUnreachableError(f'goal: {why}')
     limits = (vmax, amax, resolution)
     direct = _direct(back[-1], wanted, resolution, rng, physical) \
         if 1 < len(back) <= HISTORY and wanted else None

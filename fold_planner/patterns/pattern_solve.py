@@ -20,6 +20,7 @@ from fold_planner.errors import (FoldInputError, GoalUnreachableError, PlanningE
                                  SuperSingularError)
 from fold_planner.patterns.coupled import CoupledPattern, PatternState
 from fold_planner.patterns.crease_pattern import ear_tree
+from fold_planner.patterns.flat_lock import flat_lock
 from fold_planner.patterns.pattern_charts import charted_start
 from fold_planner.planning.goals import goal_state
 from fold_planner.planning.targets import FoldAngleGoal
@@ -210,14 +211,19 @@ NEAR_FLAT = 1e-3
 
 
 def dof_at_flat(system: CoupledPattern, rng=0, creases: int = 3) -> Optional[int]:
-    """Degrees of freedom next to the flat state: :meth:`CoupledPattern.freedom` of the
-    first configuration found with one crease (the first crease of one of the first
-    ``creases`` vertices) at ``NEAR_FLAT`` rad on the side of its assignment; None when no
-    configuration is found (the pattern may be locked at flat, or the search missed: no
-    claim either way)."""
+    """Degrees of freedom next to the flat state: 0 for a pattern proved locked at flat
+    (:func:`~fold_planner.patterns.flat_lock.flat_lock`), else :meth:`CoupledPattern.freedom`
+    of the first configuration found with one crease (of one of the first ``creases``
+    vertices, the first that no stuck vertex holds) at ``NEAR_FLAT`` rad on the side of its
+    assignment; None when no configuration is found (no claim either way)."""
     pattern = system.pattern
-    for vertex in pattern.vertices[:creases]:
-        e = int(vertex.edges[0])
+    lock = flat_lock(pattern)
+    if lock.locked:
+        return 0
+    for e in [next((int(e) for e in v.edges if int(e) not in lock.held), -1)
+              for v in pattern.vertices[:creases]]:
+        if e < 0:
+            continue
         side = -1.0 if pattern.doc.edges_assignment[e] == 'M' else 1.0
         try:
             state = solve_pattern(system, {e: side * NEAR_FLAT}, rng, tries=2)

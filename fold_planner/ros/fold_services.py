@@ -124,7 +124,10 @@ class FoldServices:
         response.tree = 'pattern'
         response.message = (f'{len(pattern.vertices)} interior vertices, {sheet.n} creases, '
                             f'{pattern.exact_couplings} exact and '
-                            f'{pattern.numerical_couplings} numerical couplings')
+                            f'{pattern.numerical_couplings} numerical couplings'
+                            + (f'; locked at flat: {sheet.lock.locked}' if sheet.lock.locked
+                               else f'; {len(sheet.lock.stuck)} interior vertices stuck at '
+                               f'flat' if sheet.lock.stuck else ''))
 
     def _set_deformation(self, request, response) -> None:
         node = self._node

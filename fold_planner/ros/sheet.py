@@ -30,6 +30,7 @@ from fold_planner.patterns.face_collision import face_triangles
 from fold_planner.patterns.pattern_kinematics import panel_poses, panel_tree, vertex_coords
 from fold_planner.patterns.pattern_motion import plan_motion, PatternMotion
 from fold_planner.patterns.pattern_path import flat_state
+from fold_planner.patterns.flat_lock import FlatLock, flat_lock
 from fold_planner.patterns.pattern_solve import dof_at_flat
 from fold_planner.planning.timing import JointMotion
 from fold_planner.ros import conversions
@@ -113,6 +114,11 @@ class Sheet:
     def dof(self) -> Optional[int]:
         """Degrees of freedom next to flat, None when no configuration was found there."""
         return dof_at_flat(self.system)
+
+    @cached_property
+    def lock(self) -> FlatLock:
+        """The vertices proved to stay flat, and whether the pattern is locked there."""
+        return flat_lock(self.pattern)
 
     def joint_names(self, prefix: str) -> Tuple[str, ...]:
         """``<prefix><FOLD edge>`` of every crease."""

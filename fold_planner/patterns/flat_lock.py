@@ -1,0 +1,295 @@
+"""Interior vertices that cannot leave the flat state rigidly with their assignment, and
+patterns locked at flat: proofs to second order.
+
+Any rigid motion from flat can be taken analytic (the configurations are semi-algebraic:
+curve selection), so the fold angles at a vertex start as ``rho(t) = t^k u + o(t^k)``
+with ``u != 0``.  By :mod:`~fold_planner.patterns.flat_cone` closure then needs
+``sum_i u_i c_i = 0`` (two linear equations) and ``Q(u) = sum_{i<j} u_i u_j
+sin(phi_j - phi_i) = 0`` (the next normal term is of fourth order), and keeping the
+assignment needs ``u`` on every crease's side (M <= 0 <= V).  For a vertex whose creases
+are all M or V, those sides and ``sum_i |u_i| = 1`` cut a polytope ``P`` out of the
+linear equations; ``Q`` is continuous on the connected ``P``, so a direction exists iff
+``P`` is not empty and ``min_P Q <= 0 <= max_P Q``.  Both extremes are at stationary points
+of ``Q`` on the relative interior of faces of ``P`` (a vertex of ``P`` at least), found
+exactly by solving the KKT system of every face (``2^m - 1`` for ``m`` creases).  A vertex
+with no direction never leaves flat along any path (it is flat again wherever it would
+start), and its creases stay at 0: its neighbours are tested again with those held flat.
+
+Vertices with a U crease, or more than ``ENUMERATED`` creases, get no claim.
+
+A pattern with no hinge that may fold is locked at flat when every interior crease is
+held so, or when, to first order, no fold angles at all are left: take ``u`` the leading
+term of the whole pattern's path (the least order of any crease); at every vertex it is 0
+or that vertex's own leading term, so it meets every vertex's linear equations, the sides,
+and at a vertex whose linear solutions are a plane (degree 4) it lies on one of the rays
+where ``Q`` vanishes, hence in their convex cone.  One LP over the creases' sides scaled to
+``sum sigma_e u_e = 1`` (and the U creases' equations of full rank) shows no ``u`` is left:
+a Miura-ori whose vertices each keep Maekawa's count but whose branches disagree.
+
+Every verdict must hold with margin: the linear equations missed by more than
+``sqrt(tolerance)`` (the least miss, an LP), ``Q`` kept that far from 0 per crease, the
+rays found to it.  A pattern that moves only within its tolerance (rounded coordinates
+make a Miura-ori rigid, exactly) is not called locked.
+"""
+
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Dict, Optional, Tuple
+
+import numpy as np
+import scipy.linalg
+import scipy.optimize
+import scipy.sparse
+
+from fold_planner.patterns.crease_pattern import CreasePattern
+from fold_planner.tolerances import IK_TOLERANCE
+
+#: Most creases of a vertex whose faces are all solved (``2^m - 1`` KKT systems).
+ENUMERATED = 12
+#: Residual of a face's KKT solve that counts as solved, and slack of the sides there.
+SOLVED, SIDE = 1e-9, 1e-12
+#: Why a pattern is locked by the first-order LP.
+FIRST_ORDER = ('no fold angles on the creases\' sides meet every vertex\'s first-order closure '
+               '(sum rho_i c_i = 0) with each degree-4 vertex on one of its branches')
+
+
+@dataclass(frozen=True)
+class FlatLock:
+    """What the second-order conditions prove about leaving flat.
+
+    Attributes
+    ----------
+    stuck : dict
+        Index into ``pattern.vertices`` -> why that vertex never leaves flat.
+    held : dict
+        FOLD edge of every crease that stays at 0 along every path from flat -> the stuck
+        vertex (index into ``pattern.vertices``) that holds it.
+    locked : str
+        Why the pattern cannot move rigidly from flat at all, or '' (no claim).
+    """
+
+    stuck: Dict[int, str]
+    held: Dict[int, int]
+    locked: str
+
+    def blocking(self, goal: Dict[int, float]) -> str:
+        """Why ``goal`` (FOLD edge -> rad) is out of reach from flat, or '' (no claim)."""
+        moved = sorted(e for e, a in goal.items() if a)
+        held = [e for e in moved if e in self.held]
+        if held:
+            return f'edge {held[0]} must fold, but {self.stuck[self.held[held[0]]]}'
+        if moved and self.locked:
+            return f'edge {moved[0]} must fold, but the pattern is locked at flat: {self.locked}'
+        return ''
+
+
+def quadric_range(phi: np.ndarray, sides: np.ndarray) -> Optional[Tuple[float, float]]:
+    """The least and largest ``Q`` (module docstring) over the polytope ``P`` of a flat
+    vertex, or None when ``P`` is empty.
+
+    Parameters
+    ----------
+    phi : ndarray, shape (m,)
+        rad, the directions of the creases that may fold, counter-clockwise in order.
+    sides : ndarray, shape (m,)
+        +1 for a valley (``u >= 0``), -1 for a mountain.
+    """
+    m = len(phi)
+    sines = np.sin(phi[None, :] - phi[:, None])
+    hess = np.triu(sines, 1) + np.triu(sines, 1).T                 # Q(u) = u H u / 2
+    rows = np.vstack([np.cos(phi), np.sin(phi), sides])             # A u = (0, 0, 1)
+    masks = (np.arange(1, 2 ** m)[:, None] >> np.arange(m)) & 1
+    values = []
+    for k in range(1, m + 1):
+        faces = np.array([np.flatnonzero(mk) for mk in masks[masks.sum(axis=1) == k]])
+        kkt = np.zeros((len(faces), k + 3, k + 3))
+        kkt[:, :k, :k] = hess[faces[:, :, None], faces[:, None, :]]
+        kkt[:, k:, :k] = rows[:, faces].transpose(1, 0, 2)
+        kkt[:, :k, k:] = kkt[:, k:, :k].transpose(0, 2, 1)
+        rhs = np.concatenate([np.zeros(k), [0.0, 0.0, 1.0]])
+        sol = np.linalg.pinv(kkt, rcond=1e-12) @ rhs
+        u = sol[:, :k]
+        good = (np.abs(np.einsum('fij,fj->fi', kkt, sol) - rhs).max(axis=1) <= SOLVED) \
+            & ((sides[faces] * u).min(axis=1) >= -SIDE)
+        sub = hess[faces[:, :, None], faces[:, None, :]]
+        values.append(0.5 * np.einsum('fi,fij,fj->f', u, sub, u)[good])
+    found = np.concatenate(values)
+    return (float(found.min()), float(found.max())) if found.size else None
+
+
+def vertex_stuck(sector_angles: np.ndarray, letters: str, tolerance: float = IK_TOLERANCE
+                 ) -> str:
+    """Why a flat vertex cannot leave flat rigidly, or '' (it may, or no claim).
+
+    Parameters
+    ----------
+    sector_angles : ndarray, shape (n,)
+        rad, between consecutive creases counter-clockwise.
+    letters : str
+        Of the n creases: 'M' or 'V', or 'F' for a crease held at 0 (a 'U' gets no claim).
+    tolerance : float
+        rad; each verdict holds with the equations relaxed by ``sqrt(tolerance)``.
+    """
+    if 'U' in letters or len(letters) > ENUMERATED:
+        return ''
+    return _why_stuck(tuple(np.round(sector_angles, 12).tolist()), letters,
+                      float(np.sqrt(tolerance)))
+
+
+@lru_cache(maxsize=256)
+def _why_stuck(sectors: Tuple[float, ...], letters: str, slack: float) -> str:
+    """Why a flat vertex of ``sectors`` (rad, in crease order) whose creases have
+    ``letters`` ('M', 'V', or 'F' for held at 0) cannot leave flat, by more than ``slack``
+    (module docstring); '' when it may, or no claim."""
+    phi, sides = _directions(sectors, letters)
+    if not len(phi):
+        return 'all its creases are held flat'
+    rows = scipy.sparse.csr_matrix(np.vstack([np.cos(phi), np.sin(phi)]))
+    defect = least_defect(rows, sides)
+    if defect > slack:
+        return (f'no fold angles on its creases\' sides close it to first order (sum rho_i '
+                f'c_i = 0 is missed by {defect:.3g} at least, sum |rho_i| = 1)')
+    span = quadric_range(phi, sides)
+    if span is not None and (span[0] > len(phi) * slack or span[1] < -len(phi) * slack):
+        return (f'closing it to second order needs sum_(i<j) rho_i rho_j sin(phi_j - phi_i) '
+                f'= 0, which lies in [{span[0]:.3g}, {span[1]:.3g}] on its creases\' sides '
+                f'(sum |rho_i| = 1)')
+    return ''
+
+
+def least_defect(rows, sides: np.ndarray, rays: int = 0) -> float:
+    """The least ``s`` with ``|rows @ (u, t)| <= s``, ``u`` on ``sides`` (+1 V, -1 M, 0 U)
+    and ``sum sides * u = 1``, ``t >= 0`` (``rays`` columns after those of ``u``): an LP
+    (HiGHS); inf when no ``u`` has ``sum sides * u = 1``, 0 when no crease is signed."""
+    if not np.any(sides):
+        return 0.0
+    count = rows.shape[1] + 1
+    ones = scipy.sparse.csr_matrix(np.ones((rows.shape[0], 1)))
+    a_ub = scipy.sparse.vstack([scipy.sparse.hstack([rows, -ones]),
+                                scipy.sparse.hstack([-rows, -ones])], format='csr')
+    a_eq = np.concatenate([sides, np.zeros(rays + 1)])[None]
+    bounds = [(0.0, None) if c > 0 else (None, 0.0) if c < 0 else (None, None)
+              for c in sides] + [(0.0, None)] * (rays + 1)
+    cost = np.zeros(count)
+    cost[-1] = 1.0
+    res = scipy.optimize.linprog(cost, A_ub=a_ub, b_ub=np.zeros(a_ub.shape[0]), A_eq=a_eq,
+                                 b_eq=[1.0], bounds=bounds, method='highs')
+    return float(res.fun) if res.status == 0 else np.inf
+
+
+def _directions(sectors: Tuple[float, ...], letters: str) -> Tuple[np.ndarray, np.ndarray]:
+    """Directions (m,) and sides (m,) of a vertex's creases that may fold."""
+    phi = np.concatenate([[0.0], np.cumsum(sectors[:-1])])
+    free = np.array([c != 'F' for c in letters])
+    return phi[free], np.array([1.0 if c == 'V' else -1.0 for c in letters])[free]
+
+
+@lru_cache(maxsize=256)
+def _rays(sectors: Tuple[float, ...], letters: str, slack: float
+          ) -> Optional[Tuple[np.ndarray, ...]]:
+    """Every direction (m,) a flat vertex (as :func:`_why_stuck`) may leave flat in, to
+    second order and ``slack``, where the solutions of its linear equations are a line or
+    a plane (a degree-4 vertex: its two branches, each one way); None where they are more."""
+    phi, sides = _directions(sectors, letters)
+    null = scipy.linalg.null_space(np.vstack([np.cos(phi), np.sin(phi)]))
+    if null.shape[1] not in (1, 2):
+        return None
+    sines = np.triu(np.sin(phi[None, :] - phi[:, None]), 1)
+    form = null.T @ (sines + sines.T) @ null / 2                    # Q(null @ w)
+    values, vectors = np.linalg.eigh(form)
+    if null.shape[1] == 1 or values[0] > slack or values[1] < -slack:
+        lines = [null[:, 0]] * (abs(values[0]) <= slack)           # a line, or definite
+    elif min(abs(values)) <= slack:                                # semi-definite: one line
+        lines = [null @ vectors[:, int(np.argmin(abs(values)))]]
+    else:                                                          # a e0 + b e1, b / a
+        slope = np.sqrt(-values[0] / values[1])
+        lines = [null @ vectors @ np.array([1.0, s * slope]) for s in (1.0, -1.0)]
+    rays = [s * d / np.abs(d).sum() for d in lines for s in (1.0, -1.0)]
+    return tuple(r for r in rays if (sides * r).min() >= -slack)
+
+
+def _held(pattern: CreasePattern, tolerance: float
+          ) -> Tuple[Dict[int, str], Dict[int, int], Dict[int, str]]:
+    """The stuck vertices (why), the creases they hold (by whom), and every other vertex's
+    letters with held creases as 'F', held in turn until none changes."""
+    letters = pattern.doc.edges_assignment
+    held: Dict[int, int] = {}
+    stuck: Dict[int, str] = {}
+    changed = True
+    while changed:
+        changed = False
+        for k, v in enumerate(pattern.vertices):
+            marks = ''.join('F' if int(e) in held else letters[e] for e in v.edges)
+            why = '' if k in stuck else vertex_stuck(v.fold.sector_angles, marks, tolerance)
+            if why:
+                edges = ','.join(str(int(e)) for e in v.edges)
+                stuck[k] = f'interior vertex {v.vertex} ({marks}, edges {edges}): {why}'
+                held.update({int(e): held.get(int(e), k) for e in v.edges})
+                changed = True
+    marks = {k: ''.join('F' if int(e) in held else letters[e] for e in v.edges)
+             for k, v in enumerate(pattern.vertices) if k not in stuck}
+    return stuck, held, marks
+
+
+def _sectors(vertex) -> Tuple[float, ...]:
+    """A vertex's sector angles (rad) as a key of the caches."""
+    return tuple(np.round(vertex.fold.sector_angles, 12).tolist())
+
+
+def _first_order(pattern: CreasePattern, marks: Dict[int, str], slack: float) -> bool:
+    """Whether all fold angles of the creases not held (``marks`` of the vertices not
+    stuck) on their sides, scaled to ``sum sigma_e rho_e = 1``, miss some such vertex's
+    linear equations, or its :func:`_rays` cone, by more than ``slack``
+    (:func:`least_defect`; the U creases' columns of full rank beyond it)."""
+    letters = pattern.doc.edges_assignment
+    cols = sorted({int(e) for k in marks for e, c in zip(pattern.vertices[k].edges, marks[k])
+                   if c != 'F'})
+    at = {e: i for i, e in enumerate(cols)}
+    entries: list = [[], [], []]            # rows, columns, values; rays after the creases
+    rays: list = [[], [], []]
+    count = weights = 0
+    for k, mark in marks.items():
+        v = pattern.vertices[k]
+        free = [at[int(e)] for e, c in zip(v.edges, mark) if c != 'F']
+        phi, _ = _directions(_sectors(v), mark)
+        _extend(entries, [count] * len(free) + [count + 1] * len(free), free * 2,
+                np.concatenate([np.cos(phi), np.sin(phi)]))
+        count += 2
+        found = () if 'U' in mark else _rays(_sectors(v), mark, slack) or ()
+        if found:                                          # v_free - sum_r t_r r = 0
+            _extend(entries, range(count, count + len(free)), free, np.ones(len(free)))
+            for r in found:
+                _extend(rays, range(count, count + len(free)), [weights] * len(free), -r)
+                weights += 1
+            count += len(free)
+    eq = scipy.sparse.csr_matrix((entries[2], (entries[0], entries[1])),
+                                 shape=(count, len(cols)))
+    sides = np.array([{'V': 1.0, 'M': -1.0}.get(letters[e], 0.0) for e in cols])
+    free = sides == 0
+    if free.any() and np.linalg.svd(eq[:, free].toarray(), compute_uv=False)[-1] <= slack:
+        return False
+    ray_columns = scipy.sparse.csr_matrix((rays[2], (rays[0], rays[1])),
+                                          shape=(count, weights))
+    return least_defect(scipy.sparse.hstack([eq, ray_columns], format='csr'), sides,
+                        weights) > slack
+
+
+def _extend(entries: list, rows, cols, values) -> None:
+    """Append sparse entries (rows, columns, values) to ``entries``."""
+    for out, new in zip(entries, (rows, cols, values)):
+        out.extend(np.asarray(new).tolist())
+
+
+def flat_lock(pattern: CreasePattern, tolerance: float = IK_TOLERANCE) -> FlatLock:
+    """The vertices of ``pattern`` proved never to leave flat with its assignment (module
+    docstring), held flat in turn by their stuck neighbours, and whether it is locked;
+    each verdict must hold with the equations relaxed by ``sqrt(tolerance)`` (rad: a
+    pattern rigid only within it, e.g. of rounded coordinates, gets no claim)."""
+    slack = float(np.sqrt(tolerance))
+    stuck, held, marks = _held(pattern, tolerance)
+    seen = {int(e) for v in pattern.vertices for e in v.edges}
+    if not pattern.vertices or any(int(e) not in seen for e in pattern.creases):
+        return FlatLock(stuck, held, '')                 # no vertex, or a hinge folds
+    if set(held) >= seen:
+        return FlatLock(stuck, held, 'every interior vertex is held flat')
+    return FlatLock(stuck, held, FIRST_ORDER if _first_order(pattern, marks, slack) else '')
