@@ -211,3 +211,29 @@ def test_a_full_target_whose_exact_path_breaks_a_rule_is_refused_at_once():
     border = int(np.flatnonzero(pattern.doc.edges_assignment == 'B')[0])
     with pytest.raises(FoldInputError, match=f'edge {border}'):
         plan_motion(pattern, {**goal, border: 0.1})
+
+
+@pytest.mark.parametrize('seed', [2, 9])
+def test_a_target_whose_exact_path_leaves_the_assignment_is_reached_by_its_leading_creases(
+        seed):
+    """Bird-base trees given the M/V assignment of a sampled configuration: the straight
+    path to it in DStretch takes a crease of the degree-8 centre to the wrong side next to
+    flat (the first-order fold there is not the target's); driven by its leading creases
+    from flat instead, the motion arrives at every crease, every state checked in 3D and
+    the assignment kept all along."""
+    from fold_planner.errors import StoppedPathError
+    from fold_planner.patterns.pattern_motion import _exact_path, plan_motion
+    doc = bird_tree(rng=seed)
+    rho = sample_pattern(crease_pattern(read_fold(doc)), 1, rng=seed)[0].fold_angles
+    doc['edges_assignment'] = [('V' if rho[e] > 0 else 'M') if letter == 'U' else letter
+                               for e, letter in enumerate(doc['edges_assignment'])]
+    pattern = crease_pattern(read_fold(doc))
+    goal = {int(e): float(rho[e]) for e in pattern.creases}
+    with pytest.raises(StoppedPathError, match='at interior vertex 0'):
+        _exact_path(CoupledPattern(pattern), goal, 0.05, True)
+    motion = plan_motion(pattern, goal)
+    assert motion.target_error < 1e-9
+    for state in motion.states:
+        check_state(pattern, state, {})
+    assert not len(penetrations(pattern, pk.vertex_coords(pattern, *pk.panel_poses(
+        pattern, motion.states[-1].fold_angles, pk.panel_tree(pattern)))))

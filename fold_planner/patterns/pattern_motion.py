@@ -3,7 +3,8 @@
 On a pattern whose shared creases are all exact couplings, a goal that gives every crease
 (the file's target) is reached by the exact path from flat, straight in every vertex's
 DStretch with no equation solved (:meth:`~fold_planner.patterns.exact_forest.ExactForest.
-segment`); one that breaks a rule of a path is reported (no other path is searched).
+segment`); where that path breaks a rule (the assignment, near flat, at a vertex of degree
+8), the target is tried as the others are, and that error reported if it fails too.
 Otherwise the path is :func:`~fold_planner.patterns.pattern_path.fold_from_flat` with steps
 small enough that no crease turns by more than ``resolution`` between two points (tried once
 ``COARSE`` times coarser on the driven creases, then again scaled by the largest turn seen);
@@ -130,9 +131,7 @@ def _exact_path(system: CoupledPattern, goal: Dict[int, float], resolution: floa
     Raises
     ------
     StoppedPathError
-        The path breaks a rule of a path (where and why, and the part before); other paths
-        are not searched (a continuation driving every crease at once takes minutes and
-        rarely finds one)."""
+        The path breaks a rule of a path (where and why, and the part before)."""
     forest = exact_forest(system)
     target = None if forest is None else full_target(system, goal)
     if target is None:
@@ -170,15 +169,35 @@ def _path(system: CoupledPattern, goal: Dict[int, float], resolution: float, rng
     """A checked path whose creases turn by at most ``resolution`` per step (faces kept
     apart when ``physical``): the exact one of an all-exact pattern's full target when it
     serves, else by continuation, a full target's driven by its leading creases
-    (:func:`~fold_planner.patterns.target_leaders.leaders`) and its arrival measured."""
-    exact = _exact_path(system, goal, resolution, physical)
+    (:func:`~fold_planner.patterns.target_leaders.leaders`) and its arrival measured; an
+    exact path that breaks a rule is tried so too (first steps in charts only), and its
+    error stands where that fails."""
+    try:
+        exact = _exact_path(system, goal, resolution, physical)
+    except StoppedPathError as err:
+        lead = leaders(system, goal)
+        if lead is None:
+            raise
+        try:
+            return _led(system, goal, lead, resolution, rng, physical, True)
+        except PlanningError:
+            raise err from None
     if exact is not None:
         return exact
     lead = leaders(system, goal)
-    states = _continuation(system, goal if lead is None else lead[0], resolution, rng,
-                           physical)
-    if lead is not None:
-        _arrived(goal, *lead, states)
+    if lead is None:
+        return _continuation(system, goal, resolution, rng, physical)
+    return _led(system, goal, lead, resolution, rng, physical, False)
+
+
+def _led(system: CoupledPattern, goal: Dict[int, float], lead, resolution: float, rng,
+         physical: bool, charted: bool) -> List[PatternState]:
+    """The path to the full ``goal`` by continuation driven by its leading creases
+    (``lead``: :func:`~fold_planner.patterns.target_leaders.leaders`), its arrival checked
+    (:func:`_arrived`); ``charted`` as :func:`~fold_planner.patterns.pattern_path.
+    fold_from_flat` has it."""
+    states = _continuation(system, lead[0], resolution, rng, physical, charted)
+    _arrived(goal, *lead, states)
     return states
 
 
@@ -197,17 +216,18 @@ def _arrived(goal: Dict[int, float], run: Dict[int, float], closure: float,
 
 
 def _continuation(system: CoupledPattern, goal: Dict[int, float], resolution: float, rng,
-                  physical: bool) -> List[PatternState]:
-    """:func:`_path` by continuation from flat, refined to ``resolution``."""
+                  physical: bool, charted: bool = False) -> List[PatternState]:
+    """:func:`_path` by continuation from flat, refined to ``resolution`` (``charted`` as
+    :func:`~fold_planner.patterns.pattern_path.fold_from_flat` has it)."""
     largest = max((abs(a) for a in goal.values()), default=0.0)
     fine = min(resolution, largest / (MIN_POINTS - 1)) if largest else resolution
     step = min(COARSE * resolution, largest / (MIN_POINTS - 1)) if largest else resolution
     try:
-        states = fold_from_flat(system, goal, step, rng, physical)
+        states = fold_from_flat(system, goal, step, rng, physical, charted=charted)
     except PlanningError:                            # perhaps too coarse: at the fine step
-        states = fold_from_flat(system, goal, fine, rng, physical)
+        states = fold_from_flat(system, goal, fine, rng, physical, charted=charted)
     states = _resolved(states, goal, resolution, lambda s, step: fold_from_flat(
-        system, goal, largest / (len(s) - 1) * step, rng, physical, s))
+        system, goal, largest / (len(s) - 1) * step, rng, physical, s, charted=charted))
     if states is None:
         raise PlanningError(f'resolution: no path found whose creases turn by at most '
                             f'{resolution:.3g} rad per point in {PASSES} passes')

@@ -152,10 +152,10 @@ def _predicted(solved: List[np.ndarray]) -> np.ndarray:
 
 
 def _first(system: CoupledPattern, driven: Dict[int, float], rng,
-           like: Optional[List[PatternState]]) -> PatternState:
+           like: Optional[List[PatternState]], charted: bool) -> PatternState:
     """The first step: by Gauss-Newton from the first folded state of ``like`` in its
     charts and strata when that converges (diagonals move with the square of the fold near
-    flat), else :func:`solve_pattern` afresh."""
+    flat), else :func:`solve_pattern` afresh (``charted`` as there)."""
     if like is not None and len(like) > 1:
         charts = like[1].system
         x0, x1 = charts.flat.stacked, like[1].stacked
@@ -165,7 +165,7 @@ def _first(system: CoupledPattern, driven: Dict[int, float], rng,
         x, r = charts.newton(x1, like[1].signs, driven, x0 + share ** 2 * (x1 - x0))
         if r is not None:
             return charts.state(x, like[1].signs)
-    return solve_pattern(system, driven, rng)
+    return solve_pattern(system, driven, rng, charted=charted)
 
 
 def check_goal(system: CoupledPattern, goal: Dict[int, float]) -> Dict[int, float]:
@@ -200,7 +200,7 @@ def check_goal(system: CoupledPattern, goal: Dict[int, float]) -> Dict[int, floa
 
 def fold_from_flat(system: CoupledPattern, goal: Dict[int, float], step: float = STEP,
                    rng=0, physical: bool = True, like: Optional[List[PatternState]] = None,
-                   tries: int = TRIES) -> List[PatternState]:
+                   tries: int = TRIES, charted: bool = False) -> List[PatternState]:
     """States from flat (first) to ``goal`` (FOLD edge -> rad, driven creases; last).
 
     Driven hinges (creases with no interior vertex) are set, the rest solved; with
@@ -208,7 +208,8 @@ def fold_from_flat(system: CoupledPattern, goal: Dict[int, float], step: float =
     (:mod:`~fold_planner.patterns.face_collision`).  ``like``: another path to this goal
     (e.g. a coarser one), whose strata this one keeps when it can.  A path that stops or
     penetrates is tried again on other branches from flat (its first step from other
-    starts), ``tries`` in all.
+    starts, only those in charts when ``charted``: :func:`solve_pattern`), ``tries`` in
+    all.
 
     Raises
     ------
@@ -230,7 +231,7 @@ def fold_from_flat(system: CoupledPattern, goal: Dict[int, float], step: float =
     rng = np.random.default_rng(rng)
     furthest: List[PatternState] = []
     for attempt in range(max(1, tries)):
-        first = _first(system, driven, rng, like if attempt == 0 else None)
+        first = _first(system, driven, rng, like if attempt == 0 else None, charted)
         states, why = _continued(first, [flat_state(system)], goal, steps, JUMP * step, rng)
         valid, hit = kept(system, states, physical)
         if not (hit or why):

@@ -158,13 +158,15 @@ def kept_solve(system: CoupledPattern, x: np.ndarray, signs, driven: Dict[int, f
 
 
 def solve_pattern(system: CoupledPattern, driven: Dict[int, float], rng=0,
-                  tries: int = TRIES) -> PatternState:
+                  tries: int = TRIES, charted: bool = False) -> PatternState:
     """A configuration whose shared creases agree, whose driven creases (FOLD edge -> rad)
     have their angles and which keeps the assignment, every vertex inside its DStretch.
 
     Tries alternate the vertex-by-vertex start (:func:`start_state`) and a start from a
     fold-angle solution in charts regular there
-    (:func:`~fold_planner.patterns.pattern_charts.charted_start`): the state's
+    (:func:`~fold_planner.patterns.pattern_charts.charted_start`), or take the latter
+    alone when ``charted`` (the former solves every vertex's own goal, which takes seconds
+    at a vertex of degree 8 with several creases given): the state's
     :attr:`~PatternState.system` may then be another chart of the pattern than ``system``.
 
     Raises
@@ -183,7 +185,7 @@ def solve_pattern(system: CoupledPattern, driven: Dict[int, float], rng=0,
     for attempt in range(tries):
         try:
             charts, x0, signs = (system,) + start_state(system, driven, rng) \
-                if attempt % 2 == 0 else charted_start(system, driven, rng)
+                if attempt % 2 == 0 and not charted else charted_start(system, driven, rng)
         except (PlanningError, SuperSingularError, FoldInputError) as err:
             why = err                   # FoldInputError: a start that misses its sectors
             continue
