@@ -182,7 +182,8 @@ def _info_many(pattern: CreasePattern, as_json: bool) -> str:
                  'sector_angles': v.fold.sector_angles.tolist(),
                  'assignment': v.fold.assignment, 'tree': v.fold.tree.label,
                  'closure_error': v.closure_error} for v in pattern.vertices]
-    lock = flat_lock(pattern)
+    dof = dof_at_flat(CoupledPattern(pattern))
+    lock = flat_lock(pattern, whole=dof is None)     # a configuration found: not locked
     info = {'interior_vertices': len(pattern.vertices), 'creases': len(pattern.creases),
             'crease_edges': pattern.creases.tolist(),
             'assignment': ''.join(pattern.doc.edges_assignment[pattern.creases]),
@@ -190,7 +191,7 @@ def _info_many(pattern: CreasePattern, as_json: bool) -> str:
             'exact_couplings': pattern.exact_couplings,
             'numerical_couplings': pattern.numerical_couplings,
             'exact_creases': pattern.shared[pattern.exact].tolist(),
-            'dof_at_flat': dof_at_flat(CoupledPattern(pattern)),
+            'dof_at_flat': dof,
             'locked_at_flat': lock.locked or None,
             'stuck_at_flat': [pattern.vertices[k].vertex for k in sorted(lock.stuck)],
             'vertices': vertices}

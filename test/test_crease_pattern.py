@@ -119,7 +119,10 @@ def test_a_vertex_with_two_creases_is_refused_clearly():
 
 def test_degrees_of_freedom_next_to_flat():
     """Miura-ori and a row of vertices move with one degree of freedom; a quad mesh with its
-    inner vertices moved at random (still flat, so developable) is locked at flat."""
+    inner vertices moved at random (still flat, so developable) is locked at flat: no
+    configuration is found next to flat, and no choice of branch at its four vertices
+    leaves a first-order fold (0 degrees of freedom, proved)."""
+    from fold_planner.patterns.flat_lock import flat_lock
     from fold_planner.patterns.pattern_solve import dof_at_flat
     for doc in (miura(3, 3), miura(4, 4), miura(2, 5)):
         assert dof_at_flat(CoupledPattern(crease_pattern(read_fold(doc)))) == 1
@@ -130,7 +133,8 @@ def test_degrees_of_freedom_next_to_flat():
                                                       rng.uniform(-0.08, 0.08, 2)))
     locked = crease_pattern(read_fold(perturbed))
     assert len(locked.vertices) == 4
-    assert dof_at_flat(CoupledPattern(locked)) is None          # no configuration found
+    assert dof_at_flat(CoupledPattern(locked)) == 0
+    assert 'branches' in flat_lock(locked).locked and not flat_lock(locked, whole=False).locked
     free = crease_pattern(read_fold(miura(3, 3, letters=('U', 'U'))))
     assert dof_at_flat(CoupledPattern(free)) == 1
     hinge = crease_pattern(read_fold(fold_document(

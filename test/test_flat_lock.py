@@ -125,10 +125,11 @@ def test_a_miura_ori_with_a_turned_crease_is_locked_and_the_solver_agrees():
         assert not lock.locked and not lock.stuck
 
 
-def test_a_goal_on_a_locked_pattern_is_refused_at_once_saying_why(tmp_path):
-    """plan_motion refuses a goal folding a held crease (GoalUnreachableError naming the
-    vertex and the broken condition); ``pattern info --json`` reports the lock, 0 degrees
-    of freedom and the stuck vertices; ``pattern plan`` exits 2 with one error line."""
+def test_a_goal_on_a_locked_pattern_is_refused_saying_why(tmp_path):
+    """plan_motion refuses a goal folding a held crease before planning (GoalUnreachableError
+    naming the vertex and the broken condition), and one on a pattern locked by its branches
+    when no first step is found, with that proof; ``pattern info --json`` reports the lock, 0
+    degrees of freedom and the stuck vertices; ``pattern plan`` exits 2 with one line."""
     doc = _flipped(miura(3, 3), 3)
     pattern = crease_pattern(read_fold(doc))
     with pytest.raises(GoalUnreachableError, match='edge 3 must fold, but interior vertex'):
@@ -148,3 +149,22 @@ def test_a_goal_on_a_locked_pattern_is_refused_at_once_saying_why(tmp_path):
         scale=1e-7, size=(16, 2))                 # locked by far more than the noise
     assert flat_lock(crease_pattern(read_fold(dict(turned, vertices_coords=noisy.tolist())))
                      ).locked
+
+
+def test_a_generic_quad_mesh_is_locked_by_its_branches():
+    """A 4x4 quad mesh of U creases (a Miura-ori whose nine interior vertices were moved at
+    random in the plane): every choice of one branch per vertex leaves no first-order fold,
+    and the solver finds no configuration a milliradian from flat either; the Miura-ori
+    itself moves (one degree of freedom)."""
+    rng = np.random.default_rng(8)
+    doc = miura(4, 4, letters=('U', 'U'))
+    inner = [v.vertex for v in crease_pattern(read_fold(doc)).vertices]
+    moved = np.array(doc['vertices_coords'])
+    moved[inner] += rng.uniform(-0.08, 0.08, (len(inner), 2))
+    pattern = crease_pattern(read_fold(dict(doc, vertices_coords=moved.tolist())))
+    assert 'branches' in flat_lock(pattern).locked
+    with pytest.raises(GoalUnreachableError):
+        solve_pattern(CoupledPattern(pattern), {int(pattern.vertices[0].edges[0]): 1e-3}, 0,
+                      tries=2)
+    exact = crease_pattern(read_fold(doc))
+    assert not flat_lock(exact).locked and dof_at_flat(CoupledPattern(exact)) == 1

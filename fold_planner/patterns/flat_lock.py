@@ -18,17 +18,12 @@ start), and its creases stay at 0: its neighbours are tested again with those he
 Vertices with a U crease, or more than ``ENUMERATED`` creases, get no claim.
 
 A pattern with no hinge that may fold is locked at flat when every interior crease is
-held so, or when, to first order, no fold angles at all are left: take ``u`` the leading
-term of the whole pattern's path (the least order of any crease); at every vertex it is 0
-or that vertex's own leading term, so it meets every vertex's linear equations, the sides,
-and at a vertex whose linear solutions are a plane (degree 4) it lies on one of the rays
-where ``Q`` vanishes, hence in their convex cone.  One LP over the creases' sides scaled to
-``sum sigma_e u_e = 1`` (and the U creases' equations of full rank) shows no ``u`` is left:
-a Miura-ori whose vertices each keep Maekawa's count but whose branches disagree.
+held so, or when, to first order, no fold of all its vertices together is left with every
+degree-4 vertex on one of its branches (:mod:`~fold_planner.patterns.flat_branches`).
 
 Every verdict must hold with margin: the linear equations missed by more than
 ``sqrt(tolerance)`` (the least miss, an LP), ``Q`` kept that far from 0 per crease, the
-rays found to it.  A pattern that moves only within its tolerance (rounded coordinates
+branches found to it.  A pattern that moves only within its tolerance (rounded coordinates
 make a Miura-ori rigid, exactly) is not called locked.
 """
 
@@ -37,18 +32,21 @@ from functools import lru_cache
 from typing import Dict, Optional, Tuple
 
 import numpy as np
-import scipy.linalg
-import scipy.optimize
 import scipy.sparse
 
 from fold_planner.patterns.crease_pattern import CreasePattern
+from fold_planner.patterns.flat_branches import least_defect, locked_to_first_order, side_bounds
 from fold_planner.tolerances import IK_TOLERANCE
 
 #: Most creases of a vertex whose faces are all solved (``2^m - 1`` KKT systems).
 ENUMERATED = 12
+#: Most vertices not stuck of a pattern whose branches are searched (each test an LP over
+#: all their creases; a 10x10 Miura-ori, which is not locked, takes 1.7 s).
+BRANCHED = 64
 #: Residual of a face's KKT solve that counts as solved, and slack of the sides there.
 SOLVED, SIDE = 1e-9, 1e-12
-#: Why a pattern is locked by the first-order LP.
+#: Why a pattern is locked by :func:`~fold_planner.patterns.flat_branches.
+#: locked_to_first_order`.
 FIRST_ORDER = ('no fold angles on the creases\' sides meet every vertex\'s first-order closure '
                '(sum rho_i c_i = 0) with each degree-4 vertex on one of its branches')
 
@@ -145,7 +143,7 @@ def _why_stuck(sectors: Tuple[float, ...], letters: str, slack: float) -> str:
     if not len(phi):
         return 'all its creases are held flat'
     rows = scipy.sparse.csr_matrix(np.vstack([np.cos(phi), np.sin(phi)]))
-    defect = least_defect(rows, sides)
+    defect = least_defect(rows, sides, side_bounds(sides))
     if defect > slack:
         return (f'no fold angles on its creases\' sides close it to first order (sum rho_i '
                 f'c_i = 0 is missed by {defect:.3g} at least, sum |rho_i| = 1)')
@@ -157,55 +155,11 @@ def _why_stuck(sectors: Tuple[float, ...], letters: str, slack: float) -> str:
     return ''
 
 
-def least_defect(rows, sides: np.ndarray, rays: int = 0) -> float:
-    """The least ``s`` with ``|rows @ (u, t)| <= s``, ``u`` on ``sides`` (+1 V, -1 M, 0 U)
-    and ``sum sides * u = 1``, ``t >= 0`` (``rays`` columns after those of ``u``): an LP
-    (HiGHS); inf when no ``u`` has ``sum sides * u = 1``, 0 when no crease is signed."""
-    if not np.any(sides):
-        return 0.0
-    count = rows.shape[1] + 1
-    ones = scipy.sparse.csr_matrix(np.ones((rows.shape[0], 1)))
-    a_ub = scipy.sparse.vstack([scipy.sparse.hstack([rows, -ones]),
-                                scipy.sparse.hstack([-rows, -ones])], format='csr')
-    a_eq = np.concatenate([sides, np.zeros(rays + 1)])[None]
-    bounds = [(0.0, None) if c > 0 else (None, 0.0) if c < 0 else (None, None)
-              for c in sides] + [(0.0, None)] * (rays + 1)
-    cost = np.zeros(count)
-    cost[-1] = 1.0
-    res = scipy.optimize.linprog(cost, A_ub=a_ub, b_ub=np.zeros(a_ub.shape[0]), A_eq=a_eq,
-                                 b_eq=[1.0], bounds=bounds, method='highs')
-    return float(res.fun) if res.status == 0 else np.inf
-
-
 def _directions(sectors: Tuple[float, ...], letters: str) -> Tuple[np.ndarray, np.ndarray]:
     """Directions (m,) and sides (m,) of a vertex's creases that may fold."""
     phi = np.concatenate([[0.0], np.cumsum(sectors[:-1])])
     free = np.array([c != 'F' for c in letters])
-    return phi[free], np.array([1.0 if c == 'V' else -1.0 for c in letters])[free]
-
-
-@lru_cache(maxsize=256)
-def _rays(sectors: Tuple[float, ...], letters: str, slack: float
-          ) -> Optional[Tuple[np.ndarray, ...]]:
-    """Every direction (m,) a flat vertex (as :func:`_why_stuck`) may leave flat in, to
-    second order and ``slack``, where the solutions of its linear equations are a line or
-    a plane (a degree-4 vertex: its two branches, each one way); None where they are more."""
-    phi, sides = _directions(sectors, letters)
-    null = scipy.linalg.null_space(np.vstack([np.cos(phi), np.sin(phi)]))
-    if null.shape[1] not in (1, 2):
-        return None
-    sines = np.triu(np.sin(phi[None, :] - phi[:, None]), 1)
-    form = null.T @ (sines + sines.T) @ null / 2                    # Q(null @ w)
-    values, vectors = np.linalg.eigh(form)
-    if null.shape[1] == 1 or values[0] > slack or values[1] < -slack:
-        lines = [null[:, 0]] * (abs(values[0]) <= slack)           # a line, or definite
-    elif min(abs(values)) <= slack:                                # semi-definite: one line
-        lines = [null @ vectors[:, int(np.argmin(abs(values)))]]
-    else:                                                          # a e0 + b e1, b / a
-        slope = np.sqrt(-values[0] / values[1])
-        lines = [null @ vectors @ np.array([1.0, s * slope]) for s in (1.0, -1.0)]
-    rays = [s * d / np.abs(d).sum() for d in lines for s in (1.0, -1.0)]
-    return tuple(r for r in rays if (sides * r).min() >= -slack)
+    return phi[free], np.array([{'V': 1.0, 'M': -1.0}.get(c, 0.0) for c in letters])[free]
 
 
 def _held(pattern: CreasePattern, tolerance: float
@@ -236,55 +190,14 @@ def _sectors(vertex) -> Tuple[float, ...]:
     return tuple(np.round(vertex.fold.sector_angles, 12).tolist())
 
 
-def _first_order(pattern: CreasePattern, marks: Dict[int, str], slack: float) -> bool:
-    """Whether all fold angles of the creases not held (``marks`` of the vertices not
-    stuck) on their sides, scaled to ``sum sigma_e rho_e = 1``, miss some such vertex's
-    linear equations, or its :func:`_rays` cone, by more than ``slack``
-    (:func:`least_defect`; the U creases' columns of full rank beyond it)."""
-    letters = pattern.doc.edges_assignment
-    cols = sorted({int(e) for k in marks for e, c in zip(pattern.vertices[k].edges, marks[k])
-                   if c != 'F'})
-    at = {e: i for i, e in enumerate(cols)}
-    entries: list = [[], [], []]            # rows, columns, values; rays after the creases
-    rays: list = [[], [], []]
-    count = weights = 0
-    for k, mark in marks.items():
-        v = pattern.vertices[k]
-        free = [at[int(e)] for e, c in zip(v.edges, mark) if c != 'F']
-        phi, _ = _directions(_sectors(v), mark)
-        _extend(entries, [count] * len(free) + [count + 1] * len(free), free * 2,
-                np.concatenate([np.cos(phi), np.sin(phi)]))
-        count += 2
-        found = () if 'U' in mark else _rays(_sectors(v), mark, slack) or ()
-        if found:                                          # v_free - sum_r t_r r = 0
-            _extend(entries, range(count, count + len(free)), free, np.ones(len(free)))
-            for r in found:
-                _extend(rays, range(count, count + len(free)), [weights] * len(free), -r)
-                weights += 1
-            count += len(free)
-    eq = scipy.sparse.csr_matrix((entries[2], (entries[0], entries[1])),
-                                 shape=(count, len(cols)))
-    sides = np.array([{'V': 1.0, 'M': -1.0}.get(letters[e], 0.0) for e in cols])
-    free = sides == 0
-    if free.any() and np.linalg.svd(eq[:, free].toarray(), compute_uv=False)[-1] <= slack:
-        return False
-    ray_columns = scipy.sparse.csr_matrix((rays[2], (rays[0], rays[1])),
-                                          shape=(count, weights))
-    return least_defect(scipy.sparse.hstack([eq, ray_columns], format='csr'), sides,
-                        weights) > slack
-
-
-def _extend(entries: list, rows, cols, values) -> None:
-    """Append sparse entries (rows, columns, values) to ``entries``."""
-    for out, new in zip(entries, (rows, cols, values)):
-        out.extend(np.asarray(new).tolist())
-
-
-def flat_lock(pattern: CreasePattern, tolerance: float = IK_TOLERANCE) -> FlatLock:
+def flat_lock(pattern: CreasePattern, tolerance: float = IK_TOLERANCE,
+              whole: bool = True) -> FlatLock:
     """The vertices of ``pattern`` proved never to leave flat with its assignment (module
     docstring), held flat in turn by their stuck neighbours, and whether it is locked;
     each verdict must hold with the equations relaxed by ``sqrt(tolerance)`` (rad: a
-    pattern rigid only within it, e.g. of rounded coordinates, gets no claim)."""
+    pattern rigid only within it, e.g. of rounded coordinates, gets no claim).  The search
+    over branches (``whole``; patterns of at most ``BRANCHED`` vertices) is left out
+    otherwise: it takes up to a second where the vertices are held without it in ms."""
     slack = float(np.sqrt(tolerance))
     stuck, held, marks = _held(pattern, tolerance)
     seen = {int(e) for v in pattern.vertices for e in v.edges}
@@ -292,4 +205,17 @@ def flat_lock(pattern: CreasePattern, tolerance: float = IK_TOLERANCE) -> FlatLo
         return FlatLock(stuck, held, '')                 # no vertex, or a hinge folds
     if set(held) >= seen:
         return FlatLock(stuck, held, 'every interior vertex is held flat')
-    return FlatLock(stuck, held, FIRST_ORDER if _first_order(pattern, marks, slack) else '')
+    if not whole or len(marks) > BRANCHED:
+        return FlatLock(stuck, held, '')
+    letters = pattern.doc.edges_assignment
+    cols = sorted({int(e) for k in marks for e, c in zip(pattern.vertices[k].edges, marks[k])
+                   if c != 'F'})
+    at = {e: i for i, e in enumerate(cols)}
+    vertices = []
+    for k, mark in marks.items():
+        edges = pattern.vertices[k].edges
+        columns = np.array([at[int(e)] for e, c in zip(edges, mark) if c != 'F'], dtype=int)
+        vertices.append((columns,) + _directions(_sectors(pattern.vertices[k]), mark))
+    sides = np.array([{'V': 1.0, 'M': -1.0}.get(letters[e], 0.0) for e in cols])
+    return FlatLock(stuck, held, FIRST_ORDER if locked_to_first_order(vertices, sides, slack)
+                    else '')

@@ -302,7 +302,7 @@ def plan_motion(pattern: CreasePattern, goal: Dict[int, float], max_velocity=1.0
     resolution = min(timing.check_resolution(resolution), FRAME_STEP)
     system = CoupledPattern(pattern, tolerance)
     wanted = check_goal(system, goal)            # the miss is measured from ``goal`` itself
-    why = flat_lock(pattern).blocking(wanted)
+    why = flat_lock(pattern, tolerance, whole=False).blocking(wanted)
     if why:
         raise GoalUnreachableError(f'goal: {why}')
     limits = (vmax, amax, resolution)
@@ -319,6 +319,11 @@ def plan_motion(pattern: CreasePattern, goal: Dict[int, float], max_velocity=1.0
         forward = _path(system, wanted, resolution, rng, physical)
     except StoppedPathError as err:
         raise _stopped(system, err, goal, pieces, limits, physical) from None
+    except GoalUnreachableError:                 # no first step: perhaps a proof of why
+        why = flat_lock(pattern, tolerance).blocking(wanted)
+        if why:
+            raise GoalUnreachableError(f'goal: {why}') from None
+        raise
     return _motion(pattern, pieces + [forward] if len(forward) > 1 or not pieces else pieces,
                    goal, limits)
 

@@ -213,15 +213,13 @@ NEAR_FLAT = 1e-3
 
 
 def dof_at_flat(system: CoupledPattern, rng=0, creases: int = 3) -> Optional[int]:
-    """Degrees of freedom next to the flat state: 0 for a pattern proved locked at flat
-    (:func:`~fold_planner.patterns.flat_lock.flat_lock`), else :meth:`CoupledPattern.freedom`
-    of the first configuration found with one crease (of one of the first ``creases``
-    vertices, the first that no stuck vertex holds) at ``NEAR_FLAT`` rad on the side of its
-    assignment; None when no configuration is found (no claim either way)."""
+    """Degrees of freedom next to the flat state: :meth:`CoupledPattern.freedom` of the
+    first configuration found with one crease (of one of the first ``creases`` vertices,
+    the first that no stuck vertex holds: :func:`~fold_planner.patterns.flat_lock.
+    flat_lock`) at ``NEAR_FLAT`` rad on the side of its assignment; where none is found,
+    0 for a pattern proved locked at flat, else None (no claim either way)."""
     pattern = system.pattern
-    lock = flat_lock(pattern)
-    if lock.locked:
-        return 0
+    lock = flat_lock(pattern, system.tolerance, whole=False)
     for e in [next((int(e) for e in v.edges if int(e) not in lock.held), -1)
               for v in pattern.vertices[:creases]]:
         if e < 0:
@@ -232,4 +230,6 @@ def dof_at_flat(system: CoupledPattern, rng=0, creases: int = 3) -> Optional[int
         except GoalUnreachableError:
             continue
         return state.system.freedom(state)
-    return None if pattern.vertices else len(system.hinges())
+    if not pattern.vertices:
+        return len(system.hinges())
+    return 0 if flat_lock(pattern, system.tolerance).locked else None

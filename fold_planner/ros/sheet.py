@@ -117,8 +117,9 @@ class Sheet:
 
     @cached_property
     def lock(self) -> FlatLock:
-        """The vertices proved to stay flat, and whether the pattern is locked there."""
-        return flat_lock(self.pattern)
+        """The vertices proved to stay flat, and whether the pattern is locked there (searched
+        where no configuration was found next to flat)."""
+        return flat_lock(self.pattern, self.system.tolerance, whole=self.dof is None)
 
     def joint_names(self, prefix: str) -> Tuple[str, ...]:
         """``<prefix><FOLD edge>`` of every crease."""
