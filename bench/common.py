@@ -1,8 +1,12 @@
 """Helpers shared by the benchmarks: random folds and timing."""
 
+import os
+import pathlib
 import statistics
+import subprocess
+import sys
 import time
-from typing import Callable
+from typing import Callable, Tuple
 
 import numpy as np
 
@@ -23,3 +27,14 @@ def seconds(fn: Callable[[], object], repeat: int = 5) -> float:
         fn()
         times.append(time.perf_counter() - start)
     return statistics.median(times)
+
+
+def fresh_process(script: str, **env: str) -> Tuple[str, float]:
+    """The last line a fresh Python process running ``script`` prints (the package on its
+    path, ``env`` added to the environment), and the process's wall time, s."""
+    root = str(pathlib.Path(__file__).resolve().parents[1])
+    begin = time.perf_counter()
+    out = subprocess.run([sys.executable, '-c', script], env=dict(os.environ, PYTHONPATH=root,
+                                                                  **env),
+                         check=True, stdout=subprocess.PIPE, text=True).stdout
+    return out.strip().splitlines()[-1], time.perf_counter() - begin

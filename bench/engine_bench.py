@@ -24,17 +24,12 @@ nothing slower than today.  Run alone with ``python bench/engine_bench.py``, or
 """
 
 import json
-import os
-import pathlib
-import subprocess
-import sys
 import tempfile
-import time
 from typing import Callable, Dict, List
 
 import numpy as np
 
-from common import developable_fold, seconds
+from common import developable_fold, fresh_process, seconds
 from fold_planner.simplex import compiled, compiled_draws, kinematics, sampling
 from fold_planner.simplex.construction_tree import make_tree
 from fold_planner.simplex.stretch import DStretch
@@ -44,7 +39,6 @@ BATCH = 1000
 LP_SAMPLES = {1000: 3, 6: 50}
 #: Calls timed per figure of a single sample or deformation, per fold size.
 CALLS = {1000: 20, 6: 500}
-ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 #: Imports ``compiled`` and calls each kernel once; prints the seconds as JSON.
 STARTUP = '''
@@ -139,13 +133,9 @@ def startup() -> Dict[str, Dict[str, float]]:
     """Start-up seconds of a fresh process, cold and warm numba cache."""
     out = {}
     with tempfile.TemporaryDirectory() as cache:
-        env = dict(os.environ, NUMBA_CACHE_DIR=cache, PYTHONPATH=str(ROOT))
         for state in ('cold', 'warm'):
-            begin = time.perf_counter()
-            text = subprocess.run([sys.executable, '-c', STARTUP], env=env, check=True,
-                                  stdout=subprocess.PIPE, text=True).stdout
-            out[state] = dict(json.loads(text.strip().splitlines()[-1]),
-                              process_s=time.perf_counter() - begin)
+            line, wall = fresh_process(STARTUP, NUMBA_CACHE_DIR=cache)
+            out[state] = dict(json.loads(line), process_s=wall)
     return out
 
 

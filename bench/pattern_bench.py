@@ -22,16 +22,12 @@
   after it, as in a running node).
 """
 
-import os
-import pathlib
-import subprocess
-import sys
 import time
 from typing import Dict
 
 import numpy as np
 
-from common import seconds as median_seconds
+from common import fresh_process, seconds as median_seconds
 from fold_planner.errors import PlanningError
 from fold_planner.patterns import pattern_kinematics as pk
 from fold_planner.patterns.coupled import CoupledPattern
@@ -59,10 +55,7 @@ STARTUP = ('import time; t = time.perf_counter(); from fold_planner.patterns imp
 
 def _startup() -> float:
     """Seconds for a fresh process to import numba and load the compiled penetration test."""
-    env = dict(os.environ, PYTHONPATH=str(pathlib.Path(__file__).resolve().parents[1]))
-    out = subprocess.run([sys.executable, '-c', STARTUP], env=env, check=True,
-                         stdout=subprocess.PIPE, text=True).stdout
-    return float(out.strip().splitlines()[-1])
+    return float(fresh_process(STARTUP)[0])
 
 
 def _checked(pattern, fold_angles: np.ndarray) -> Dict[str, object]:
