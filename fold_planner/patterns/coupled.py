@@ -76,6 +76,26 @@ TOLERANCE_RANGE = (1e-12, 1e-3)
 RANK = 1e-6
 
 
+class _Equations:
+    """The equations of a set of driven creases: the stacked angles they take their terms
+    from and the matrix picking those (rows: the shared creases, then the driven), with
+    the sparse Jacobian's assembly and its normal equations in band form made once."""
+
+    def __init__(self, angles: StackedAngles, pick: scipy.sparse.csr_matrix) -> None:
+        self.angles, self.pick = angles, pick
+
+    @cached_property
+    def assembly(self) -> PickedJacobian:
+        """The fixed-structure assembly of ``pick @ J``."""
+        return self.angles.picked(self.pick)
+
+    @cached_property
+    def banded(self) -> BandedNormal:
+        """Its normal equations in band form."""
+        assemble = self.assembly
+        return BandedNormal(assemble.indices, assemble.indptr, assemble.shape)
+
+
 def numerical_rank(values: np.ndarray) -> int:
     """The rank of a matrix from its singular values (or a pivoted QR's diagonal), largest
     first: those above ``RANK`` of the largest."""
@@ -113,9 +133,7 @@ class CoupledPattern:
             for i, e in enumerate(v.edges.tolist()):
                 self.seen.setdefault(e, []).append((k, i))
         self._stacked: Dict[frozenset, StackedAngles] = {}
-        self._picks: Dict[tuple, tuple] = {}
-        self._assemblies: Dict[tuple, PickedJacobian] = {}
-        self._bands: Dict[tuple, BandedNormal] = {}
+        self._systems: Dict[tuple, _Equations] = {}
         self._every = [(k, i) for k, v in enumerate(pattern.vertices) for i in range(v.fold.n)]
         at = {pair: q for q, pair in enumerate(self._every)}    # (vertex, crease) -> column
         self._edges = np.array(list(self.seen), dtype=int)
@@ -181,23 +199,24 @@ class CoupledPattern:
             self._stacked[wanted] = angles
         return angles
 
-    def _equations(self, driven: Tuple[int, ...]):
-        """The stacked angles and the matrix picking the equations' terms from them (the
-        shared creases, then the ``driven`` FOLD edges), kept per driven set."""
-        if driven not in self._picks:
+    def _equations(self, driven: Tuple[int, ...]) -> '_Equations':
+        """The equations of the shared creases, then the ``driven`` FOLD edges (kept per
+        driven set)."""
+        if driven not in self._systems:
             terms, targets = self._rows(dict.fromkeys(driven, 0.0))
             angles = self._angles(frozenset((k, i) for _, k, i, _ in terms))
             coefficient, row, col = zip(*((c, r, angles.index[(k, i)])
                                           for r, k, i, c in terms)) if terms else ((), (), ())
-            self._picks[driven] = angles, scipy.sparse.csr_matrix(
-                (coefficient, (row, col)), shape=(len(targets), angles.rows))
-        return self._picks[driven]
+            self._systems[driven] = _Equations(angles, scipy.sparse.csr_matrix(
+                (coefficient, (row, col)), shape=(len(targets), angles.rows)))
+        return self._systems[driven]
 
     def residual_function(self, signs: Sequence[np.ndarray], driven: Dict[int, float],
                           dense: bool = False):
         """``x -> (r, J)`` of the equations at stacked diagonals ``x`` with ``signs`` (J
         scipy.sparse, or an ndarray when ``dense``)."""
-        angles, pick = self._equations(tuple(driven))
+        equations = self._equations(tuple(driven))
+        angles, pick = equations.angles, equations.pick
         targets = np.concatenate([np.zeros(len(self.pattern.shared)),
                                   np.array(list(driven.values()), dtype=float)])
         stacked = np.concatenate(signs) if len(signs) else np.zeros(0)
@@ -207,28 +226,12 @@ class CoupledPattern:
                 rho, jac = angles.linearise(x, stacked, dense)
                 return wrap(pick @ rho - targets), pick @ jac
             return residual
-        assemble = self._assembly(tuple(driven))
+        assemble = equations.assembly
 
         def sparse(x: np.ndarray) -> Tuple[np.ndarray, scipy.sparse.csr_matrix]:
             rho, values = angles.partials(x, stacked)
             return wrap(pick @ rho - targets), assemble(values)
         return sparse
-
-    def _assembly(self, driven: Tuple[int, ...]) -> PickedJacobian:
-        """The sparse Jacobian's assembly of the equations of ``driven`` (kept per set)."""
-        if driven not in self._assemblies:
-            angles, pick = self._equations(driven)
-            self._assemblies[driven] = angles.picked(pick)
-        return self._assemblies[driven]
-
-    def _banded(self, driven: Tuple[int, ...]) -> BandedNormal:
-        """The normal equations of ``driven``'s sparse Jacobian in band form (kept per
-        set)."""
-        if driven not in self._bands:
-            assemble = self._assembly(driven)
-            self._bands[driven] = BandedNormal(assemble.indices, assemble.indptr,
-                                               assemble.shape)
-        return self._bands[driven]
 
     def solve(self, start: np.ndarray, signs: Sequence[np.ndarray],
               driven: Optional[Dict[int, float]] = None,
@@ -264,7 +267,7 @@ class CoupledPattern:
         start = np.asarray(start, dtype=float)
         dense = len(start) <= DENSE_STEP
         quick = self.residual_function(signs, driven, dense=dense)
-        banded = None if dense else self._banded(tuple(driven))
+        banded = None if dense else self._equations(tuple(driven)).banded
         x, r = start, None
         for point in ([] if guess is None else [guess]) + [start]:
             x, r = self._newton(quick, np.asarray(point, dtype=float), banded)

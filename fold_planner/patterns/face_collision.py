@@ -56,13 +56,18 @@ def face_triangles(pattern: CreasePattern) -> Tuple[np.ndarray, np.ndarray]:
     return np.array(tris, dtype=int).reshape(-1, 3), np.array(owner, dtype=int)
 
 
+def _sharing(pattern: CreasePattern) -> np.ndarray:
+    """The two faces (k, 2) of every edge between two faces: hinged there."""
+    return pattern.doc.edges_faces[(pattern.doc.edges_faces >= 0).all(axis=1)]
+
+
 @lru_cache(maxsize=32)
 def _triangles(pattern: CreasePattern) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:func:`face_triangles` and the candidate pairs (k, 2) of triangles of faces that
     share no edge."""
     tris, owner = face_triangles(pattern)
     count = len(pattern.doc.faces_vertices)
-    pairs = pattern.doc.edges_faces[(pattern.doc.edges_faces >= 0).all(axis=1)]
+    pairs = _sharing(pattern)
     hinged = pairs.min(axis=1) * count + pairs.max(axis=1)
     i, j = np.triu_indices(len(tris), 1)
     lo, hi = np.minimum(owner[i], owner[j]), np.maximum(owner[i], owner[j])
@@ -161,7 +166,7 @@ def penetrations(pattern: CreasePattern, coords: np.ndarray) -> np.ndarray:
 def _hinged(pattern: CreasePattern) -> Tuple[np.ndarray, np.ndarray]:
     """The faces sharing an edge with each face, as ``(ptr, faces)``: face ``f``'s are
     ``faces[ptr[f]:ptr[f + 1]]`` (int64)."""
-    pairs = pattern.doc.edges_faces[(pattern.doc.edges_faces >= 0).all(axis=1)]
+    pairs = _sharing(pattern)
     both = np.concatenate([pairs, pairs[:, ::-1]]).reshape(-1, 2)
     both = both[np.lexsort((both[:, 1], both[:, 0]))]
     ptr = np.searchsorted(both[:, 0], np.arange(len(pattern.doc.faces_vertices) + 1))
