@@ -183,7 +183,7 @@ def _info_many(pattern: CreasePattern, as_json: bool) -> str:
                  'assignment': v.fold.assignment, 'tree': v.fold.tree.label,
                  'closure_error': v.closure_error} for v in pattern.vertices]
     dof = dof_at_flat(CoupledPattern(pattern))
-    lock = flat_lock(pattern, whole=dof is None)     # a configuration found: not locked
+    lock = flat_lock(pattern, whole=dof == 0)        # else no lock was found, or can be
     info = {'interior_vertices': len(pattern.vertices), 'creases': len(pattern.creases),
             'crease_edges': pattern.creases.tolist(),
             'assignment': ''.join(pattern.doc.edges_assignment[pattern.creases]),

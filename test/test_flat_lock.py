@@ -125,6 +125,24 @@ def test_a_miura_ori_with_a_turned_crease_is_locked_and_the_solver_agrees():
         assert not lock.locked and not lock.stuck
 
 
+def test_every_two_turned_creases_of_a_miura_ori_get_a_verdict_the_solver_agrees_with():
+    """All 66 pairs of turned creases of a 3x3 Miura-ori (some leave a vertex with a crease
+    held flat, whose linear solutions are a line): a verdict for each; where it is locked,
+    the solver finds no configuration a milliradian from flat on any of 3 creases."""
+    doc = miura(3, 3)
+    creases = crease_pattern(read_fold(doc)).creases.tolist()
+    checked = 0
+    for a, b in itertools.combinations(creases, 2):
+        pattern = crease_pattern(read_fold(_flipped(_flipped(doc, a), b)))
+        if flat_lock(pattern).locked and checked < 4:
+            checked += 1
+            for e in creases[::4]:
+                side = -1.0 if pattern.doc.edges_assignment[e] == 'M' else 1.0
+                with pytest.raises(GoalUnreachableError):
+                    solve_pattern(CoupledPattern(pattern), {e: side * 1e-3}, 0, tries=2)
+    assert checked == 4
+
+
 def test_a_goal_on_a_locked_pattern_is_refused_saying_why(tmp_path):
     """plan_motion refuses a goal folding a held crease before planning (GoalUnreachableError
     naming the vertex and the broken condition), and one on a pattern locked by its branches

@@ -61,7 +61,8 @@ def branches(phi: Tuple[float, ...], sides: Tuple[float, ...], slack: float
     """The branches a flat vertex may leave flat on, to second order and ``slack``, where
     the solutions of its linear equations are a line or a plane: per branch its direction
     (m,) (``sum |d| = 1``) and whether both ways keep the sides (else the one given); ()
-    when none does, None where the linear solutions are more.
+    when none does, None where the linear solutions are more, or the quadric on them is
+    within ``m slack`` of degenerate (its lines then move by about the root of that).
 
     Parameters
     ----------
@@ -74,12 +75,15 @@ def branches(phi: Tuple[float, ...], sides: Tuple[float, ...], slack: float
     null = scipy.linalg.null_space(np.vstack([np.cos(phi), np.sin(phi)]))
     if null.shape[1] not in (1, 2):
         return None
+    margin = len(phi) * slack                       # as the quadric's range is kept from 0
     sines = np.triu(np.sin(phi[None, :] - phi[:, None]), 1)
     values, vectors = np.linalg.eigh(null.T @ (sines + sines.T) @ null / 2)   # Q(null @ w)
-    if null.shape[1] == 1 or values[0] > slack or values[1] < -slack:
-        lines = [null[:, 0]] * (abs(values[0]) <= slack)           # a line, or definite
-    elif min(abs(values)) <= slack:                                # semi-definite: one line
-        lines = [null @ vectors[:, int(np.argmin(abs(values)))]]
+    if null.shape[1] == 1:
+        lines = [null[:, 0]] if abs(values[0]) <= margin else []
+    elif values[0] > margin or values[1] < -margin:              # definite: none
+        lines = []
+    elif min(abs(values)) <= margin:     # near degenerate: its lines are not found to slack
+        return None
     else:                                                          # a e0 + b e1, b / a
         slope = np.sqrt(-values[0] / values[1])
         lines = [null @ vectors @ np.array([1.0, s * slope]) for s in (1.0, -1.0)]

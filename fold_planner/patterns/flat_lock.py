@@ -48,7 +48,8 @@ SOLVED, SIDE = 1e-9, 1e-12
 #: Why a pattern is locked by :func:`~fold_planner.patterns.flat_branches.
 #: locked_to_first_order`.
 FIRST_ORDER = ('no fold angles on the creases\' sides meet every vertex\'s first-order closure '
-               '(sum rho_i c_i = 0) with each degree-4 vertex on one of its branches')
+               '(sum rho_i c_i = 0) with each degree-4 vertex on one of its branches (where '
+               'those are apart)')
 
 
 @dataclass(frozen=True)
@@ -151,7 +152,7 @@ def _why_stuck(sectors: Tuple[float, ...], letters: str, slack: float) -> str:
     if span is not None and (span[0] > len(phi) * slack or span[1] < -len(phi) * slack):
         return (f'closing it to second order needs sum_(i<j) rho_i rho_j sin(phi_j - phi_i) '
                 f'= 0, which lies in [{span[0]:.3g}, {span[1]:.3g}] on its creases\' sides '
-                f'(sum |rho_i| = 1)')
+                f'with sum rho_i c_i = 0 (sum |rho_i| = 1)')
     return ''
 
 

@@ -117,9 +117,9 @@ class Sheet:
 
     @cached_property
     def lock(self) -> FlatLock:
-        """The vertices proved to stay flat, and whether the pattern is locked there (searched
-        where no configuration was found next to flat)."""
-        return flat_lock(self.pattern, self.system.tolerance, whole=self.dof is None)
+        """The vertices proved to stay flat, and whether the pattern is locked there (the
+        search over branches again where :attr:`dof` found it locked)."""
+        return flat_lock(self.pattern, self.system.tolerance, whole=self.dof == 0)
 
     def joint_names(self, prefix: str) -> Tuple[str, ...]:
         """``<prefix><FOLD edge>`` of every crease."""
