@@ -65,21 +65,24 @@ class FlatLock:
         vertex (index into ``pattern.vertices``) that holds it.
     locked : str
         Why the pattern cannot move rigidly from flat at all, or '' (no claim).
+    slack : float
+        How far the equations were relaxed for every verdict: ``sqrt(tolerance)``.
     """
 
     stuck: Dict[int, str]
     held: Dict[int, int]
     locked: str
+    slack: float
 
     def blocking(self, goal: Dict[int, float]) -> str:
         """Why ``goal`` (FOLD edge -> rad) is out of reach from flat, or '' (no claim)."""
         moved = sorted(e for e, a in goal.items() if a)
         held = [e for e in moved if e in self.held]
-        if held:
-            return f'edge {held[0]} must fold, but {self.stuck[self.held[held[0]]]}'
-        if moved and self.locked:
-            return f'edge {moved[0]} must fold, but the pattern is locked at flat: {self.locked}'
-        return ''
+        why = self.stuck[self.held[held[0]]] if held else \
+            f'the pattern is locked at flat: {self.locked}' if moved and self.locked else ''
+        return why and (f'edge {(held or moved)[0]} must fold, but {why} (proved with the '
+                        f'equations relaxed by {self.slack:.2g}, the root of the tolerance: '
+                        f'coarsely rounded coordinates need a larger one)')
 
 
 def quadric_range(phi: np.ndarray, sides: np.ndarray) -> Optional[Tuple[float, float]]:
@@ -203,11 +206,11 @@ def flat_lock(pattern: CreasePattern, tolerance: float = IK_TOLERANCE,
     stuck, held, marks = _held(pattern, tolerance)
     seen = {int(e) for v in pattern.vertices for e in v.edges}
     if not pattern.vertices or any(int(e) not in seen for e in pattern.creases):
-        return FlatLock(stuck, held, '')                 # no vertex, or a hinge folds
+        return FlatLock(stuck, held, '', slack)           # no vertex, or a hinge folds
     if set(held) >= seen:
-        return FlatLock(stuck, held, 'every interior vertex is held flat')
+        return FlatLock(stuck, held, 'every interior vertex is held flat', slack)
     if not whole or len(marks) > BRANCHED:
-        return FlatLock(stuck, held, '')
+        return FlatLock(stuck, held, '', slack)
     letters = pattern.doc.edges_assignment
     cols = sorted({int(e) for k in marks for e, c in zip(pattern.vertices[k].edges, marks[k])
                    if c != 'F'})
@@ -219,4 +222,4 @@ def flat_lock(pattern: CreasePattern, tolerance: float = IK_TOLERANCE,
         vertices.append((columns,) + _directions(_sectors(pattern.vertices[k]), mark))
     sides = np.array([{'V': 1.0, 'M': -1.0}.get(letters[e], 0.0) for e in cols])
     return FlatLock(stuck, held, FIRST_ORDER if locked_to_first_order(vertices, sides, slack)
-                    else '')
+                    else '', slack)
