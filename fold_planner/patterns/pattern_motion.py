@@ -15,7 +15,7 @@ from a folded state goes straight to the goal where that path keeps every rule
 first goes back to flat the way that state was reached (the reversed path of ``back``,
 checked again in 3D), at rest at flat.
 Its crease angles are timed rest to rest under per-crease velocity and acceleration limits
-by the planner's own profile (:func:`~fold_planner.planning.speed_profile.rest_to_rest`).
+by the planner's own profile (:mod:`~fold_planner.patterns.motion_timing`).
 """
 
 from dataclasses import dataclass
@@ -31,21 +31,18 @@ from fold_planner.errors import (GoalUnreachableError, NoPathError, PlanningErro
 from fold_planner.patterns.exact_forest import exact_forest
 from fold_planner.patterns.flat_lock import flat_lock
 from fold_planner.patterns.joint_start import vertex_start
+from fold_planner.patterns.motion_timing import MIN_POINTS, timed
 from fold_planner.patterns.path_refinement import refined
 from fold_planner.patterns.pattern_path import (chained, check_goal, checked, fold_between,
                                                 fold_from_flat, kept)
 from fold_planner.patterns.target_leaders import full_target, leaders
 from fold_planner.patterns.vertex_pattern import animation_document
 from fold_planner.planning import timing
-from fold_planner.planning.speed_profile import rest_to_rest
-from fold_planner.planning.timing import time_optimal_bound
 from fold_planner.simplex.kinematics import wrap
 from fold_planner.tolerances import IK_TOLERANCE
 
 #: Largest turn of any crease between two frames of an animation, rad.
 FRAME_STEP = 0.05
-#: Fewest points of a timed path (the profile's rest-to-rest segment needs 5).
-MIN_POINTS = 5
 #: The first path is planned this many times coarser than ``resolution``; the largest turn
 #: of any crease along it then sets the step of the final one.
 COARSE = 4.0
@@ -237,39 +234,6 @@ def _continuation(system: CoupledPattern, goal: Dict[int, float], resolution: fl
     return states
 
 
-def _timed_piece(q: np.ndarray, vmax: np.ndarray, amax: np.ndarray, resolution: float):
-    """Times, velocities, accelerations and the time-optimal bound of one path (M, C) from
-    rest to rest: the planner's profile, or, for fewer than ``MIN_POINTS`` points, one
-    bang-bang move per step (at rest at every point)."""
-    counts = np.array([len(q)])
-    if len(q) >= MIN_POINTS:
-        times, vel, acc = rest_to_rest(q, np.linspace(0.0, 1.0, len(q)), counts, vmax, amax,
-                                       1e-3 * resolution)
-    else:
-        moves = [time_optimal_bound(q[k:k + 2], np.array([2]), vmax, amax)
-                 for k in range(len(q) - 1)]
-        times, vel, acc = np.concatenate([[0.0], np.cumsum(moves)]), 0 * q, 0 * q
-    return times, vel, acc, time_optimal_bound(q, counts, vmax, amax)
-
-
-def _timed(pieces: List[List[PatternState]], creases: np.ndarray, vmax: np.ndarray,
-           amax: np.ndarray, resolution: float):
-    """States, times, positions, velocities, accelerations and the time-optimal bound of
-    consecutive paths, each at rest at its ends (a piece starts where the last ended: that
-    point is kept once)."""
-    states = [s for k, piece in enumerate(pieces) for s in (piece if k == 0 else piece[1:])]
-    q = np.unwrap(np.array([s.fold_angles[creases] for s in states]), axis=0)
-    times, vel, acc, bound, at = [np.zeros(1)], [0 * q[:1]], [0 * q[:1]], 0.0, 0
-    for piece in (p for p in pieces if len(p) > 1):
-        t, v, a, b = _timed_piece(q[at:at + len(piece)], vmax, amax, resolution)
-        times.append(times[-1][-1] + t[1:])
-        vel.append(v[1:])
-        acc.append(a[1:])
-        bound += b
-        at += len(piece) - 1
-    return states, np.concatenate(times), q, np.concatenate(vel), np.concatenate(acc), bound
-
-
 def plan_motion(pattern: CreasePattern, goal: Dict[int, float], max_velocity=1.0,
                 max_acceleration=2.0, resolution: float = timing.RESOLUTION,
                 rng=0, back: Sequence[PatternState] = (), physical: bool = True,
@@ -366,9 +330,9 @@ def _resolved(states: List[PatternState], goal: Dict[int, float], resolution: fl
 def _motion(pattern: CreasePattern, pieces: List[List[PatternState]], goal: Dict[int, float],
             limits, origin: Tuple[PatternState, ...] = ()) -> PatternMotion:
     """The timed motion along consecutive paths (``limits``: the velocity and acceleration
-    limits (C,) and the resolution, as :func:`_timed`), its miss of ``goal`` measured;
-    ``origin`` as :class:`PatternMotion` has it."""
-    states, times, q, vel, acc, bound = _timed(pieces, pattern.creases, *limits)
+    limits (C,) and the resolution, as :func:`~fold_planner.patterns.motion_timing.
+    timed`), its miss of ``goal`` measured; ``origin`` as :class:`PatternMotion` has it."""
+    states, times, q, vel, acc, bound = timed(pieces, pattern.creases, *limits)
     coords = vertex_coords(pattern, *panel_poses(pattern, np.array([s.fold_angles
                                                                     for s in states]),
                                                  panel_tree(pattern)))
