@@ -30,6 +30,10 @@ DAMPING = 1e-3
 HOLDS = 10
 #: Smallest diagonal scale (relative to the largest) of a column the equations hardly see.
 FLOOR = 1e-12
+#: A step whose predicted decrease is below this share of the cost ends the solve: the
+#: least squares have stalled (a pull towards the start leaves a cost that is not 0, and
+#: the damping then grew step after step with nothing to gain).
+STALLED = 1e-12
 
 
 #: ``x -> (r (m,), J (m, d) scipy.sparse)``.
@@ -69,7 +73,8 @@ def bounded_lm(fun: Residuals, x0: np.ndarray, low: np.ndarray, high: np.ndarray
                tolerance: float = 1e-15) -> np.ndarray:
     """``argmin |r(x)|^2`` over ``low <= x <= high`` from ``x0`` (clipped into the box):
     ``fun(x) -> (r (m,), J (m, d) scipy.sparse)``; at most ``evaluations`` of ``fun``, and
-    done when the largest residual is below ``tolerance`` or a step no longer moves."""
+    done when the largest residual is below ``tolerance``, a step no longer moves, or its
+    predicted decrease is below ``STALLED`` of the cost."""
     x = np.clip(np.asarray(x0, dtype=float), low, high)
     r, jac = fun(x)
     cost, damping, grow = float(r @ r), DAMPING, 2.0
@@ -83,10 +88,12 @@ def bounded_lm(fun: Residuals, x0: np.ndarray, low: np.ndarray, high: np.ndarray
         trial = np.clip(x + move, low, high)
         if not np.any(trial != x):
             break
-        r_new, jac_new = fun(trial)
-        new = float(r_new @ r_new)
         linear = r + jac @ (trial - x)
         predicted = cost - float(linear @ linear)
+        if 0.0 <= predicted <= STALLED * cost:
+            break
+        r_new, jac_new = fun(trial)
+        new = float(r_new @ r_new)
         if new < cost:
             ratio = (cost - new) / predicted if predicted > 0 else 0.0
             x, r, jac, cost = trial, r_new, jac_new, new
