@@ -43,8 +43,8 @@ Residuals = Callable[[np.ndarray], Tuple[np.ndarray, scipy.sparse.spmatrix]]
 def bounded_least_squares(fun: Residuals, x0: np.ndarray, low: np.ndarray, high: np.ndarray,
                           evaluations: int, tolerance: float = 1e-15) -> np.ndarray:
     """``argmin |r(x)|^2`` over ``low <= x <= high`` (``fun`` as :func:`bounded_lm`'s): by
-    scipy's ``trf`` with exact steps (to its tolerances of 1e-15) up to ``DENSE`` unknowns,
-    else by :func:`bounded_lm` (to ``tolerance``)."""
+    scipy's ``trf`` with exact steps (:func:`trf`) up to ``DENSE`` unknowns, else by
+    :func:`bounded_lm` (to ``tolerance``)."""
     if len(x0) > DENSE:
         return bounded_lm(fun, x0, low, high, evaluations, tolerance)
     return trf(fun, x0, low, high, evaluations, exact=True)
@@ -53,8 +53,9 @@ def bounded_least_squares(fun: Residuals, x0: np.ndarray, low: np.ndarray, high:
 def trf(fun: Residuals, x0: np.ndarray, low: np.ndarray, high: np.ndarray, evaluations: int,
         exact: bool) -> np.ndarray:
     """scipy's ``trf`` on ``fun`` (as :func:`bounded_lm`'s) from ``x0`` clipped into the
-    box, to its tolerances of 1e-15, with exact steps (a dense SVD) or LSMR; the residuals
-    and the Jacobian at each point come from one evaluation of ``fun``."""
+    box, to its tolerances of 1e-15 but a cost that decreases by less than ``STALLED`` of
+    itself, with exact steps (a dense SVD) or LSMR; the residuals and the Jacobian at each
+    point come from one evaluation of ``fun``."""
     last: dict = {}
 
     def at(x: np.ndarray):
@@ -66,7 +67,7 @@ def trf(fun: Residuals, x0: np.ndarray, low: np.ndarray, high: np.ndarray, evalu
         lambda x: at(x)[0], np.clip(x0, low, high),
         jac=(lambda x: at(x)[1].toarray()) if exact else (lambda x: at(x)[1]),
         bounds=(low, high), method='trf', tr_solver='exact' if exact else 'lsmr',
-        xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=evaluations).x
+        xtol=1e-15, ftol=STALLED, gtol=1e-15, max_nfev=evaluations).x
 
 
 def bounded_lm(fun: Residuals, x0: np.ndarray, low: np.ndarray, high: np.ndarray, evaluations: int,
