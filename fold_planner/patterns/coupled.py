@@ -66,6 +66,10 @@ class PatternState:
 #: Gauss-Newton steps of a solve before the constrained solver takes over, and the residual
 #: (rad) they must reach.
 NEWTON_ITERATIONS, NEWTON_TOLERANCE = 8, 1e-13
+#: Iterations of the constrained solver that must halve its cost (else it gives up: on a
+#: 6x6 waterbomb tessellation's plan 9 of its 15 solves ended at 1e-3 to 3e-2 rad after 60,
+#: and a bounded step took over).
+PATIENCE = 10
 #: Residual (rad) below which Gauss-Newton that stops improving has met rounding: done.
 NEWTON_FLOOR = 1e-11
 #: Tolerances (rad) a pattern's equations may be given.
@@ -250,7 +254,7 @@ class CoupledPattern:
         if r is not None:
             return x, r
         x, r = least_squares(self.residual_function(signs, driven), start, self.a, self.b,
-                             self.centre)
+                             self.centre, PATIENCE)
         if np.max(np.abs(r), initial=0.0) > self.floor:           # polish where it can
             polished, finer = self.newton(x, signs, driven)
             if finer is not None and np.max(np.abs(finer)) < np.max(np.abs(r)):

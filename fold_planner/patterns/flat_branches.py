@@ -31,7 +31,8 @@ COMBINATIONS = 256
 
 def least_defect(rows, weights: np.ndarray, bounds: Sequence[Tuple]) -> float:
     """The least ``s`` with ``|rows @ u| <= s``, ``u`` within ``bounds`` and
-    ``weights @ u = 1``: an LP (HiGHS); inf when no ``u`` has ``weights @ u = 1``.
+    ``weights @ u = 1``: an LP (HiGHS); inf when no ``u`` has ``weights @ u = 1``, 0 (no
+    claim) when HiGHS stops short of an answer.
 
     Parameters
     ----------
@@ -47,7 +48,9 @@ def least_defect(rows, weights: np.ndarray, bounds: Sequence[Tuple]) -> float:
     res = scipy.optimize.linprog(cost, A_ub=a_ub, b_ub=np.zeros(a_ub.shape[0]),
                                  A_eq=np.append(weights, 0.0)[None], b_eq=[1.0],
                                  bounds=list(bounds) + [(0.0, None)], method='highs')
-    return float(res.fun) if res.status == 0 else np.inf
+    if res.status == 2:                                  # infeasible: no such u at all
+        return np.inf
+    return float(res.fun) if res.status == 0 else 0.0   # the LP failed: no claim
 
 
 def side_bounds(sides: np.ndarray) -> List[Tuple]:
@@ -161,8 +164,8 @@ def _only_zero(rows: list, chosen: list, sides: np.ndarray, slack: float) -> boo
     free = np.concatenate([sides == 0, np.array([b[0] is None for b in bounds], dtype=bool)])
     if not free.any():
         return True
-    values = np.linalg.svd(matrix[:, free].toarray(), compute_uv=False)
-    return len(values) == free.sum() and values[-1] > slack
+    values = np.linalg.svd(matrix[:, free].toarray(), compute_uv=False)   # |.|_2 of rows
+    return len(values) == free.sum() and values[-1] > slack * np.sqrt(matrix.shape[0])
 
 
 def _extend(entries: list, rows, cols, values) -> None:

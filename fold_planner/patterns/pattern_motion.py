@@ -26,8 +26,8 @@ import numpy as np
 from fold_planner.patterns.coupled import CoupledPattern, PatternState
 from fold_planner.patterns.crease_pattern import CreasePattern
 from fold_planner.patterns.pattern_kinematics import panel_poses, panel_tree, vertex_coords
-from fold_planner.errors import (GoalUnreachableError, NoPathError, PlanningError,
-                                 StoppedPathError)
+from fold_planner.errors import (FoldInputError, GoalUnreachableError, NoPathError,
+                                 PlanningError, StoppedPathError)
 from fold_planner.patterns.exact_forest import exact_forest
 from fold_planner.patterns.flat_lock import flat_lock
 from fold_planner.patterns.joint_start import vertex_start
@@ -168,7 +168,7 @@ def _path(system: CoupledPattern, goal: Dict[int, float], resolution: float, rng
     serves, else by continuation, a full target's driven by its leading creases
     (:func:`~fold_planner.patterns.target_leaders.leaders`) and its arrival measured; an
     exact path that breaks a rule is tried so too (first steps in charts only), and its
-    error stands where that fails."""
+    error stands where that fails (with why that failed too)."""
     try:
         exact = _exact_path(system, goal, resolution, physical)
     except StoppedPathError as err:
@@ -177,8 +177,9 @@ def _path(system: CoupledPattern, goal: Dict[int, float], resolution: float, rng
             raise
         try:
             return _led(system, goal, lead, resolution, rng, physical, True)
-        except PlanningError:
-            raise err from None
+        except (PlanningError, FoldInputError) as led:
+            raise StoppedPathError(f'{err} (driven by its leading creases instead: {led})',
+                                   err.path) from None
     if exact is not None:
         return exact
     lead = leaders(system, goal)
