@@ -33,11 +33,13 @@ from fold_planner.simplex.sampling import random_signs
 MET = 1e-10
 #: Random starts of a direction solve (a cone of few dimensions, a Miura-ori's ray, has
 #: bound-pinned minima that some starts fall into), and its evaluations: scipy's ``trf``,
-#: exact steps up to ``DENSE`` unknowns, LSMR beyond (converging in about 15 evaluations
-#: when it does, from 4 of 6 starts on a 10x10 waterbomb tessellation; the reflective
-#: steps keep away from the bounds, where projected Levenberg-Marquardt stalled).
-TRIES, DENSE = 4, 150
-EVALUATIONS = {True: 200, False: 40}
+#: exact steps up to ``DENSE`` unknowns, LSMR beyond (the reflective steps keep away from
+#: the bounds, where projected Levenberg-Marquardt stalled).  With LSMR a start that
+#: converges does so in 12-17 evaluations (to a cost of 1e-29, on waterbomb 8x8 and 10x10
+#: and a Miura-ori of 22x22 panels) and one that does not takes all it is given (2.5 s for
+#: 40 on the 10x10): 6 starts of 20 found 18 of 20 directions there, 4 of 40 found 16.
+TRIES, DENSE = 6, 150
+EVALUATIONS = {True: 200, False: 20}
 
 
 class FlatCone:
