@@ -134,8 +134,7 @@ def vertex_stuck(sector_angles: np.ndarray, letters: str, tolerance: float = IK_
     """
     if 'U' in letters or len(letters) > ENUMERATED:
         return ''
-    return _why_stuck(tuple(np.round(sector_angles, 12).tolist()), letters,
-                      float(np.sqrt(tolerance)))
+    return _why_stuck(_key(sector_angles), letters, float(np.sqrt(tolerance)))
 
 
 @lru_cache(maxsize=256)
@@ -189,9 +188,9 @@ def _held(pattern: CreasePattern, tolerance: float
     return stuck, held, marks
 
 
-def _sectors(vertex) -> Tuple[float, ...]:
-    """A vertex's sector angles (rad) as a key of the caches."""
-    return tuple(np.round(vertex.fold.sector_angles, 12).tolist())
+def _key(sector_angles: np.ndarray) -> Tuple[float, ...]:
+    """Sector angles (rad) as a key of the caches."""
+    return tuple(np.round(sector_angles, 12).tolist())
 
 
 def flat_lock(pattern: CreasePattern, tolerance: float = IK_TOLERANCE,
@@ -219,7 +218,8 @@ def flat_lock(pattern: CreasePattern, tolerance: float = IK_TOLERANCE,
     for k, mark in marks.items():
         edges = pattern.vertices[k].edges
         columns = np.array([at[int(e)] for e, c in zip(edges, mark) if c != 'F'], dtype=int)
-        vertices.append((columns,) + _directions(_sectors(pattern.vertices[k]), mark))
+        vertices.append((columns,) + _directions(_key(pattern.vertices[k].fold.sector_angles),
+                                                 mark))
     sides = np.array([{'V': 1.0, 'M': -1.0}.get(letters[e], 0.0) for e in cols])
     return FlatLock(stuck, held, FIRST_ORDER if locked_to_first_order(vertices, sides, slack)
                     else '', slack)

@@ -3,8 +3,8 @@
 On a pattern whose shared creases are all exact couplings, a goal that gives every crease
 (the file's target) is reached by the exact path from flat, straight in every vertex's
 DStretch with no equation solved (:meth:`~fold_planner.patterns.exact_forest.ExactForest.
-segment`); where that path breaks a rule (the assignment, near flat, at a vertex of degree
-8), the target is tried as the others are, and that error reported if it fails too.
+segment`); where that path breaks a rule (as a degree-8 vertex's straight path can, next
+to flat), the target is tried as the others are, and that error reported if it fails too.
 Otherwise the path is :func:`~fold_planner.patterns.pattern_path.fold_from_flat` with steps
 small enough that no crease turns by more than ``resolution`` between two points (tried once
 ``COARSE`` times coarser on the driven creases, then again scaled by the largest turn seen);
