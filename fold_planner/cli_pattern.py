@@ -24,8 +24,7 @@ from fold_planner.patterns.exact_forest import is_exact
 from fold_planner.patterns import pattern_kinematics as pk
 from fold_planner.patterns.pattern_motion import motion_animation, plan_motion
 from fold_planner.patterns.pattern_sample import sample_pattern
-from fold_planner.patterns.flat_lock import flat_lock
-from fold_planner.patterns.pattern_solve import dof_at_flat
+from fold_planner.patterns.pattern_solve import freedom_at_flat
 from fold_planner.patterns.vertex_pattern import write_fold
 from fold_planner.planning.targets import FoldAngleGoal
 from fold_planner.tolerances import IK_TOLERANCE, REACHED
@@ -182,8 +181,7 @@ def _info_many(pattern: CreasePattern, as_json: bool) -> str:
                  'sector_angles': v.fold.sector_angles.tolist(),
                  'assignment': v.fold.assignment, 'tree': v.fold.tree.label,
                  'closure_error': v.closure_error} for v in pattern.vertices]
-    dof = dof_at_flat(CoupledPattern(pattern))
-    lock = flat_lock(pattern, whole=dof == 0)        # else no lock was found, or can be
+    dof, lock = freedom_at_flat(CoupledPattern(pattern))
     info = {'interior_vertices': len(pattern.vertices), 'creases': len(pattern.creases),
             'crease_edges': pattern.creases.tolist(),
             'assignment': ''.join(pattern.doc.edges_assignment[pattern.creases]),

@@ -74,6 +74,13 @@ class FlatLock:
     locked: str
     slack: float
 
+    @property
+    def summary(self) -> str:
+        """One phrase: the lock and why, how many vertices are stuck, or ''."""
+        if self.locked:
+            return f'locked at flat: {self.locked}'
+        return f'{len(self.stuck)} interior vertices stuck at flat' if self.stuck else ''
+
     def blocking(self, goal: Dict[int, float]) -> str:
         """Why ``goal`` (FOLD edge -> rad) is out of reach from flat, or '' (no claim)."""
         moved = sorted(e for e, a in goal.items() if a)

@@ -20,7 +20,7 @@ from fold_planner.errors import (FoldInputError, GoalUnreachableError, PlanningE
                                  SuperSingularError)
 from fold_planner.patterns.coupled import CoupledPattern, PatternState
 from fold_planner.patterns.crease_pattern import ear_tree
-from fold_planner.patterns.flat_lock import flat_lock
+from fold_planner.patterns.flat_lock import FlatLock, flat_lock
 from fold_planner.patterns.pattern_charts import charted_start
 from fold_planner.planning.goals import goal_state
 from fold_planner.planning.targets import FoldAngleGoal
@@ -213,11 +213,18 @@ NEAR_FLAT = 1e-3
 
 
 def dof_at_flat(system: CoupledPattern, rng=0, creases: int = 3) -> Optional[int]:
-    """Degrees of freedom next to the flat state: :meth:`CoupledPattern.freedom` of the
-    first configuration found with one crease (of one of the first ``creases`` vertices,
-    the first that no stuck vertex holds: :func:`~fold_planner.patterns.flat_lock.
-    flat_lock`) at ``NEAR_FLAT`` rad on the side of its assignment; where none is found,
-    0 for a pattern proved locked at flat, else None (no claim either way)."""
+    """Degrees of freedom next to the flat state (:func:`freedom_at_flat`'s first)."""
+    return freedom_at_flat(system, rng, creases)[0]
+
+
+def freedom_at_flat(system: CoupledPattern, rng=0, creases: int = 3
+                    ) -> Tuple[Optional[int], FlatLock]:
+    """Degrees of freedom next to the flat state, and what is proved about leaving it:
+    :meth:`CoupledPattern.freedom` of the first configuration found with one crease (of one
+    of the first ``creases`` vertices, the first that no stuck vertex holds:
+    :func:`~fold_planner.patterns.flat_lock.flat_lock`) at ``NEAR_FLAT`` rad on the side of
+    its assignment; where none is found, 0 for a pattern proved locked at flat (the search
+    over branches run only then), else None (no claim either way)."""
     pattern = system.pattern
     lock = flat_lock(pattern, system.tolerance, whole=False)
     for e in [next((int(e) for e in v.edges if int(e) not in lock.held), -1)
@@ -229,7 +236,8 @@ def dof_at_flat(system: CoupledPattern, rng=0, creases: int = 3) -> Optional[int
             state = solve_pattern(system, {e: side * NEAR_FLAT}, rng, tries=2)
         except GoalUnreachableError:
             continue
-        return state.system.freedom(state)
+        return state.system.freedom(state), lock
     if not pattern.vertices:
-        return len(system.hinges())
-    return 0 if flat_lock(pattern, system.tolerance).locked else None
+        return len(system.hinges()), lock
+    lock = flat_lock(pattern, system.tolerance)
+    return (0 if lock.locked else None), lock

@@ -125,9 +125,7 @@ class FoldServices:
         response.message = (f'{len(pattern.vertices)} interior vertices, {sheet.n} creases, '
                             f'{pattern.exact_couplings} exact and '
                             f'{pattern.numerical_couplings} numerical couplings'
-                            + (f'; locked at flat: {sheet.lock.locked}' if sheet.lock.locked
-                               else f'; {len(sheet.lock.stuck)} interior vertices stuck at '
-                               f'flat' if sheet.lock.stuck else ''))
+                            + f'; {sheet.lock.summary}' * bool(sheet.lock.summary))
 
     def _set_deformation(self, request, response) -> None:
         node = self._node

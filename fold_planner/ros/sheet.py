@@ -30,8 +30,8 @@ from fold_planner.patterns.face_collision import face_triangles
 from fold_planner.patterns.pattern_kinematics import panel_poses, panel_tree, vertex_coords
 from fold_planner.patterns.pattern_motion import plan_motion, PatternMotion
 from fold_planner.patterns.pattern_path import flat_state
-from fold_planner.patterns.flat_lock import FlatLock, flat_lock
-from fold_planner.patterns.pattern_solve import dof_at_flat
+from fold_planner.patterns.flat_lock import FlatLock
+from fold_planner.patterns.pattern_solve import freedom_at_flat
 from fold_planner.planning.timing import JointMotion
 from fold_planner.ros import conversions
 from fold_planner_interfaces.msg import FoldGoal
@@ -111,15 +111,20 @@ class Sheet:
         return len(self.pattern.doc.faces_vertices)
 
     @cached_property
-    def dof(self) -> Optional[int]:
-        """Degrees of freedom next to flat, None when no configuration was found there."""
-        return dof_at_flat(self.system)
+    def _freedom(self) -> Tuple[Optional[int], FlatLock]:
+        """:func:`~fold_planner.patterns.pattern_solve.freedom_at_flat` of the pattern."""
+        return freedom_at_flat(self.system)
 
-    @cached_property
+    @property
+    def dof(self) -> Optional[int]:
+        """Degrees of freedom next to flat: 0 where proved locked, None where no
+        configuration was found and nothing is proved."""
+        return self._freedom[0]
+
+    @property
     def lock(self) -> FlatLock:
-        """The vertices proved to stay flat, and whether the pattern is locked there (the
-        search over branches again where :attr:`dof` found it locked)."""
-        return flat_lock(self.pattern, self.system.tolerance, whole=self.dof == 0)
+        """The vertices proved to stay flat, and whether the pattern is locked there."""
+        return self._freedom[1]
 
     def joint_names(self, prefix: str) -> Tuple[str, ...]:
         """``<prefix><FOLD edge>`` of every crease."""
