@@ -223,17 +223,53 @@ def test_a_target_whose_exact_path_leaves_the_assignment_is_reached_by_its_leadi
     the assignment kept all along."""
     from fold_planner.errors import StoppedPathError
     from fold_planner.patterns.pattern_motion import _exact_path, plan_motion
+    pattern, goal = _assigned_bird(seed)
+    with pytest.raises(StoppedPathError, match='at interior vertex 0'):
+        _exact_path(CoupledPattern(pattern), goal, 0.05, True)
+    _check_arrival(pattern, plan_motion(pattern, goal).states, goal)
+
+
+def _assigned_bird(seed: int):
+    """A bird-base tree given the M/V assignment of a configuration sampled with ``seed``,
+    and that configuration's fold angles as a full goal."""
     doc = bird_tree(rng=seed)
     rho = sample_pattern(crease_pattern(read_fold(doc)), 1, rng=seed)[0].fold_angles
     doc['edges_assignment'] = [('V' if rho[e] > 0 else 'M') if letter == 'U' else letter
                                for e, letter in enumerate(doc['edges_assignment'])]
     pattern = crease_pattern(read_fold(doc))
-    goal = {int(e): float(rho[e]) for e in pattern.creases}
-    with pytest.raises(StoppedPathError, match='at interior vertex 0'):
-        _exact_path(CoupledPattern(pattern), goal, 0.05, True)
-    motion = plan_motion(pattern, goal)
-    assert motion.target_error < 1e-9
-    for state in motion.states:
+    return pattern, {int(e): float(rho[e]) for e in pattern.creases}
+
+
+def _check_arrival(pattern, states, goal, resolution: float = 0.02) -> None:
+    """A path from flat to ``goal``: every state checked in 3D (rigid faces, measured
+    dihedral angles, closure, the assignment), no crease turning by more than
+    ``resolution`` between two, arrival at every crease, the last state not penetrating."""
+    assert not np.any(states[0].fold_angles)
+    for state in states:
         check_state(pattern, state, {})
+    rho = np.array([s.fold_angles[pattern.creases] for s in states])
+    assert np.abs(np.diff(rho, axis=0)).max() <= resolution + 1e-12
+    assert max(abs(states[-1].fold_angles[e] - a) for e, a in goal.items()) < 1e-9
     assert not len(penetrations(pattern, pk.vertex_coords(pattern, *pk.panel_poses(
-        pattern, motion.states[-1].fold_angles, pk.panel_tree(pattern)))))
+        pattern, states[-1].fold_angles, pk.panel_tree(pattern)))))
+
+
+def test_a_target_neither_straight_nor_led_is_reached_by_two_exact_legs():
+    """Bird-base trees with the M/V assignment of a sampled target that neither the exact
+    straight path (it leaves the assignment at once) nor the leading creases (no start)
+    reach: two exact legs do, from flat out along the thin horn of configurations that
+    keep the assignment, then straight to the target in its stratum.  Seed 13 through
+    ``plan_motion``, its first leg straight from flat past a cone direction; seed 30 by
+    :func:`detour` alone, its first leg a path driving one crease."""
+    from fold_planner.errors import StoppedPathError
+    from fold_planner.patterns.exact_detour import detour
+    from fold_planner.patterns.pattern_motion import _exact_path, _exact_target, plan_motion
+    pattern, goal = _assigned_bird(13)
+    with pytest.raises(StoppedPathError, match='at interior vertex 0'):
+        _exact_path(CoupledPattern(pattern), goal, 0.02, True)
+    _check_arrival(pattern, plan_motion(pattern, goal).states, goal)
+    pattern, goal = _assigned_bird(30)
+    system = CoupledPattern(pattern)
+    states = detour(system, *_exact_target(system, goal), goal, 0.02, True,
+                    np.random.default_rng(0))
+    _check_arrival(pattern, states, goal)

@@ -195,7 +195,7 @@ def test_cancel_midway_and_bad_goals_leave_the_node_serving(probe):
         feedback = []
         handle = probe.send_goal(ExecutePath, NODE + '/execute_path', ExecutePath.Goal(
             goal=goal, max_velocity=[0.2], max_acceleration=[0.5], linkage=True), feedback)
-        probe.wait_for(lambda: len(feedback) > 3)
+        probe.wait_for(lambda: len(feedback) > 0)      # executing (feedback every 2 s)
     finally:
         stop(proc)
 

@@ -24,6 +24,10 @@ from fold_planner.patterns.pattern_solve import kept_solve
 from fold_planner.simplex.kinematics import wrap
 from fold_planner.tolerances import TOLERANCE
 
+#: Passes that shrink the step of a path until no crease turns by more than the resolution,
+#: and the margin they aim below it (the largest turn is not quite proportional to the step).
+PASSES, MARGIN = 4, 0.97
+
 
 def refined(states: List[PatternState], goal: Dict[int, float], most: float,
             jump: float = JUMP * STEP) -> Optional[List[PatternState]]:
@@ -134,3 +138,27 @@ def _bounded_between(a: PatternState, b: PatternState, shares: np.ndarray,
         out.append(state)
         last = state
     return out
+
+
+def resolved(states: List[PatternState], goal: Dict[int, float], resolution: float,
+             again=None) -> Optional[List[PatternState]]:
+    """``states`` with points inserted (:func:`refined`), or planned again by
+    ``again(states, shrink)`` (the path at ``shrink`` times the goal creases' step ``states``
+    took) where that does not serve, until no crease turns by more than ``resolution``
+    between two points, in ``PASSES`` passes; None when they do not get there."""
+    creases = states[0].system.pattern.creases
+    for _ in range(PASSES):
+        turn = largest_turn(states, creases)
+        if turn <= resolution:
+            return states
+        finer = refined(states, goal, MARGIN * resolution)    # the same path, more points
+        if finer is None and again is None:
+            return None
+        states = finer or again(states, MARGIN * resolution / turn)
+    return states if largest_turn(states, creases) <= resolution else None
+
+
+def largest_turn(states: List[PatternState], creases: np.ndarray) -> float:
+    """rad, the largest turn of a crease between two consecutive states."""
+    rho = np.array([s.fold_angles[creases] for s in states])
+    return float(np.abs(wrap(np.diff(rho, axis=0))).max(initial=0.0))

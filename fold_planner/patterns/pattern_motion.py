@@ -28,11 +28,12 @@ from fold_planner.patterns.crease_pattern import CreasePattern
 from fold_planner.patterns.pattern_kinematics import panel_poses, panel_tree, vertex_coords
 from fold_planner.errors import (FoldInputError, GoalUnreachableError, NoPathError,
                                  PlanningError, StoppedPathError)
+from fold_planner.patterns.exact_detour import detour, exact_leg
 from fold_planner.patterns.exact_forest import exact_forest
 from fold_planner.patterns.flat_lock import flat_lock
 from fold_planner.patterns.joint_start import vertex_start
 from fold_planner.patterns.motion_timing import MIN_POINTS, timed
-from fold_planner.patterns.path_refinement import refined
+from fold_planner.patterns.path_refinement import PASSES, resolved
 from fold_planner.patterns.pattern_path import (chained, check_goal, checked, fold_between,
                                                 fold_from_flat, kept)
 from fold_planner.patterns.target_leaders import full_target, leaders
@@ -46,13 +47,6 @@ FRAME_STEP = 0.05
 #: The first path is planned this many times coarser than ``resolution``; the largest turn
 #: of any crease along it then sets the step of the final one.
 COARSE = 4.0
-#: Points per resolution step the first pass of an all-exact pattern's exact path samples,
-#: evenly in the root of the share of the way (fold angles grow as that root from flat; the
-#: next passes are spaced by the turn seen).
-DENSE = 2
-#: Passes that shrink the step until no crease turns by more than the resolution, and the
-#: margin they aim below it (the largest turn is not quite proportional to the step).
-PASSES, MARGIN = 4, 0.97
 #: Longest path from flat (states) that a motion from a folded state straight to its goal
 #: extends (its ``origin``); beyond it the motion goes back through flat, which starts the
 #: path anew, so that a node's memory of how it got where it is stays bounded.
@@ -117,42 +111,35 @@ class PatternMotion:
         return tuple(self.states[at:])
 
 
+def _exact_target(system: CoupledPattern, goal: Dict[int, float]):
+    """On an all-exact pattern with a full target (:func:`~fold_planner.patterns.
+    target_leaders.full_target`, e.g. rounded): its forest, and the stacked diagonals and
+    signs of an exact configuration near it (:meth:`ExactForest.nearest`); None where it
+    does not apply."""
+    forest = exact_forest(system)
+    target = None if forest is None else full_target(system, goal)
+    if target is None:
+        return None
+    x, signs = vertex_start(system, *target, np.random.default_rng(0))
+    x = forest.nearest(x)
+    return None if x is None else (forest, x, signs)
+
+
 def _exact_path(system: CoupledPattern, goal: Dict[int, float], resolution: float,
                 physical: bool) -> Optional[List[PatternState]]:
-    """On an all-exact pattern with a full target (:func:`~fold_planner.patterns.
-    target_leaders.full_target`, e.g. rounded): the exact path from flat
-    (:meth:`ExactForest.segment`, no equation solved) to an exact configuration near it
-    (:meth:`ExactForest.nearest`) with points no crease turns by more than ``resolution``
-    between; None where it does not apply.
+    """The exact path from flat to :func:`_exact_target` (:func:`~fold_planner.patterns.
+    exact_detour.exact_leg`, no equation solved) with points no crease turns by more than
+    ``resolution`` between; None where it does not apply.
 
     Raises
     ------
     StoppedPathError
         The path breaks a rule of a path (where and why, and the part before)."""
-    forest = exact_forest(system)
-    target = None if forest is None else full_target(system, goal)
-    if target is None:
-        return None
-    rho, closure = target
-    creases = system.pattern.creases
-    x, signs = vertex_start(system, rho, closure, np.random.default_rng(0))
-    x = forest.nearest(x)
-    if x is None:
-        return None
-    hinges = system.hinges()
-    flat = forest.flat
-    root = np.linspace(0.0, 1.0, DENSE * (int(np.abs(rho).max() / resolution) + 2))
-    for _ in range(PASSES):                      # the share of the way is root ** 2
-        states = system.states(forest.segment(flat, x, root ** 2), signs,
-                               [{int(e): goal[int(e)] * f ** 2 for e in hinges} for f in root])
-        states[0] = system.flat
-        turn = np.abs(wrap(np.diff([s.fold_angles[creases] for s in states], axis=0)))
-        if turn.max(initial=0.0) <= resolution:
-            break
-        way = np.concatenate([[0.0], np.cumsum(turn.max(axis=1))])   # turned, rad
-        root = np.interp(np.linspace(0.0, way[-1], int(np.ceil(
-            way[-1] / (MARGIN * resolution))) + 1), way, root)
-    else:
+    exact = _exact_target(system, goal)
+    states = None if exact is None else exact_leg(
+        system, exact[0], system.flat, *exact[1:],
+        {int(e): goal[int(e)] for e in system.hinges()}, resolution)
+    if states is None:
         return None
     states, why = chained(system, states)
     states, hit = kept(system, states, physical)
@@ -167,25 +154,38 @@ def _path(system: CoupledPattern, goal: Dict[int, float], resolution: float, rng
     apart when ``physical``): the exact one of an all-exact pattern's full target when it
     serves, else by continuation, a full target's driven by its leading creases
     (:func:`~fold_planner.patterns.target_leaders.leaders`) and its arrival measured; an
-    exact path that breaks a rule is tried so too (first steps in charts only), and its
-    error stands where that fails (with why that failed too)."""
+    exact path that breaks a rule is tried so too (first steps in charts only), then by
+    two exact legs (:func:`~fold_planner.patterns.exact_detour.detour`), and its error
+    stands where both fail (with why the first failed too)."""
     try:
         exact = _exact_path(system, goal, resolution, physical)
     except StoppedPathError as err:
-        lead = leaders(system, goal)
-        if lead is None:
-            raise
-        try:
-            return _led(system, goal, lead, resolution, rng, physical, True)
-        except (PlanningError, FoldInputError) as led:
-            raise StoppedPathError(f'{err} (driven by its leading creases instead: {led})',
-                                   err.path) from None
+        return _instead(system, goal, resolution, rng, physical, err)
     if exact is not None:
         return exact
     lead = leaders(system, goal)
     if lead is None:
         return _continuation(system, goal, resolution, rng, physical)
     return _led(system, goal, lead, resolution, rng, physical, False)
+
+
+def _instead(system: CoupledPattern, goal: Dict[int, float], resolution: float, rng,
+             physical: bool, err: StoppedPathError) -> List[PatternState]:
+    """The path to an all-exact pattern's full ``goal`` whose exact path from flat stopped
+    (``err``, raised where no other way serves): driven by its leading creases, else by an
+    exact detour."""
+    why, lead = '', leaders(system, goal)
+    if lead is not None:
+        try:
+            return _led(system, goal, lead, resolution, rng, physical, True)
+        except (PlanningError, FoldInputError) as led:
+            why = f' (driven by its leading creases instead: {led})'
+    forest, x, signs = _exact_target(system, goal)
+    states = detour(system, forest, x, signs, goal, resolution, physical,
+                    np.random.default_rng(rng))
+    if states is None:
+        raise StoppedPathError(f'{err}{why}; no exact detour found', err.path) from None
+    return states
 
 
 def _led(system: CoupledPattern, goal: Dict[int, float], lead, resolution: float, rng,
@@ -224,7 +224,7 @@ def _continuation(system: CoupledPattern, goal: Dict[int, float], resolution: fl
         states = fold_from_flat(system, goal, step, rng, physical, charted=charted)
     except PlanningError:                            # perhaps too coarse: at the fine step
         states = fold_from_flat(system, goal, fine, rng, physical, charted=charted)
-    states = _resolved(states, goal, resolution, lambda s, step: fold_from_flat(
+    states = resolved(states, goal, resolution, lambda s, step: fold_from_flat(
         system, goal, largest / (len(s) - 1) * step, rng, physical, s, charted=charted))
     if states is None:
         raise PlanningError(f'resolution: no path found whose creases turn by at most '
@@ -301,31 +301,12 @@ def _direct(start: PatternState, goal: Dict[int, float], resolution: float, rng,
     :func:`_path` does), or None where it stops (the caller goes through flat)."""
     change = max(abs(a - start.fold_angles[e]) for e, a in goal.items())
     try:
-        states = _resolved(fold_between(start, goal, resolution, rng, physical), goal,
-                           resolution, lambda s, step: fold_between(
-                               start, goal, change / (len(s) - 1) * step, rng, physical))
+        states = resolved(fold_between(start, goal, resolution, rng, physical), goal,
+                          resolution, lambda s, step: fold_between(
+                              start, goal, change / (len(s) - 1) * step, rng, physical))
     except PlanningError:
         return None
     return None if states is None or kept(start.system, states, physical)[1] else states
-
-
-def _resolved(states: List[PatternState], goal: Dict[int, float], resolution: float,
-              again=None) -> Optional[List[PatternState]]:
-    """``states`` with points inserted (:func:`~fold_planner.patterns.path_refinement.
-    refined`), or planned again by ``again(states, shrink)`` (the path at ``shrink`` times
-    the goal creases' step ``states`` took) where that does not serve, until no crease
-    turns by more than ``resolution`` between two points, in ``PASSES`` passes; None when
-    they do not get there."""
-    creases = states[0].system.pattern.creases
-    for _ in range(PASSES):
-        turn = _turn(states, creases)
-        if turn <= resolution:
-            return states
-        finer = refined(states, goal, MARGIN * resolution)    # the same path, more points
-        if finer is None and again is None:
-            return None
-        states = finer or again(states, MARGIN * resolution / turn)
-    return states if _turn(states, creases) <= resolution else None
 
 
 def _motion(pattern: CreasePattern, pieces: List[List[PatternState]], goal: Dict[int, float],
@@ -356,7 +337,7 @@ def _stopped(system: CoupledPattern, err: StoppedPathError, goal: Dict[int, floa
     point (refined as in :func:`_path`, the points inserted checked again; else None)."""
     if len(err.path) < 2:
         return err
-    path = _resolved(err.path, goal, limits[2])
+    path = resolved(err.path, goal, limits[2])
     motion = _motion(system.pattern, pieces + [path], goal, limits) \
         if path is not None and not kept(system, path, physical)[1] else None
     miss, e = _miss(err.path[-1], goal)
@@ -365,12 +346,6 @@ def _stopped(system: CoupledPattern, err: StoppedPathError, goal: Dict[int, floa
         f'{err}; the furthest configuration reached ({steps} step{"s" * (steps > 1)} from flat) '
         f'misses the goal by {np.degrees(miss):.3g} deg (edge {e} at '
         f'{np.degrees(err.path[-1].fold_angles[e]):.3g} deg)', err.path, motion)
-
-
-def _turn(states: List[PatternState], creases: np.ndarray) -> float:
-    """rad, the largest turn of a crease between two consecutive states."""
-    rho = np.array([s.fold_angles[creases] for s in states])
-    return float(np.abs(wrap(np.diff(rho, axis=0))).max(initial=0.0))
 
 
 def motion_animation(pattern: CreasePattern, motion: PatternMotion) -> Dict[str, Any]:
