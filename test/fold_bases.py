@@ -92,14 +92,21 @@ def vertex_doc(spokes_deg: Sequence[float], assignment: str,
            'test:spokes_deg': [float(a) for a in angles]}
     if plane == 'xy':
         doc['frame_attributes'] = ['2D']
-    if fold_angles_deg is not None and angles_in_frame:
+    if fold_angles_deg is not None:
+        _put_fold_angles(doc, folds, angles_in_frame)
+    return doc
+
+
+def _put_fold_angles(doc: dict, folds: list, in_frame: bool) -> None:
+    """Write ``folds`` as ``edges_foldAngle`` of frame 0, or of ``file_frames[1]`` (class
+    foldedForm) with ``in_frame``."""
+    if in_frame:
         doc['file_frames'] = [
             {'frame_classes': ['creasePattern'], 'frame_inherit': True, 'frame_parent': 0},
             {'frame_classes': ['foldedForm'], 'frame_inherit': True, 'frame_parent': 1,
              'edges_foldAngle': folds}]
-    elif fold_angles_deg is not None:
+    else:
         doc['edges_foldAngle'] = folds
-    return doc
 
 
 def _mesh(angles: List[float], radius: float, triangulate: bool):

@@ -272,3 +272,25 @@ def test_the_node_plans_to_the_file_target_and_says_how_far_a_blocked_goal_gets(
         res = probe.call(DescribeFold, ns + 'b/fold_planner_node/describe_fold',
                          DescribeFold.Request())
         assert res.success and res.interior_vertices == 0
+
+
+@pytest.mark.parametrize('panels, compiled', [(20, True), (4, False)])
+def test_a_large_sheet_loads_the_compiled_collision_kernel_when_it_is_built(panels, compiled):
+    """In a fresh process: building the node's sheet of a 20x20-panel Miura-ori (800
+    triangles) loads the compiled face test, so its first plan does not pay numba's
+    start-up; a 4x4 one never imports numba."""
+    import subprocess
+    import sys
+    code = ('import json, sys\n'
+            'from fold_planner.patterns.crease_pattern import crease_pattern\n'
+            'from fold_planner.patterns.fold_format import read_fold\n'
+            'from fold_planner.patterns.generators import miura\n'
+            'from fold_planner.ros.sheet import Sheet\n'
+            f'Sheet(crease_pattern(read_fold(miura({panels}, {panels}))))\n'
+            'kernel = sys.modules.get("fold_planner.patterns.compiled_faces")\n'
+            'print(json.dumps(["numba" in sys.modules,\n'
+            '                  bool(kernel and kernel.first_hit.signatures)]))\n')
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout) == [compiled, compiled]

@@ -184,6 +184,14 @@ def _first_compiled(pattern: CreasePattern, coords: np.ndarray
     return None if n < 0 else (int(n), tuple(sorted((int(owner[i]), int(owner[j])))))
 
 
+def warm_for(pattern: CreasePattern) -> None:
+    """Load the compiled kernel now (about 0.9 s in a fresh process) if ``pattern`` is
+    large enough to use it (``COMPILED_TRIANGLES``), so that its first plan does not pay."""
+    if len(face_triangles(pattern)[0]) >= COMPILED_TRIANGLES:
+        from fold_planner.patterns.compiled_faces import warm
+        warm()
+
+
 def first_penetrating(pattern: CreasePattern, coords: np.ndarray
                       ) -> Optional[Tuple[int, Tuple[int, int]]]:
     """The first state of a batch (N, V, 3) where two faces penetrate, and one such pair of

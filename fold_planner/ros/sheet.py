@@ -26,7 +26,7 @@ from visualization_msgs.msg import MarkerArray
 from fold_planner.errors import FoldInputError
 from fold_planner.patterns.coupled import CoupledPattern, PatternState
 from fold_planner.patterns.crease_pattern import CreasePattern
-from fold_planner.patterns.face_collision import face_triangles
+from fold_planner.patterns.face_collision import face_triangles, warm_for
 from fold_planner.patterns.pattern_kinematics import panel_poses, panel_tree, vertex_coords
 from fold_planner.patterns.pattern_motion import plan_motion, PatternMotion
 from fold_planner.patterns.pattern_path import flat_state
@@ -91,6 +91,7 @@ class Sheet:
         self.system = CoupledPattern(pattern)
         self.tree = panel_tree(pattern)
         self.triangles, _ = face_triangles(pattern)     # refuses faces that are not convex
+        warm_for(pattern)                               # numba's start-up, not the first plan's
         doc = pattern.doc
         crease_set = set(pattern.creases.tolist())
         drawn = [e for e in range(len(doc.edges_vertices))
