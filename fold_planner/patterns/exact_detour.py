@@ -9,35 +9,49 @@ Next to flat, the configurations of a stratum that keep an M/V assignment are a 
 about the second-order cone's directions (:class:`~fold_planner.patterns.flat_cone.
 FlatCone`): on a bird-base tree, 5e-5 of random DStretch points 10% of the way from flat
 keep it, 6.7% at full length.  The straight leg from flat to such a target leaves the horn
-at once; a straight leg to it from a point further out often stays in.  :func:`detour` tries
-two legs, from flat to a point ``P`` then from ``P`` to the target, with ``P`` (in the
-target's stratum) taken on
+at once; a straight leg to it from a point further out often stays in.  :func:`detour`
+joins a path from flat to a point ``P`` and a straight leg from ``P`` to an *end* in
+``P``'s stratum, then the end's own legs to the target.  The points ``P``:
 
-- the straight leg from flat through an exact configuration next to a cone direction (one
-  target crease driven, polished, placed by :func:`~fold_planner.patterns.joint_start.
-  vertex_start` and :meth:`ExactForest.nearest`), extended while it keeps the assignment;
-- a path from flat driving one target crease alone
-  (:func:`~fold_planner.patterns.pattern_path.fold_from_flat`), its first part then the way.
+- on the straight leg from flat through an exact configuration next to a cone direction
+  (one target crease driven, polished, placed by :func:`~fold_planner.patterns.
+  joint_start.vertex_start` and :meth:`ExactForest.nearest`), extended while it keeps the
+  assignment;
+- on a path from flat driving one target crease alone
+  (:func:`~fold_planner.patterns.pattern_path.fold_from_flat`), refined to the resolution.
+
+The ends: the target; *crossings*, the point nearest the target of a facet of a vertex's
+DStretch, where one of its triangles is flat, so that both of that triangle's signs give
+one configuration, there the other stratum (the horn of the target's stratum may not reach
+flat at all: a bird-base tree's centre needs a change of one internal triangle's side);
+and points on the straight leg from each towards flat, as far as it keeps the assignment.
 
 Cheap checks of the assignment at ``SAMPLES`` points of a leg pick ``P``; the path is then
 checked as every path is (:func:`~fold_planner.patterns.pattern_path.chained`, ``kept``).
 """
 
+from dataclasses import dataclass
 from typing import Dict, Iterator, List, Optional, Sequence, Tuple
 
 import numpy as np
+import scipy.sparse
 
+from fold_planner import budget
 from fold_planner.errors import PlanningError
 from fold_planner.patterns.coupled import CoupledPattern, PatternState
 from fold_planner.patterns.exact_forest import ExactForest
-from fold_planner.patterns.joint_start import cone_of, polished, solver_of, vertex_start
+from fold_planner.patterns.joint_start import (CLOSED, cone_of, polished, solver_of,
+                                               vertex_start)
+from fold_planner.patterns.pattern_charts import carried
 from fold_planner.patterns.path_refinement import MARGIN, PASSES, resolved
 from fold_planner.patterns.pattern_path import STEP, chained, fold_from_flat, kept
 from fold_planner.simplex.kinematics import wrap
+from fold_planner.simplex.polytope import nearest_l1
 
-#: Points per resolution step of a leg's first pass (fold angles grow as the root of the
-#: share of the way from flat, so a leg from flat is sampled evenly in that root; the next
-#: passes are spaced by the turn seen).
+#: Points per resolution step of a leg's first pass, evenly in a parameter ``r`` whose
+#: share of the way is ``r^2 (3 - 2 r)``: fold angles grow as the root of the distance from
+#: flat, and from a facet where a triangle is flat, so they grow about evenly in ``r`` from
+#: either end; the next passes are spaced by the turn seen.
 DENSE = 2
 #: Target creases (the largest first) whose cone direction, and whose path driven alone,
 #: give the points tried; the first angle of a cone direction (rad).
@@ -45,6 +59,9 @@ LEADS, FIRST = 6, 0.01
 #: The straight leg from flat through a point next to a cone direction is extended up to
 #: these multiples of its length; points checked for the assignment on a leg.
 REACH, SAMPLES = np.geomspace(1.0, 1e4, 40), 200
+#: Steps of the straight leg from an end towards flat checked for the assignment, and the
+#: shares of the part that keeps it where ends are added (:func:`_retracted`).
+RETRACTION, RETRACTED = 20, np.array([0.25, 0.5, 0.75, 1.0])
 #: Largest fold angle (rad) on the wrong side of an M or V crease at a cheap check.
 SIDE = 1e-9
 
@@ -52,16 +69,16 @@ SIDE = 1e-9
 def exact_leg(system: CoupledPattern, forest: ExactForest, start: PatternState,
               end: np.ndarray, signs: Sequence[np.ndarray], hinges: Dict[int, float],
               resolution: float) -> Optional[List[PatternState]]:
-    """States of the exact leg from ``start`` to stacked diagonals ``end`` (D,) in the
-    strata ``signs`` (those of ``start`` unless it is flat), the hinges moving from their
+    """States of the exact leg from ``start`` (in ``system``'s charts) to stacked diagonals
+    ``end`` (D,) in the strata ``signs`` (those of ``start`` unless it is flat or on a facet
+    where those of its flat triangles differ), the hinges moving from their
     angles at ``start`` to ``hinges`` (FOLD edge -> rad), no crease turning by more than
     ``resolution`` (rad) between two; None when ``PASSES`` do not get there."""
     creases = system.pattern.creases
-    power = 1.0 if np.any(start.fold_angles) else 2.0
-    span = np.abs(wrap(system.state(end, signs).fold_angles - start.fold_angles)).max()
+    span = np.abs(wrap(system.state(end, signs, hinges).fold_angles - start.fold_angles)).max()
     root = np.linspace(0.0, 1.0, DENSE * (int(span / resolution) + 2))
     for _ in range(PASSES):
-        share = root ** power
+        share = root ** 2 * (3.0 - 2.0 * root)
         states = system.states(forest.segment(start.stacked, end, share), signs, [
             {e: start.fold_angles[e] + f * (a - start.fold_angles[e]) for e, a in hinges.items()}
             for f in share])
@@ -75,41 +92,138 @@ def exact_leg(system: CoupledPattern, forest: ExactForest, start: PatternState,
     return None
 
 
+@dataclass(frozen=True)
+class _End:
+    """Where the first leg of a detour may end: stacked diagonals ``x`` (D,) in the strata
+    ``signs``, and the states after it to the target (empty for the target itself)."""
+
+    x: np.ndarray
+    signs: Tuple[np.ndarray, ...]
+    tail: Tuple[PatternState, ...] = ()
+
+
 def detour(system: CoupledPattern, forest: ExactForest, end: np.ndarray,
            signs: Sequence[np.ndarray], goal: Dict[int, float], resolution: float,
            physical: bool, rng: np.random.Generator) -> Optional[List[PatternState]]:
     """A checked path from flat to the exact configuration ``end`` (stacked diagonals, D)
-    with ``signs`` of the full target ``goal`` (FOLD edge -> rad) by two exact legs (see
-    the module docstring), or None when no point tried serves."""
+    with ``signs`` of the full target ``goal`` (FOLD edge -> rad) by exact legs (see the
+    module docstring), or None when no point tried serves."""
     hinges = {int(e): goal[int(e)] for e in system.hinges()}
-    for before, led in _ways(system, forest, signs, goal, resolution, physical, rng):
-        for k in range(len(before) - 1, 0, -1):
-            if not (_same(before[k].signs, signs)
-                    and _keeps(system, forest, before[k].stacked, end, signs)):
-                continue
-            prefix = resolved(before[:k + 1], led, resolution)
-            leg = None if prefix is None else exact_leg(system, forest, prefix[-1], end, signs,
-                                                        hinges, resolution)
-            path = None if leg is None else _checked(system, prefix[:-1] + leg, physical)
+    ends = [_End(end, tuple(signs))]
+    ends += _crossings(system, forest, end, signs, hinges, resolution)
+    ends += [e for near in ends for e in _retracted(system, forest, near, hinges, resolution)]
+    wanted = [e.signs for e in ends]
+    for before, led in _ways(system, forest, wanted, goal, resolution, physical, rng):
+        for target in ends:
+            path = _joined(system, forest, before, led, target, hinges, resolution, physical)
             if path is not None:
                 return path
-            break
     return None
 
 
-def _ways(system: CoupledPattern, forest: ExactForest, signs: Sequence[np.ndarray],
+def _joined(system: CoupledPattern, forest: ExactForest, before: List[PatternState],
+            led: Dict[int, float], target: _End, hinges: Dict[int, float], resolution: float,
+            physical: bool) -> Optional[List[PatternState]]:
+    """The checked path along ``before`` (driving ``led``) to its last state in
+    ``target``'s strata from which the exact leg to ``target`` keeps the assignment, then
+    that leg and ``target.tail``; None where that state's path breaks a rule or none is.
+    A state in other charts (a path from flat may change them) is carried into
+    ``system``'s first (:func:`~fold_planner.patterns.pattern_charts.carried`)."""
+    for k in range(len(before) - 1, 0, -1):
+        budget.check()
+        here = before[k] if before[k].system is system else carried(
+            before[k], system, np.random.default_rng(0), like=list(target.signs))
+        if here is None or not (_same(here.signs, target.signs)
+                                and _keeps(system, forest, here.stacked, target.x,
+                                           target.signs)):
+            continue
+        prefix = resolved(before[:k + 1], led, resolution)
+        leg = None if prefix is None else exact_leg(system, forest, here, target.x,
+                                                    target.signs, hinges, resolution)
+        return None if leg is None else _checked(
+            system, prefix[:-1] + leg + list(target.tail[1:]), physical)
+    return None
+
+
+def _crossings(system: CoupledPattern, forest: ExactForest, end: np.ndarray,
+               signs: Sequence[np.ndarray], hinges: Dict[int, float], resolution: float
+               ) -> List[_End]:
+    """Ends past a change of stratum: for each triangle of each vertex and each of its
+    slacks, the point of that facet of the vertex's DStretch nearest ``end`` (L1, the
+    vertex's ear towards its parent held), where the triangle is flat and both of its
+    signs give one configuration, with the triangle's sign flipped, when the exact leg from
+    it to ``end`` keeps the assignment."""
+    out = []
+    for k, vertex in enumerate(system.pattern.vertices):
+        slack, offset = vertex.fold.stretch.slack_system
+        rows = vertex.fold.stretch.slack_rows
+        for row in range(slack.shape[0]):
+            x = _on_facet(system, forest, end, k, slack[row], offset[row])
+            if x is None or not _keeps(system, forest, x, end, signs):
+                continue
+            tail = exact_leg(system, forest, system.state(x, signs, hinges), end, signs,
+                             hinges, resolution)
+            flipped = [s.copy() for s in signs]
+            flipped[k][row // rows] *= -1
+            if tail is not None:
+                out.append(_End(x, tuple(flipped), tuple(tail)))
+    return out
+
+
+def _retracted(system: CoupledPattern, forest: ExactForest, end: _End,
+               hinges: Dict[int, float], resolution: float) -> List[_End]:
+    """Ends on the straight leg from ``end`` towards flat, at ``RETRACTED`` shares of the
+    part of it (in ``RETRACTION`` steps) that keeps the assignment, each followed by the
+    leg back to ``end`` and its tail."""
+    flat = forest.flat
+    points = forest.segment(end.x, flat, np.linspace(0.0, 1.0, RETRACTION + 1))
+    kept_to = 0
+    while kept_to < RETRACTION and _keeps(system, forest, end.x, points[kept_to + 1],
+                                          end.signs):
+        kept_to += 1
+    out = []
+    for share in RETRACTED * kept_to / RETRACTION:
+        x = forest.segment(end.x, flat, np.array([share]))[0]
+        tail = exact_leg(system, forest, system.state(x, end.signs, hinges), end.x,
+                         end.signs, hinges, resolution)
+        if tail is not None:
+            out.append(_End(x, end.signs, tuple(tail) + end.tail[1:]))
+    return out
+
+
+def _on_facet(system: CoupledPattern, forest: ExactForest, end: np.ndarray, k: int,
+              slack: scipy.sparse.csr_matrix, offset: float) -> Optional[np.ndarray]:
+    """``end`` (stacked diagonals, D) with vertex ``k`` moved to the nearest point (L1) of
+    its polytope where ``offset + slack @ x == 0``, its ear towards its parent held, and
+    its subtree following (:meth:`ExactForest.nearest`); None where there is none."""
+    lo, hi = system.offsets[k], system.offsets[k + 1]
+    a, b = forest._polytope(k)
+    cols = np.array([forest._column(k, forest.parent[k][2])] if k in forest.parent else [],
+                    dtype=int)
+    rows = scipy.sparse.vstack([scipy.sparse.csr_matrix(a), slack, -slack], format='csr')
+    moved = nearest_l1(rows, np.concatenate([b, [-offset, offset]]), end[lo:hi], cols,
+                       end[lo:hi][cols])
+    if moved is None:
+        return None
+    x = end.copy()
+    x[lo:hi] = moved
+    return forest.nearest(x)
+
+
+def _ways(system: CoupledPattern, forest: ExactForest, wanted: List[Tuple[np.ndarray, ...]],
           goal: Dict[int, float], resolution: float, physical: bool,
           rng: np.random.Generator
           ) -> Iterator[Tuple[List[PatternState], Dict[int, float]]]:
     """Checked paths from flat whose states are the points ``P`` tried, and the goal each
-    drives: the rays first (no equation solved along them), then the paths driving one
-    crease (``STEP`` at most; :func:`~fold_planner.patterns.path_refinement.resolved`
-    refines the part taken)."""
+    drives: the rays in the strata ``wanted`` first (no equation solved along them), then
+    the paths driving one crease (in steps of ``STEP``, or of the resolution where that is
+    coarser; :func:`~fold_planner.patterns.path_refinement.resolved` refines the part
+    taken)."""
     creases = system.pattern.creases
     lead = creases[np.argsort(-np.abs([goal[int(e)] for e in creases]))][:LEADS]
     for e in lead:
-        ray = _ray(system, forest, signs, {int(e): FIRST * np.sign(goal[int(e)])}, rng)
-        leg = None if ray is None else exact_leg(system, forest, system.flat, ray, signs, {},
+        ray = _ray(system, forest, wanted, {int(e): FIRST * np.sign(goal[int(e)])}, rng)
+        leg = None if ray is None else exact_leg(system, forest, system.flat, *ray, {},
                                                  resolution)
         path = None if leg is None else _checked(system, leg, physical)
         if path is not None:
@@ -122,28 +236,34 @@ def _ways(system: CoupledPattern, forest: ExactForest, signs: Sequence[np.ndarra
             continue
 
 
-def _ray(system: CoupledPattern, forest: ExactForest, signs: Sequence[np.ndarray],
-         driven: Dict[int, float], rng: np.random.Generator) -> Optional[np.ndarray]:
-    """The far end (stacked diagonals) of the straight leg from flat through an exact
-    configuration in the strata ``signs`` next to a cone direction with the ``driven``
-    crease's angle, as far as ``REACH`` and the assignment allow; None without one."""
+def _ray(system: CoupledPattern, forest: ExactForest, wanted: List[Tuple[np.ndarray, ...]],
+         driven: Dict[int, float], rng: np.random.Generator
+         ) -> Optional[Tuple[np.ndarray, List[np.ndarray]]]:
+    """The far end (stacked diagonals) and the strata of the straight leg from flat through
+    an exact configuration next to a cone direction with the ``driven`` crease's angle,
+    when those strata are among ``wanted``, as far as ``REACH`` and the assignment allow;
+    None without one."""
     pattern = system.pattern
     u = cone_of(pattern).direction(driven, rng)
     if u is None:
         return None
     rho, closure = polished(solver_of(pattern), driven, u)
-    x, near = vertex_start(system, rho, closure, rng)
+    if closure > CLOSED:
+        return None
+    x, signs = vertex_start(system, rho, closure, rng)
     x = forest.nearest(x)
     flat = forest.flat
-    if x is None or not _same(near, signs) or not _keeps(system, forest, flat, x, signs):
+    if x is None or not any(_same(signs, s) for s in wanted) \
+            or not _keeps(system, forest, flat, x, signs):
         return None
     far = None
     for scale in REACH:
+        budget.check()
         point = forest.nearest(flat + scale * (x - flat))     # into the polytopes
         if point is None or not _keeps(system, forest, flat, point, signs):
             break
         far = point
-    return far
+    return None if far is None else (far, signs)
 
 
 def _keeps(system: CoupledPattern, forest: ExactForest, start: np.ndarray, end: np.ndarray,

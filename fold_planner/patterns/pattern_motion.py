@@ -4,7 +4,9 @@ On a pattern whose shared creases are all exact couplings, a goal that gives eve
 (the file's target) is reached by the exact path from flat, straight in every vertex's
 DStretch with no equation solved (:meth:`~fold_planner.patterns.exact_forest.ExactForest.
 segment`); where that path breaks a rule (as a degree-8 vertex's straight path can, next
-to flat), the target is tried as the others are, and that error reported if it fails too.
+to flat), the target is tried as the others are, then, where it has M or V creases, by the
+exact detour that keeps them (:func:`~fold_planner.patterns.exact_detour.detour`), and
+that error reported if all fail.
 Otherwise the path is :func:`~fold_planner.patterns.pattern_path.fold_from_flat` with steps
 small enough that no crease turns by more than ``resolution`` between two points (tried once
 ``COARSE`` times coarser on the driven creases, then again scaled by the largest turn seen);
@@ -172,19 +174,21 @@ def _path(system: CoupledPattern, goal: Dict[int, float], resolution: float, rng
 def _instead(system: CoupledPattern, goal: Dict[int, float], resolution: float, rng,
              physical: bool, err: StoppedPathError) -> List[PatternState]:
     """The path to an all-exact pattern's full ``goal`` whose exact path from flat stopped
-    (``err``, raised where no other way serves): driven by its leading creases, else by an
-    exact detour."""
+    (``err``, raised where no other way serves): driven by its leading creases, else, where
+    it has M or V creases, by an exact detour that keeps them on their sides."""
     why, lead = '', leaders(system, goal)
     if lead is not None:
         try:
             return _led(system, goal, lead, resolution, rng, physical, True)
         except (PlanningError, FoldInputError) as led:
             why = f' (driven by its leading creases instead: {led})'
-    forest, x, signs = _exact_target(system, goal)
-    states = detour(system, forest, x, signs, goal, resolution, physical,
-                    np.random.default_rng(rng))
+    letters = system.pattern.doc.edges_assignment[system.pattern.creases]
+    exact = _exact_target(system, goal) if np.isin(letters, ('M', 'V')).any() else None
+    states = None if exact is None else detour(system, *exact, goal, resolution, physical,
+                                               np.random.default_rng(rng))
     if states is None:
-        raise StoppedPathError(f'{err}{why}; no exact detour found', err.path) from None
+        tried = '' if exact is None else '; no exact detour found'
+        raise StoppedPathError(f'{err}{why}{tried}', err.path) from None
     return states
 
 
