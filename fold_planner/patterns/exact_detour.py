@@ -71,25 +71,40 @@ def exact_leg(system: CoupledPattern, forest: ExactForest, start: PatternState,
               resolution: float) -> Optional[List[PatternState]]:
     """States of the exact leg from ``start`` (in ``system``'s charts) to stacked diagonals
     ``end`` (D,) in the strata ``signs`` (those of ``start`` unless it is flat or on a facet
-    where those of its flat triangles differ), the hinges moving from their
-    angles at ``start`` to ``hinges`` (FOLD edge -> rad), no crease turning by more than
-    ``resolution`` (rad) between two; None when ``PASSES`` do not get there."""
-    creases = system.pattern.creases
+    where those of its flat triangles differ), the hinges moving from their angles at
+    ``start`` to ``hinges`` (FOLD edge -> rad), no crease turning by more than
+    ``resolution`` (rad) between two: the first pass spaced again by the turn seen until it
+    serves, then once more to as few points as serve; None when ``PASSES`` do not get
+    there."""
     span = np.abs(wrap(system.state(end, signs, hinges).fold_angles - start.fold_angles)).max()
     root = np.linspace(0.0, 1.0, DENSE * (int(span / resolution) + 2))
-    for _ in range(PASSES):
-        share = root ** 2 * (3.0 - 2.0 * root)
-        states = system.states(forest.segment(start.stacked, end, share), signs, [
-            {e: start.fold_angles[e] + f * (a - start.fold_angles[e]) for e, a in hinges.items()}
-            for f in share])
-        states[0] = start
-        turn = np.abs(wrap(np.diff([s.fold_angles[creases] for s in states], axis=0)))
+    best = None
+    for _ in range(PASSES + 1):
+        states, turn = _sampled(system, forest, start, end, signs, hinges, root)
         if turn.max(initial=0.0) <= resolution:
-            return states
+            if best is not None and len(states) >= len(best):
+                return best
+            best = states
+        elif best is not None:
+            return best
         way = np.concatenate([[0.0], np.cumsum(turn.max(axis=1))])   # turned, rad
         root = np.interp(np.linspace(0.0, way[-1], int(np.ceil(
             way[-1] / (MARGIN * resolution))) + 1), way, root)
-    return None
+    return best
+
+
+def _sampled(system: CoupledPattern, forest: ExactForest, start: PatternState,
+             end: np.ndarray, signs: Sequence[np.ndarray], hinges: Dict[int, float],
+             root: np.ndarray) -> Tuple[List[PatternState], np.ndarray]:
+    """:func:`exact_leg`'s states at the parameters ``root`` (N,), and every crease's turn
+    between two (N - 1, C), rad."""
+    share = root ** 2 * (3.0 - 2.0 * root)
+    states = system.states(forest.segment(start.stacked, end, share), signs, [
+        {e: start.fold_angles[e] + f * (a - start.fold_angles[e]) for e, a in hinges.items()}
+        for f in share])
+    states[0] = start
+    creases = system.pattern.creases
+    return states, np.abs(wrap(np.diff([s.fold_angles[creases] for s in states], axis=0)))
 
 
 @dataclass(frozen=True)
