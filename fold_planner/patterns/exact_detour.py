@@ -22,8 +22,8 @@ joins a path from flat to a point ``P`` and a straight leg from ``P`` to an *end
 
 The ends: the target; *crossings*, the point nearest the target of a facet of a vertex's
 DStretch, where one of its triangles is flat, so that both of that triangle's signs give
-one configuration, there the other stratum (the horn of the target's stratum may not reach
-flat at all: a bird-base tree's centre needs a change of one internal triangle's side);
+one configuration, there the other stratum (where no horn of the target's own stratum is
+found: a bird-base tree's centre may need to change the side of one internal triangle);
 and points on the straight leg from each towards flat, as far as it keeps the assignment.
 
 Cheap checks of the assignment at ``SAMPLES`` points of a leg pick ``P``; the path is then
