@@ -171,8 +171,10 @@ def test_pattern_file_changes_rebuild_the_fold_atomically_or_are_refused(files):
             assert not result.successful and text in result.reason, result.reason
         assert node.current is before
         assert node.get_parameter('pattern_file').value == files['square']
-        # refused while a path executes
-        handle = execute(probe, TARGET, **SLOW)
+        # refused while a path executes (its first feedback: planned, not aborted under load)
+        feedback = []
+        handle = execute(probe, TARGET, feedback, **SLOW)
+        probe.wait_for(lambda: len(feedback) > 0)
         result = node.set_parameters([Parameter('pattern_file', value=files['waterbomb'])])[0]
         assert not result.successful and 'executes' in result.reason
         probe.cancel(handle)
