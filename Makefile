@@ -51,8 +51,9 @@ setup: $(PKG_STAMP)
 $(PY):
 	$(PYTHON) -m venv $(VENV)
 
+# --no-compile: modules are byte-compiled when first imported instead (55 -> 36 s here).
 $(REQ_STAMP): requirements.txt | $(PY)
-	$(PY) -m pip install -r requirements.txt
+	$(PY) -m pip install --no-compile -r requirements.txt
 	touch $@
 
 ifdef IFACE_STAMP
