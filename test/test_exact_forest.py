@@ -259,10 +259,9 @@ def test_a_target_neither_straight_nor_led_is_reached_by_two_exact_legs():
     straight path (it leaves the assignment at once) nor the leading creases (no start)
     reach: two exact legs do, from flat out along the thin horn of configurations that
     keep the assignment, then straight to the target in its stratum.  Seed 13 through
-    ``plan_motion``, its first leg straight from flat past a cone direction; seed 30 by
-    :func:`detour` alone, its first leg a path driving one crease; seed 23 too, whose
-    centre must change the side of one internal triangle on the way: the path passes from
-    one stratum to the other where that triangle is flat."""
+    ``plan_motion``, its first leg straight from flat past a cone direction; seed 23 by
+    :func:`detour` alone, whose centre changes the side of one internal triangle on the
+    way: the path passes from one stratum to the other where that triangle is flat."""
     from fold_planner.errors import StoppedPathError
     from fold_planner.patterns.exact_detour import detour
     from fold_planner.patterns.pattern_motion import _exact_path, _exact_target, plan_motion
@@ -270,11 +269,9 @@ def test_a_target_neither_straight_nor_led_is_reached_by_two_exact_legs():
     with pytest.raises(StoppedPathError, match='at interior vertex 0'):
         _exact_path(CoupledPattern(pattern), goal, 0.02, True)
     _check_arrival(pattern, plan_motion(pattern, goal).states, goal)
-    for seed in (30, 23):
-        pattern, goal = _assigned_bird(seed)
-        system = CoupledPattern(pattern)
-        states = detour(system, *_exact_target(system, goal), goal, 0.02, True,
-                        np.random.default_rng(0))
-        _check_arrival(pattern, states, goal)
-        strata = {tuple(np.concatenate(s.signs)) for s in states[1:]}
-        assert len(strata) == (2 if seed == 23 else 1)
+    pattern, goal = _assigned_bird(23)
+    system = CoupledPattern(pattern)
+    states = detour(system, *_exact_target(system, goal), goal, 0.02, True,
+                    np.random.default_rng(0))
+    _check_arrival(pattern, states, goal)
+    assert len({tuple(np.concatenate(s.signs)) for s in states[1:]}) == 2

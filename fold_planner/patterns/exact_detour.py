@@ -43,7 +43,7 @@ from fold_planner.patterns.exact_forest import ExactForest
 from fold_planner.patterns.joint_start import (CLOSED, cone_of, polished, solver_of,
                                                vertex_start)
 from fold_planner.patterns.pattern_charts import carried
-from fold_planner.patterns.path_refinement import MARGIN, PASSES, resolved
+from fold_planner.patterns.path_refinement import MARGIN, PASSES, largest_turn, resolved
 from fold_planner.patterns.pattern_path import STEP, chained, fold_from_flat, kept
 from fold_planner.simplex.kinematics import wrap
 from fold_planner.simplex.polytope import nearest_l1
@@ -62,6 +62,9 @@ REACH, SAMPLES = np.geomspace(1.0, 1e4, 40), 200
 #: Steps of the straight leg from an end towards flat checked for the assignment, and the
 #: shares of the part that keeps it where ends are added (:func:`_retracted`).
 RETRACTION, RETRACTED = 20, np.array([0.25, 0.5, 0.75, 1.0])
+#: rad: the largest difference of a crossing's configuration in its two strata (a facet
+#: point met only to the LP's tolerance is off by about 4 sqrt(slack)).
+FLIPPED = 1e-9
 #: Largest fold angle (rad) on the wrong side of an M or V crease at a cheap check.
 SIDE = 1e-9
 
@@ -129,25 +132,40 @@ def detour(system: CoupledPattern, forest: ExactForest, end: np.ndarray,
     ends += [e for near in ends for e in _retracted(system, forest, near, hinges, resolution)]
     wanted = [e.signs for e in ends]
     for before, led in _ways(system, forest, wanted, goal, resolution, physical, rng):
+        states: Dict[Tuple[int, bytes], Optional[PatternState]] = {}
         for target in ends:
-            path = _joined(system, forest, before, led, target, hinges, resolution, physical)
+            path = _joined(system, forest, before, led, target, hinges, resolution, physical,
+                           states)
             if path is not None:
                 return path
     return None
 
 
+def _here(system: CoupledPattern, state: PatternState, signs: Tuple[np.ndarray, ...]
+          ) -> Optional[PatternState]:
+    """``state`` in ``system``'s charts (a path from flat may change them: carried there,
+    a singular triangle signed as in ``signs``; :func:`~fold_planner.patterns.
+    pattern_charts.carried`), or None where they do not place it."""
+    if state.system is system:
+        return state
+    return carried(state, system, np.random.default_rng(0), like=list(signs))
+
+
 def _joined(system: CoupledPattern, forest: ExactForest, before: List[PatternState],
             led: Dict[int, float], target: _End, hinges: Dict[int, float], resolution: float,
-            physical: bool) -> Optional[List[PatternState]]:
+            physical: bool, states: Dict[Tuple[int, bytes], Optional[PatternState]]
+            ) -> Optional[List[PatternState]]:
     """The checked path along ``before`` (driving ``led``) to its last state in
     ``target``'s strata from which the exact leg to ``target`` keeps the assignment, then
-    that leg and ``target.tail``; None where that state's path breaks a rule or none is.
-    A state in other charts (a path from flat may change them) is carried into
-    ``system``'s first (:func:`~fold_planner.patterns.pattern_charts.carried`)."""
+    that leg and ``target.tail``; None where that path breaks a rule (or turns by more than
+    ``resolution`` at a join) or no state serves.  ``states`` keeps :func:`_here` of each
+    state of ``before`` by the strata asked for."""
+    key = np.concatenate(target.signs).tobytes()
     for k in range(len(before) - 1, 0, -1):
         budget.check()
-        here = before[k] if before[k].system is system else carried(
-            before[k], system, np.random.default_rng(0), like=list(target.signs))
+        if (k, key) not in states:
+            states[k, key] = _here(system, before[k], target.signs)
+        here = states[k, key]
         if here is None or not (_same(here.signs, target.signs)
                                 and _keeps(system, forest, here.stacked, target.x,
                                            target.signs)):
@@ -155,8 +173,11 @@ def _joined(system: CoupledPattern, forest: ExactForest, before: List[PatternSta
         prefix = resolved(before[:k + 1], led, resolution)
         leg = None if prefix is None else exact_leg(system, forest, here, target.x,
                                                     target.signs, hinges, resolution)
-        return None if leg is None else _checked(
+        path = None if leg is None else _checked(
             system, prefix[:-1] + leg + list(target.tail[1:]), physical)
+        creases = system.pattern.creases
+        return path if path is not None and largest_turn(path, creases) <= resolution \
+            else None
     return None
 
 
@@ -173,16 +194,31 @@ def _crossings(system: CoupledPattern, forest: ExactForest, end: np.ndarray,
         slack, offset = vertex.fold.stretch.slack_system
         rows = vertex.fold.stretch.slack_rows
         for row in range(slack.shape[0]):
+            if _turns_a_side(vertex.fold, row // rows):
+                continue
             x = _on_facet(system, forest, end, k, slack[row], offset[row])
             if x is None or not _keeps(system, forest, x, end, signs):
                 continue
-            tail = exact_leg(system, forest, system.state(x, signs, hinges), end, signs,
-                             hinges, resolution)
             flipped = [s.copy() for s in signs]
             flipped[k][row // rows] *= -1
+            at = system.state(x, signs, hinges)
+            if np.abs(system.state(x, flipped, hinges).fold_angles - at.fold_angles).max() \
+                    > FLIPPED:                       # not flat enough to change strata
+                continue
+            tail = exact_leg(system, forest, at, end, signs, hinges, resolution)
             if tail is not None:
                 out.append(_End(x, tuple(flipped), tuple(tail)))
     return out
+
+
+def _turns_a_side(fold, t: int) -> bool:
+    """Whether triangle ``t`` of ``fold``'s tree is an ear of an M or V crease: flat, it
+    holds that crease at 0 or +-pi, and the other sign takes it to the other side."""
+    sides = [int(s) for s in fold.tree.triangle_edges[t] if s < fold.n]
+    if len(sides) != 2:
+        return False
+    crease = ({sides[0], (sides[0] + 1) % fold.n} & {sides[1], (sides[1] + 1) % fold.n}).pop()
+    return fold.assignment[crease] in 'MV'
 
 
 def _retracted(system: CoupledPattern, forest: ExactForest, end: _End,
@@ -196,6 +232,8 @@ def _retracted(system: CoupledPattern, forest: ExactForest, end: _End,
     while kept_to < RETRACTION and _keeps(system, forest, end.x, points[kept_to + 1],
                                           end.signs):
         kept_to += 1
+    if not kept_to:
+        return []
     out = []
     for share in RETRACTED * kept_to / RETRACTION:
         x = forest.segment(end.x, flat, np.array([share]))[0]
