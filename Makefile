@@ -51,9 +51,10 @@ setup: $(PKG_STAMP)
 $(PY):
 	$(PYTHON) -m venv $(VENV)
 
-# --no-compile: modules are byte-compiled when first imported instead (55 -> 36 s here).
+# Byte-compiled at install (not --no-compile): PYTHONDONTWRITEBYTECODE=1 here would make
+# every process compile its imports again (pip 55 -> 36 s, but the tests 434 -> 624 s).
 $(REQ_STAMP): requirements.txt | $(PY)
-	$(PY) -m pip install --no-compile -r requirements.txt
+	$(PY) -m pip install -r requirements.txt
 	touch $@
 
 ifdef IFACE_STAMP
@@ -78,6 +79,9 @@ $(PKG_STAMP): $(PKG_SRCS) $(PKG_LIST) setup.py setup.cfg package.xml resource/$(
 test: setup
 	@echo "ROS_DOMAIN_ID=$(ROS_DOMAIN_ID) ROS_AUTOMATIC_DISCOVERY_RANGE=$(ROS_AUTOMATIC_DISCOVERY_RANGE)"
 	$(PY) -c 'from fold_planner.simplex.kernels import warm; warm()'   # the checkout's cache
+	@# The checkout's byte code, which PYTHONDONTWRITEBYTECODE=1 would leave unwritten: each
+	@# `python -m fold_planner` of the tests would compile it again (1.0 -> 0.7 s a run).
+	$(PY) -m compileall -q $(PKG) > /dev/null
 	$(PY) -m pytest test/ -q
 	$(PY) -m flake8 --max-line-length=99 $(PKG) test bench
 

@@ -47,6 +47,7 @@ from fold_planner.patterns.path_refinement import MARGIN, PASSES, largest_turn, 
 from fold_planner.patterns.pattern_path import STEP, chained, fold_from_flat, kept
 from fold_planner.simplex.kinematics import wrap
 from fold_planner.simplex.polytope import nearest_l1
+from fold_planner.systems.vertex_fold import SingleVertexFold
 
 #: Points per resolution step of a leg's first pass, evenly in a parameter ``r`` whose
 #: share of the way is ``r^2 (3 - 2 r)``: fold angles grow as the root of the distance from
@@ -211,7 +212,7 @@ def _crossings(system: CoupledPattern, forest: ExactForest, end: np.ndarray,
     return out
 
 
-def _turns_a_side(fold, t: int) -> bool:
+def _turns_a_side(fold: SingleVertexFold, t: int) -> bool:
     """Whether triangle ``t`` of ``fold``'s tree is an ear of an M or V crease: flat, it
     holds that crease at 0 or +-pi, and the other sign takes it to the other side."""
     sides = [int(s) for s in fold.tree.triangle_edges[t] if s < fold.n]
@@ -250,9 +251,7 @@ def _on_facet(system: CoupledPattern, forest: ExactForest, end: np.ndarray, k: i
     its polytope where ``offset + slack @ x == 0``, its ear towards its parent held, and
     its subtree following (:meth:`ExactForest.nearest`); None where there is none."""
     lo, hi = system.offsets[k], system.offsets[k + 1]
-    a, b = forest._polytope(k)
-    cols = np.array([forest._column(k, forest.parent[k][2])] if k in forest.parent else [],
-                    dtype=int)
+    a, b, cols = forest.held(k)
     rows = scipy.sparse.vstack([scipy.sparse.csr_matrix(a), slack, -slack], format='csr')
     moved = nearest_l1(rows, np.concatenate([b, [-offset, offset]]), end[lo:hi], cols,
                        end[lo:hi][cols])
@@ -331,6 +330,7 @@ def _keeps(system: CoupledPattern, forest: ExactForest, start: np.ndarray, end: 
 
 
 def _same(signs: Sequence[np.ndarray], other: Sequence[np.ndarray]) -> bool:
+    """Whether two per-vertex sign vectors are the same strata."""
     return all(np.array_equal(a, b) for a, b in zip(signs, other))
 
 

@@ -131,6 +131,13 @@ class ExactForest:
             self._polytopes[k] = self._bounded_stretch(k)
         return self._polytopes[k]
 
+    def held(self, k: int) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(A, b, cols)``: vertex ``k``'s polytope ``A x <= b`` (its children's ears in
+        reach) and the column of its ear towards its parent, which the parent's fold angle
+        fixes (none for a root)."""
+        cols = [self._column(k, self.parent[k][2])] if k in self.parent else []
+        return (*self._polytope(k), np.array(cols, dtype=int))
+
     def _bounded_stretch(self, k: int) -> Tuple[np.ndarray, np.ndarray]:
         a, b = self.system.pattern.vertices[k].fold.stretch.matrix
         rows, bounds = [a.toarray()], [b]

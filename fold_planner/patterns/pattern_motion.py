@@ -31,7 +31,7 @@ from fold_planner.patterns.pattern_kinematics import panel_poses, panel_tree, ve
 from fold_planner.errors import (FoldInputError, GoalUnreachableError, NoPathError,
                                  PlanningError, StoppedPathError)
 from fold_planner.patterns.exact_detour import detour, exact_leg
-from fold_planner.patterns.exact_forest import exact_forest
+from fold_planner.patterns.exact_forest import ExactForest, exact_forest
 from fold_planner.patterns.flat_lock import flat_lock
 from fold_planner.patterns.joint_start import vertex_start
 from fold_planner.patterns.motion_timing import MIN_POINTS, timed
@@ -113,7 +113,8 @@ class PatternMotion:
         return tuple(self.states[at:])
 
 
-def _exact_target(system: CoupledPattern, goal: Dict[int, float]):
+def _exact_target(system: CoupledPattern, goal: Dict[int, float]
+                  ) -> Optional[Tuple[ExactForest, np.ndarray, List[np.ndarray]]]:
     """On an all-exact pattern with a full target (:func:`~fold_planner.patterns.
     target_leaders.full_target`, e.g. rounded): its forest, and the stacked diagonals and
     signs of an exact configuration near it (:meth:`ExactForest.nearest`); None where it
@@ -156,9 +157,9 @@ def _path(system: CoupledPattern, goal: Dict[int, float], resolution: float, rng
     apart when ``physical``): the exact one of an all-exact pattern's full target when it
     serves, else by continuation, a full target's driven by its leading creases
     (:func:`~fold_planner.patterns.target_leaders.leaders`) and its arrival measured; an
-    exact path that breaks a rule is tried so too (first steps in charts only), then by
-    two exact legs (:func:`~fold_planner.patterns.exact_detour.detour`), and its error
-    stands where both fail (with why the first failed too)."""
+    exact path that breaks a rule is tried so too (first steps in charts only), then by an
+    exact detour (:func:`_instead`), and its error stands where all fail (with why the
+    others failed too)."""
     try:
         exact = _exact_path(system, goal, resolution, physical)
     except StoppedPathError as err:
