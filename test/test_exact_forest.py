@@ -254,11 +254,12 @@ def _check_arrival(pattern, states, goal, resolution: float = 0.02) -> None:
         pattern, states[-1].fold_angles, pk.panel_tree(pattern)))))
 
 
-def test_a_target_neither_straight_nor_led_is_reached_by_two_exact_legs():
+def test_a_target_neither_straight_nor_led_is_reached_by_an_exact_detour():
     """Bird-base trees with the M/V assignment of a sampled target that neither the exact
     straight path (it leaves the assignment at once) nor the leading creases (no start)
-    reach: two exact legs do, from flat out along the thin horn of configurations that
-    keep the assignment, then straight to the target in its stratum.  Seed 13 through
+    reach: exact legs do, from flat out along the thin horn of configurations that keep
+    the assignment, then straight to the target in its stratum (or to a change of stratum
+    on the way).  Seed 13 through
     ``plan_motion``, its first leg straight from flat past a cone direction; seed 23 by
     :func:`detour` alone, whose centre changes the side of one internal triangle on the
     way: the path passes from one stratum to the other where that triangle is flat."""
