@@ -222,10 +222,11 @@ def test_a_target_whose_exact_path_leaves_the_assignment_is_reached_by_its_leadi
     from flat instead, the motion arrives at every crease, every state checked in 3D and
     the assignment kept all along."""
     from fold_planner.errors import StoppedPathError
-    from fold_planner.patterns.pattern_motion import _exact_path, plan_motion
+    from fold_planner.patterns.pattern_motion import _exact_path, _exact_target, plan_motion
     pattern, goal = _assigned_bird(seed)
+    system = CoupledPattern(pattern)
     with pytest.raises(StoppedPathError, match='at interior vertex 0'):
-        _exact_path(CoupledPattern(pattern), goal, 0.05, True)
+        _exact_path(system, _exact_target(system, goal), goal, 0.05, True)
     _check_arrival(pattern, plan_motion(pattern, goal).states, goal)
 
 
@@ -267,8 +268,9 @@ def test_a_target_neither_straight_nor_led_is_reached_by_an_exact_detour():
     from fold_planner.patterns.exact_detour import detour
     from fold_planner.patterns.pattern_motion import _exact_path, _exact_target, plan_motion
     pattern, goal = _assigned_bird(13)
+    system = CoupledPattern(pattern)
     with pytest.raises(StoppedPathError, match='at interior vertex 0'):
-        _exact_path(CoupledPattern(pattern), goal, 0.02, True)
+        _exact_path(system, _exact_target(system, goal), goal, 0.02, True)
     _check_arrival(pattern, plan_motion(pattern, goal).states, goal)
     pattern, goal = _assigned_bird(23)
     system = CoupledPattern(pattern)

@@ -56,6 +56,8 @@ HISTORY = 5000
 #: rad: the largest miss of a full target at which a path driven by its leading creases
 #: arrives (else it ended on another configuration with those angles).
 ARRIVAL = 1e-4
+#: An exact configuration of an all-exact pattern: its forest, stacked diagonals, signs.
+_Exact = Tuple[ExactForest, np.ndarray, List[np.ndarray]]
 
 
 @dataclass(frozen=True, eq=False)
@@ -113,8 +115,7 @@ class PatternMotion:
         return tuple(self.states[at:])
 
 
-def _exact_target(system: CoupledPattern, goal: Dict[int, float]
-                  ) -> Optional[Tuple[ExactForest, np.ndarray, List[np.ndarray]]]:
+def _exact_target(system: CoupledPattern, goal: Dict[int, float]) -> Optional[_Exact]:
     """On an all-exact pattern with a full target (:func:`~fold_planner.patterns.
     target_leaders.full_target`, e.g. rounded): its forest, and the stacked diagonals and
     signs of an exact configuration near it (:meth:`ExactForest.nearest`); None where it
@@ -128,17 +129,16 @@ def _exact_target(system: CoupledPattern, goal: Dict[int, float]
     return None if x is None else (forest, x, signs)
 
 
-def _exact_path(system: CoupledPattern, goal: Dict[int, float], resolution: float,
-                physical: bool) -> Optional[List[PatternState]]:
-    """The exact path from flat to :func:`_exact_target` (:func:`~fold_planner.patterns.
-    exact_detour.exact_leg`, no equation solved) with points no crease turns by more than
-    ``resolution`` between; None where it does not apply.
+def _exact_path(system: CoupledPattern, exact: Optional[_Exact], goal: Dict[int, float],
+                resolution: float, physical: bool) -> Optional[List[PatternState]]:
+    """The exact path from flat to ``exact`` (:func:`_exact_target` of ``goal``;
+    :func:`~fold_planner.patterns.exact_detour.exact_leg`, no equation solved) with points
+    no crease turns by more than ``resolution`` between; None where it does not apply.
 
     Raises
     ------
     StoppedPathError
         The path breaks a rule of a path (where and why, and the part before)."""
-    exact = _exact_target(system, goal)
     states = None if exact is None else exact_leg(
         system, exact[0], system.flat, *exact[1:],
         {int(e): goal[int(e)] for e in system.hinges()}, resolution)
@@ -160,23 +160,25 @@ def _path(system: CoupledPattern, goal: Dict[int, float], resolution: float, rng
     exact path that breaks a rule is tried so too (first steps in charts only), then by an
     exact detour (:func:`_instead`), and its error stands where all fail (with why the
     others failed too)."""
+    exact = _exact_target(system, goal)
     try:
-        exact = _exact_path(system, goal, resolution, physical)
+        states = _exact_path(system, exact, goal, resolution, physical)
     except StoppedPathError as err:
-        return _instead(system, goal, resolution, rng, physical, err)
-    if exact is not None:
-        return exact
+        return _instead(system, goal, exact, resolution, rng, physical, err)
+    if states is not None:
+        return states
     lead = leaders(system, goal)
     if lead is None:
         return _continuation(system, goal, resolution, rng, physical)
     return _led(system, goal, lead, resolution, rng, physical, False)
 
 
-def _instead(system: CoupledPattern, goal: Dict[int, float], resolution: float, rng,
-             physical: bool, err: StoppedPathError) -> List[PatternState]:
-    """The path to an all-exact pattern's full ``goal`` whose exact path from flat stopped
-    (``err``, raised where no other way serves): driven by its leading creases, else, where
-    it has M or V creases, by an exact detour that keeps them on their sides."""
+def _instead(system: CoupledPattern, goal: Dict[int, float], exact: _Exact, resolution: float,
+             rng, physical: bool, err: StoppedPathError) -> List[PatternState]:
+    """The path to an all-exact pattern's full ``goal`` (``exact``: :func:`_exact_target`)
+    whose exact path from flat stopped (``err``, raised where no other way serves): driven
+    by its leading creases, else, where it has M or V creases, by an exact detour that
+    keeps them on their sides."""
     why, lead = '', leaders(system, goal)
     if lead is not None:
         try:
@@ -184,11 +186,11 @@ def _instead(system: CoupledPattern, goal: Dict[int, float], resolution: float, 
         except (PlanningError, FoldInputError) as led:
             why = f' (driven by its leading creases instead: {led})'
     letters = system.pattern.doc.edges_assignment[system.pattern.creases]
-    exact = _exact_target(system, goal) if np.isin(letters, ('M', 'V')).any() else None
-    states = None if exact is None else detour(system, *exact, goal, resolution, physical,
-                                               np.random.default_rng(rng))
+    signed = np.isin(letters, ('M', 'V')).any()
+    states = detour(system, *exact, goal, resolution, physical,
+                    np.random.default_rng(rng)) if signed else None
     if states is None:
-        tried = '' if exact is None else '; no exact detour found'
+        tried = '; no exact detour found' if signed else ''
         raise StoppedPathError(f'{err}{why}{tried}', err.path) from None
     return states
 
